@@ -1,0 +1,1 @@
+"""Bundled demo documents and small textures."""

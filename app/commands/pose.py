@@ -1,0 +1,119 @@
+"""``inbetween pose FILE --frame F [--vertices]``: the evaluated scene as JSON.
+
+Prints every object's world transform (the 3×3 row-major matrix and its
+location / rotation / scale), every bone's head and tail, and with
+``--vertices`` every mesh's vertices in world space (skinned meshes deformed
+by the numpy linear-blend-skinning reference). Nothing here touches GL.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+
+
+def register(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "pose",
+        help="print world transforms and bone positions at a frame, as JSON",
+        description="Evaluate FILE at a frame and print, as JSON, every object's world "
+        "transform and every bone's head and tail (world coordinates).",
+    )
+    parser.add_argument("file", help="an Inbetween document (.json)")
+    parser.add_argument(
+        "--frame", type=_frame, required=True, metavar="F", help="frame number (may be fractional)"
+    )
+    parser.add_argument(
+        "--vertices",
+        action="store_true",
+        help="also print every mesh's world-space vertices (skinned meshes deformed)",
+    )
+    parser.set_defaults(func=run)
+
+
+def _frame(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a finite number: {text!r}")
+    return value
+
+
+def _error(message: str) -> int:
+    print(f"inbetween: error: {message}", file=sys.stderr)
+    return 2
+
+
+def run(args) -> int:
+    from app.document import DocumentError, load
+    from app.scene import SceneEvaluator
+
+    try:
+        doc = load(args.file)
+    except DocumentError as error:
+        return _error(str(error))
+    except OSError as error:
+        return _error(f"{args.file}: {error.strerror or error}")
+    try:
+        evaluator = SceneEvaluator(doc)
+        report = pose_report(evaluator, args.frame, vertices=args.vertices)
+    except ValueError as error:
+        return _error(f"{args.file}: {error}")
+    json.dump(report, sys.stdout, indent=1)
+    sys.stdout.write("\n")
+    return 0
+
+
+def pose_report(evaluator, frame: float, vertices: bool = False) -> dict:
+    """The JSON-ready description of ``evaluator``'s document at ``frame``.
+
+    ``{"frame", "objects": {name: {"kind", "matrix", "location", "rotation",
+    "scale", "opacity"}}, "bones": {armature: {bone: {"head", "tail"}}},
+    "vertices": {mesh: [[x, y], ...]}}`` (``vertices`` only when asked).
+    """
+    import numpy as np
+
+    from app.scene import decompose
+    from app.skinning import skin_vertices
+
+    pose = evaluator.evaluate(frame)
+    objects = {}
+    meshes = {}
+    for obj in evaluator.doc.objects:
+        matrix = pose.world[obj.name]
+        location, rotation, scale = decompose(matrix)
+        objects[obj.name] = {
+            "kind": obj.kind,
+            "matrix": matrix.tolist(),
+            "location": list(location),
+            "rotation": rotation,
+            "scale": list(scale),
+            "opacity": pose.opacity[obj.name],
+        }
+        if obj.kind == "mesh":
+            meshes[obj.name] = obj
+    bones: dict[str, dict] = {}
+    for (armature, bone), bone_pose in pose.bones.items():
+        bones.setdefault(armature, {})[bone] = {
+            "head": bone_pose.head.tolist(),
+            "tail": bone_pose.tail.tolist(),
+        }
+    report = {"frame": pose.frame, "objects": objects, "bones": bones}
+    if vertices:
+        out = {}
+        for name, mesh in meshes.items():
+            rest = np.asarray(mesh.vertices, dtype=np.float64).reshape(-1, 2)
+            if name in pose.skin_matrices:
+                deformed = skin_vertices(
+                    rest, mesh.skin.joints, mesh.skin.weights, pose.skin_matrices[name]
+                )
+            else:
+                m = pose.world[name]
+                deformed = rest @ m[:2, :2].T + m[:2, 2]
+            out[name] = deformed.tolist()
+        report["vertices"] = out
+    return report

@@ -1,0 +1,575 @@
+"""The Inbetween keyframe document: dataclasses, loading and atomic saving.
+
+A document on disk is JSON (``"format": "inbetween"``, ``"version": 1``; the
+fields are described in ``docs/format.md``). :func:`load` / :func:`loads`
+check it completely (:mod:`app.validation`) and build the dataclasses below;
+:func:`dumps` writes it back in a canonical form (fixed key order, every field
+present, 2-space indent, short arrays on one line), so that
+``dumps(loads(dumps(doc))) == dumps(doc)``. :func:`save` is atomic.
+
+Tracks hold a :class:`spline.fcurve.FCurve`; it is built from the checked
+track dict on first use, so reading and writing documents does not need the
+engine.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from app.atomic import atomic_write_text
+from app.validation import (
+    BONE_PROPERTIES,
+    DEFAULT_BACKGROUND,
+    DEFAULT_BONE_LENGTH,
+    DEFAULT_CAMERA_HEIGHT,
+    DEFAULT_COLOR,
+    DEFAULT_FPS,
+    DEFAULT_FRAME_END,
+    DEFAULT_FRAME_START,
+    DEFAULT_RADIUS,
+    DEFAULT_SIZE,
+    DEFAULT_TENSION,
+    FORMAT,
+    OBJECT_PROPERTIES,
+    VERSION,
+    DocumentError,
+    check_document,
+    check_track,
+    parse_json,
+    parse_target,
+    validate_all,
+)
+
+if TYPE_CHECKING:
+    from spline.fcurve import FCurve
+    from spline.path import Path2D
+
+__all__ = [
+    "BONE_PROPERTIES", "OBJECT_PROPERTIES", "FORMAT", "VERSION",
+    "Bone", "Camera", "Document", "DocumentError", "FollowPath", "MotionPath",
+    "SceneObject", "Skin", "Track",
+    "dumps", "load", "loads", "new_document", "parse_target", "save", "validate_file",
+]
+
+Vec2 = tuple[float, float]
+Color = tuple[float, float, float]
+
+
+def _vec(values) -> tuple[float, ...]:
+    return tuple(float(v) for v in values)
+
+
+def _vecs(rows) -> list[tuple[float, ...]]:
+    return [tuple(float(v) for v in row) for row in rows]
+
+
+# ---------------------------------------------------------------------------
+# Dataclasses
+# ---------------------------------------------------------------------------
+
+
+@dataclass
+class Camera:
+    """The world rectangle shown: ``height`` world units tall, centred on ``center``, +y up."""
+
+    center: Vec2 = (0.0, 0.0)
+    height: float = DEFAULT_CAMERA_HEIGHT
+
+    def to_dict(self) -> dict:
+        return {"center": list(self.center), "height": self.height}
+
+
+@dataclass
+class Bone:
+    """A bone of an armature; ``props`` holds the static values of its animatable properties."""
+
+    name: str
+    parent: str | None = None
+    head: Vec2 = (0.0, 0.0)
+    length: float = DEFAULT_BONE_LENGTH
+    rest_rotation: float = 0.0
+    props: dict[str, float] = field(default_factory=lambda: dict(BONE_PROPERTIES))
+
+    @classmethod
+    def from_dict(cls, d: dict) -> Bone:
+        return cls(name=d["name"], parent=d["parent"], head=_vec(d["head"]),
+                   length=d["length"], rest_rotation=d["rest_rotation"],
+                   props={p: d[p] for p in BONE_PROPERTIES})
+
+    def to_dict(self) -> dict:
+        out = {"name": self.name, "parent": self.parent, "head": list(self.head),
+               "length": self.length, "rest_rotation": self.rest_rotation}
+        out.update({p: self.props.get(p, default) for p, default in BONE_PROPERTIES.items()})
+        return out
+
+
+@dataclass
+class Skin:
+    """Binding of a mesh's vertices to up to 4 bones of ``armature`` (one row per vertex)."""
+
+    armature: str
+    joints: list[tuple[int, int, int, int]]
+    weights: list[tuple[float, float, float, float]]
+
+    @classmethod
+    def from_dict(cls, d: dict) -> Skin:
+        return cls(armature=d["armature"], joints=[tuple(row) for row in d["joints"]],
+                   weights=_vecs(d["weights"]))
+
+    def to_dict(self) -> dict:
+        return {"armature": self.armature, "joints": [list(r) for r in self.joints],
+                "weights": [list(r) for r in self.weights]}
+
+
+@dataclass
+class FollowPath:
+    """The object rides ``path`` at arc-length fraction ``path_offset``; ``orient`` turns it."""
+
+    path: str
+    orient: bool = False
+
+    def to_dict(self) -> dict:
+        return {"path": self.path, "orient": self.orient}
+
+
+@dataclass
+class SceneObject:
+    """One object of the scene.
+
+    ``props`` holds the static value of every animatable property (keys of
+    :data:`OBJECT_PROPERTIES`); a track on the same target overrides it. Only
+    the kind-specific fields of ``kind`` are meaningful (and saved):
+    circle ``radius``; rectangle ``width``/``height``; polygon ``points``;
+    mesh ``vertices``/``triangles``/``uvs``/``texture``/``skin``; armature ``bones``.
+    """
+
+    name: str
+    kind: str = "empty"
+    parent: str | None = None
+    color: Color = DEFAULT_COLOR
+    z: float = 0.0
+    props: dict[str, float] = field(default_factory=lambda: dict(OBJECT_PROPERTIES))
+    auto_stretch: float = 0.0
+    follow_path: FollowPath | None = None
+    radius: float = DEFAULT_RADIUS
+    width: float = DEFAULT_SIZE
+    height: float = DEFAULT_SIZE
+    points: list[Vec2] = field(default_factory=list)
+    vertices: list[Vec2] = field(default_factory=list)
+    triangles: list[tuple[int, int, int]] = field(default_factory=list)
+    uvs: list[Vec2] | None = None
+    texture: str | None = None
+    skin: Skin | None = None
+    bones: list[Bone] = field(default_factory=list)
+
+    def bone(self, name: str) -> Bone:
+        """The bone called ``name`` (``KeyError`` if there is none)."""
+        for bone in self.bones:
+            if bone.name == name:
+                return bone
+        raise KeyError(f"armature {self.name!r} has no bone {name!r}")
+
+    @classmethod
+    def from_dict(cls, d: dict) -> SceneObject:
+        follow = d["follow_path"]
+        obj = cls(name=d["name"], kind=d["kind"], parent=d["parent"], color=_vec(d["color"]),
+                  z=d["z"], props={p: d[p] for p in OBJECT_PROPERTIES},
+                  auto_stretch=d["auto_stretch"],
+                  follow_path=FollowPath(**follow) if follow else None)
+        kind = d["kind"]
+        if kind == "circle":
+            obj.radius = d["radius"]
+        elif kind == "rectangle":
+            obj.width, obj.height = d["width"], d["height"]
+        elif kind == "polygon":
+            obj.points = _vecs(d["points"])
+        elif kind == "mesh":
+            obj.vertices = _vecs(d["vertices"])
+            obj.triangles = [tuple(t) for t in d["triangles"]]
+            obj.uvs = _vecs(d["uvs"]) if d["uvs"] is not None else None
+            obj.texture = d["texture"]
+            obj.skin = Skin.from_dict(d["skin"]) if d["skin"] else None
+        elif kind == "armature":
+            obj.bones = [Bone.from_dict(b) for b in d["bones"]]
+        return obj
+
+    def to_dict(self) -> dict:
+        out: dict[str, Any] = {"name": self.name, "kind": self.kind, "parent": self.parent,
+                               "color": list(self.color), "z": self.z}
+        out.update({p: self.props.get(p, default) for p, default in OBJECT_PROPERTIES.items()})
+        out["auto_stretch"] = self.auto_stretch
+        out["follow_path"] = self.follow_path.to_dict() if self.follow_path else None
+        if self.kind == "circle":
+            out["radius"] = self.radius
+        elif self.kind == "rectangle":
+            out["width"], out["height"] = self.width, self.height
+        elif self.kind == "polygon":
+            out["points"] = [list(p) for p in self.points]
+        elif self.kind == "mesh":
+            out["vertices"] = [list(v) for v in self.vertices]
+            out["triangles"] = [list(t) for t in self.triangles]
+            out["uvs"] = [list(uv) for uv in self.uvs] if self.uvs is not None else None
+            out["texture"] = self.texture
+            out["skin"] = self.skin.to_dict() if self.skin else None
+        elif self.kind == "armature":
+            out["bones"] = [b.to_dict() for b in self.bones]
+        return out
+
+
+@dataclass
+class MotionPath:
+    """A named 2-D motion path in world coordinates (see ``docs/format.md``)."""
+
+    name: str
+    kind: str = "bezier"
+    points: list[Vec2] = field(default_factory=list)
+    tangents: list[Vec2] | None = None    # hermite only
+    tension: float = DEFAULT_TENSION      # catmull_rom only
+    joints: list[str] | None = None       # bezier only; None = all smooth
+    closed: bool = False
+
+    @classmethod
+    def from_dict(cls, d: dict) -> MotionPath:
+        return cls(name=d["name"], kind=d["kind"], points=_vecs(d["points"]),
+                   tangents=_vecs(d["tangents"]) if "tangents" in d else None,
+                   tension=d.get("tension", DEFAULT_TENSION),
+                   joints=list(d["joints"]) if "joints" in d else None,
+                   closed=d["closed"])
+
+    def to_dict(self) -> dict:
+        out: dict[str, Any] = {"name": self.name, "kind": self.kind,
+                               "points": [list(p) for p in self.points]}
+        if self.kind == "bezier":
+            from app.validation import bezier_joint_count
+
+            n = bezier_joint_count(len(self.points), self.closed)
+            out["joints"] = list(self.joints) if self.joints is not None else ["smooth"] * n
+        elif self.kind == "hermite":
+            out["tangents"] = [list(t) for t in (self.tangents or [])]
+        else:
+            out["tension"] = self.tension
+        out["closed"] = self.closed
+        return out
+
+    def to_path2d(self) -> Path2D:
+        """The engine's :class:`spline.path.Path2D` for this path."""
+        from spline.path import Path2D
+
+        return Path2D.from_dict(self.to_dict())
+
+
+class Track:
+    """An animation track: ``target`` (``"OBJECT/PROPERTY"`` or ``"OBJECT/BONE/PROPERTY"``)
+    and its f-curve.
+
+    ``fcurve`` is a :class:`spline.fcurve.FCurve`, built from the checked JSON
+    on first access (so documents load without the engine); edits go through
+    it (mutate ``fcurve.keys`` then call ``fcurve.update()``).
+    """
+
+    __slots__ = ("target", "_fcurve", "_data")
+
+    def __init__(self, target: str, fcurve: FCurve | None = None, *, data: dict | None = None):
+        if fcurve is None and data is None:
+            raise TypeError("Track needs an fcurve or a checked track dict")
+        self.target = target
+        self._fcurve = fcurve
+        self._data = data
+
+    @classmethod
+    def from_dict(cls, d: dict) -> Track:
+        """Build from a track dict (checked here unless it came out of the document checker)."""
+        checked = check_track(d)
+        return cls(checked["target"], data=checked)
+
+    @property
+    def fcurve(self) -> FCurve:
+        if self._fcurve is None:
+            from spline.fcurve import FCurve
+
+            self._fcurve = FCurve.from_dict(self._data)
+            self._data = None  # the FCurve is now the one source of truth
+        return self._fcurve
+
+    @fcurve.setter
+    def fcurve(self, value: FCurve) -> None:
+        self._fcurve = value
+        self._data = None
+
+    @property
+    def key_count(self) -> int:
+        return len(self._fcurve.keys) if self._fcurve is not None else len(self._data["keys"])
+
+    def to_dict(self) -> dict:
+        if self._fcurve is not None:
+            d = dict(self._fcurve.to_dict())
+            d["target"] = self.target
+            return check_track(_plain(d))
+        d = copy.deepcopy(self._data)
+        d["target"] = self.target
+        return d
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Track):
+            return NotImplemented
+        return self.to_dict() == other.to_dict()
+
+    __hash__ = None  # mutable
+
+    def __repr__(self) -> str:
+        return f"Track({self.target!r}, {self.key_count} keys)"
+
+
+@dataclass
+class Document:
+    """A whole Inbetween document (see ``docs/format.md``)."""
+
+    fps: float = DEFAULT_FPS
+    frame_start: float = DEFAULT_FRAME_START
+    frame_end: float = DEFAULT_FRAME_END
+    background: Color = DEFAULT_BACKGROUND
+    camera: Camera = field(default_factory=Camera)
+    objects: list[SceneObject] = field(default_factory=list)
+    paths: list[MotionPath] = field(default_factory=list)
+    tracks: list[Track] = field(default_factory=list)
+
+    # -- look-ups -------------------------------------------------------------
+
+    def object(self, name: str) -> SceneObject:
+        """The object called ``name`` (``KeyError`` if there is none)."""
+        for obj in self.objects:
+            if obj.name == name:
+                return obj
+        raise KeyError(f"no object {name!r}")
+
+    def path(self, name: str) -> MotionPath:
+        """The motion path called ``name`` (``KeyError`` if there is none)."""
+        for path in self.paths:
+            if path.name == name:
+                return path
+        raise KeyError(f"no path {name!r}")
+
+    def track_for(self, target: str) -> Track | None:
+        """The track animating ``target``, or None."""
+        for track in self.tracks:
+            if track.target == target:
+                return track
+        return None
+
+    def animatable_targets(self) -> list[str]:
+        """Every valid track target, objects in list order, bones after their armature's own."""
+        targets = []
+        for obj in self.objects:
+            targets.extend(f"{obj.name}/{p}" for p in OBJECT_PROPERTIES)
+            if obj.kind == "armature":
+                for bone in obj.bones:
+                    targets.extend(f"{obj.name}/{bone.name}/{p}" for p in BONE_PROPERTIES)
+        return targets
+
+    def static_value(self, target: str) -> float:
+        """The value of ``target`` where no track animates it (``KeyError`` if invalid)."""
+        obj_name, bone_name, prop = parse_target(target)
+        obj = self.object(obj_name)
+        props = obj.bone(bone_name).props if bone_name is not None else obj.props
+        if prop not in props:
+            raise KeyError(f"{target!r} is not an animatable property")
+        return props[prop]
+
+    def draw_order(self) -> list[SceneObject]:
+        """Objects back to front: by ``z``, ties in list order."""
+        return sorted(self.objects, key=lambda obj: obj.z)  # sorted() is stable
+
+    # -- conversion ----------------------------------------------------------
+
+    @classmethod
+    def from_dict(cls, data: Any, source: str = "<document>") -> Document:
+        """Check ``data`` (parsed JSON) and build a document; raises :class:`DocumentError`."""
+        return cls._from_checked(check_document(data, source))
+
+    @classmethod
+    def _from_checked(cls, d: dict) -> Document:
+        return cls(
+            fps=d["fps"], frame_start=d["frame_start"], frame_end=d["frame_end"],
+            background=_vec(d["background"]),
+            camera=Camera(center=_vec(d["camera"]["center"]), height=d["camera"]["height"]),
+            objects=[SceneObject.from_dict(o) for o in d["objects"]],
+            paths=[MotionPath.from_dict(p) for p in d["paths"]],
+            tracks=[Track(t["target"], data=t) for t in d["tracks"]],
+        )
+
+    def to_dict(self) -> dict:
+        """The document as plain JSON values (not re-checked; :func:`dumps` checks)."""
+        return {
+            "format": FORMAT, "version": VERSION,
+            "fps": self.fps, "frame_start": self.frame_start, "frame_end": self.frame_end,
+            "background": list(self.background), "camera": self.camera.to_dict(),
+            "objects": [o.to_dict() for o in self.objects],
+            "paths": [p.to_dict() for p in self.paths],
+            "tracks": [t.to_dict() for t in self.tracks],
+        }
+
+    def copy(self) -> Document:
+        """An independent deep copy (through the canonical dict)."""
+        return Document._from_checked(check_document(_plain(self.to_dict())))
+
+
+# ---------------------------------------------------------------------------
+# Reading and writing
+# ---------------------------------------------------------------------------
+
+
+def loads(text: str | bytes, source: str = "<string>") -> Document:
+    """Parse and check a document from JSON text; raises :class:`DocumentError`."""
+    if isinstance(text, bytes):
+        text = _decode(text, source)
+    return Document.from_dict(parse_json(text, source), source)
+
+
+def load(path: str | os.PathLike) -> Document:
+    """Read and check the document file at ``path``; raises :class:`DocumentError`.
+
+    Messages name the file by the path as given (``ball.json: fps: must be > 0``).
+    """
+    source = os.fspath(path)
+    return loads(_read(source), source)
+
+
+def validate_file(path: str | os.PathLike) -> list[DocumentError]:
+    """Every problem of the document file at ``path`` (empty when it loads)."""
+    source = os.fspath(path)
+    try:
+        data = parse_json(_decode(_read(source), source), source)
+    except DocumentError as err:
+        return [err]
+    return validate_all(data, source)
+
+
+def dumps(doc: Document) -> str:
+    """The canonical JSON text of ``doc`` (checked first: an invalid document is refused)."""
+    checked = check_document(_plain(doc.to_dict()), "<document being saved>")
+    return _format(checked, 0) + "\n"
+
+
+def save(doc: Document, path: str | os.PathLike) -> None:
+    """Write ``doc`` to ``path`` atomically (the old file stays intact on any failure)."""
+    atomic_write_text(path, dumps(doc))
+
+
+def _read(source: str) -> bytes:
+    try:
+        return Path(source).read_bytes()
+    except OSError as err:
+        raise DocumentError(source, "", f"cannot read: {err.strerror or err}") from None
+
+
+def _decode(data: bytes, source: str) -> str:
+    try:
+        return data.decode("utf-8-sig")  # tolerate a BOM from Windows editors
+    except UnicodeDecodeError as err:
+        raise DocumentError(source, "", f"not UTF-8 text (byte {err.start})") from None
+
+
+def _plain(value: Any) -> Any:
+    """Numpy scalars/arrays and tuples → plain JSON values (as the checker expects)."""
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if hasattr(value, "tolist") and not isinstance(value, (str, bytes)):
+        return _plain(value.tolist())
+    return value
+
+
+# ---------------------------------------------------------------------------
+# Canonical JSON formatting
+# ---------------------------------------------------------------------------
+
+_WIDTH = 100  # a container goes on one line when it fits in this many columns
+
+
+def _scalar(value: Any) -> str:
+    if value is None:
+        return "null"
+    if value is True:
+        return "true"
+    if value is False:
+        return "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        # Integral values print as integers ("24", not "24.0"); everything
+        # else uses repr, the shortest text that reads back to the same float.
+        negative_zero = value == 0 and math.copysign(1.0, value) < 0
+        if value.is_integer() and abs(value) < 1e15 and not negative_zero:
+            return str(int(value))
+        return repr(value)
+    return json.dumps(value, ensure_ascii=False)
+
+
+def _inline(value: Any) -> str:
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{_scalar(k)}: {_inline(v)}" for k, v in value.items()) + "}"
+    if isinstance(value, list):
+        return "[" + ", ".join(_inline(v) for v in value) + "]"
+    return _scalar(value)
+
+
+def _format(value: Any, indent: int, key: str | None = None) -> str:
+    if not isinstance(value, (dict, list)) or not value:
+        return _inline(value)
+    if key == "keys" and isinstance(value, list):
+        # One keyframe per line, however long: keys are what diffs are about.
+        pad = " " * (indent + 2)
+        return "[\n" + ",\n".join(pad + _inline(k) for k in value) + "\n" + " " * indent + "]"
+    # Cheap size guess first: long arrays never fit on one line.
+    if len(value) <= _WIDTH // 3:
+        one_line = _inline(value)
+        if indent + len(one_line) <= _WIDTH:
+            return one_line
+    pad = " " * (indent + 2)
+    if isinstance(value, dict):
+        body = ",\n".join(f"{pad}{_scalar(k)}: {_format(v, indent + 2, k)}"
+                          for k, v in value.items())
+        return "{\n" + body + "\n" + " " * indent + "}"
+    body = ",\n".join(pad + _format(v, indent + 2) for v in value)
+    return "[\n" + body + "\n" + " " * indent + "]"
+
+
+# ---------------------------------------------------------------------------
+# The starter document
+# ---------------------------------------------------------------------------
+
+
+def new_document() -> Document:
+    """A small starter scene: an orange ball that rolls across and hops once."""
+    track_x = {
+        "target": "ball/location.x", "extrapolation": "constant", "cycles": None,
+        "auto_smoothing": "none",
+        "keys": [_key(1, -3.0), _key(48, 3.0)],
+    }
+    track_y = {
+        "target": "ball/location.y", "extrapolation": "constant", "cycles": None,
+        "auto_smoothing": "none",
+        "keys": [_key(1, 0.0), _key(24, 2.0), _key(48, 0.0)],
+    }
+    data = {
+        "format": FORMAT, "version": VERSION,
+        "fps": 24, "frame_start": 1, "frame_end": 48,
+        "background": list(DEFAULT_BACKGROUND),
+        "camera": {"center": [0, 1], "height": 6},
+        "objects": [{"name": "ball", "kind": "circle", "color": [0.95, 0.55, 0.2],
+                     "radius": 0.5}],
+        "paths": [],
+        "tracks": [track_x, track_y],
+    }
+    return Document.from_dict(data, "<starter document>")
+
+
+def _key(frame: float, value: float) -> dict:
+    return {"frame": frame, "value": value}

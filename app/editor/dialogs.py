@@ -1,0 +1,534 @@
+"""Dialogs drawn with ImGui: file browser, messages, confirm-discard, recovery, render.
+
+Modal dialogs wait in a queue and show one at a time, so a message raised
+while another dialog is open (a bad file picked in the Open dialog) appears
+right after it. The Render window is not modal: rendering runs in a
+background thread with its own headless GL context while the user works on.
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from imgui_bundle import imgui
+
+if TYPE_CHECKING:
+    from app.editor.app import EditorApp
+
+BUTTON_WIDTH = 110.0
+
+
+def _buttons(*labels: str, record=None) -> str | None:
+    """A row of equal buttons right-aligned; returns the clicked label."""
+    style = imgui.get_style()
+    total = len(labels) * BUTTON_WIDTH + (len(labels) - 1) * style.item_spacing.x
+    avail = imgui.get_content_region_avail().x
+    if avail > total:
+        imgui.set_cursor_pos_x(imgui.get_cursor_pos_x() + avail - total)
+    clicked = None
+    for i, label in enumerate(labels):
+        if i:
+            imgui.same_line()
+        if imgui.button(label, imgui.ImVec2(BUTTON_WIDTH, 0)):
+            clicked = label
+        if record is not None:
+            record(f"button:{label.split('##')[0]}")
+    return clicked
+
+
+class Dialog:
+    """One modal: ``draw`` returns True when it is finished."""
+
+    title = "Dialog"
+
+    def draw(self, dialogs: Dialogs) -> bool:  # pragma: no cover - interface
+        raise NotImplementedError
+
+
+@dataclass
+class Message(Dialog):
+    title: str
+    text: str
+
+    def draw(self, dialogs: Dialogs) -> bool:
+        imgui.push_text_wrap_pos(imgui.get_font_size() * 36)
+        imgui.text_wrapped(self.text)
+        imgui.pop_text_wrap_pos()
+        imgui.spacing()
+        if imgui.is_key_pressed(imgui.Key.enter) or imgui.is_key_pressed(imgui.Key.escape):
+            return True
+        return _buttons("OK", record=dialogs.record) == "OK"
+
+
+@dataclass
+class ConfirmDiscard(Dialog):
+    then: Callable[[], None]
+    title: str = "Unsaved changes"
+
+    def draw(self, dialogs: Dialogs) -> bool:
+        state = dialogs.app.state
+        name = state.path.name if state.path else "the untitled document"
+        imgui.text(f"Save the changes to {name} first?")
+        imgui.text_disabled("Your changes are lost if you don't save them.")
+        imgui.spacing()
+        choice = _buttons("Save", "Don't Save", "Cancel", record=dialogs.record)
+        if imgui.is_key_pressed(imgui.Key.escape):
+            choice = "Cancel"
+        if choice == "Save":
+            if state.path is None:
+                dialogs.save_file_as(after=self.then)
+            elif dialogs.app.save():
+                self.then()
+            return True
+        if choice == "Don't Save":
+            dialogs.app.autosave.discard()
+            self.then()
+            return True
+        return choice == "Cancel"
+
+
+@dataclass
+class OfferRecovery(Dialog):
+    recovery: Path
+    title: str = "Recover unsaved work"
+
+    def draw(self, dialogs: Dialogs) -> bool:
+        state = dialogs.app.state
+        try:
+            stamp = time.strftime("%Y-%m-%d %H:%M:%S",
+                                  time.localtime(self.recovery.stat().st_mtime))
+        except OSError:
+            stamp = "an earlier session"
+        name = state.path.name if state.path else "an untitled document"
+        imgui.text(f"Unsaved changes to {name} were autosaved at {stamp}.")
+        imgui.text_disabled(str(self.recovery))
+        imgui.text("Recover them? (Undo history is not recovered.)")
+        imgui.spacing()
+        choice = _buttons("Recover", "Discard", "Not Now", record=dialogs.record)
+        if choice == "Recover":
+            error = dialogs.app.autosave.recover(self.recovery)
+            if error:
+                dialogs.message("Cannot recover", error)
+            else:
+                state.notify(f"Recovered from {self.recovery.name}")
+            return True
+        if choice == "Discard":
+            dialogs.app.autosave.discard(self.recovery)
+            return True
+        return choice == "Not Now"
+
+
+@dataclass
+class FileBrowser(Dialog):
+    """Pick a file: folders and ``.json`` files of a directory, or a typed path."""
+
+    mode: str                              # "open" | "save" | "export"
+    on_pick: Callable[[Path], None]
+    directory: Path = field(default_factory=Path.cwd)
+    name: str = ""
+    title: str = "Open"
+    _entries: list[tuple[str, bool]] | None = None
+    _focus_name: bool = True
+
+    def _list(self) -> list[tuple[str, bool]]:
+        if self._entries is None:
+            try:
+                items = list(os.scandir(self.directory))
+            except OSError:
+                items = []
+            dirs = sorted((e.name for e in items if e.is_dir() and not e.name.startswith(".")),
+                          key=str.lower)
+            files = sorted((e.name for e in items if e.is_file() and e.name.endswith(".json")
+                            and not e.name.endswith(".recovery.json")), key=str.lower)
+            self._entries = [(d, True) for d in dirs] + [(f, False) for f in files]
+        return self._entries
+
+    def _cd(self, path: Path) -> None:
+        self.directory = path.resolve()
+        self._entries = None
+
+    def draw(self, dialogs: Dialogs) -> bool:
+        em = imgui.get_font_size()
+        if imgui.button("Up"):
+            self._cd(self.directory.parent)
+        imgui.same_line()
+        imgui.text(str(self.directory))
+        picked: Path | None = None
+        if imgui.begin_child("##files", imgui.ImVec2(em * 34, em * 18),
+                             imgui.ChildFlags_.borders.value):
+            for entry, is_dir in self._list():
+                label = f"[{entry}]" if is_dir else entry
+                clicked, _ = imgui.selectable(label, entry == self.name and not is_dir,
+                                              imgui.SelectableFlags_.allow_double_click.value)
+                if clicked:
+                    if is_dir:
+                        self._cd(self.directory / entry)
+                        break
+                    self.name = entry
+                    if imgui.is_mouse_double_clicked(0):
+                        picked = self.directory / entry
+        imgui.end_child()
+        imgui.set_next_item_width(em * 34)
+        if self._focus_name:
+            imgui.set_keyboard_focus_here()
+            self._focus_name = False
+        entered, self.name = imgui.input_text_with_hint(
+            "##name", "file name or path", self.name,
+            imgui.InputTextFlags_.enter_returns_true.value)
+        dialogs.record("dialog:file/name")
+        imgui.spacing()
+        ok_label = {"open": "Open", "save": "Save", "export": "Export"}[self.mode]
+        choice = _buttons(ok_label, "Cancel", record=dialogs.record)
+        if imgui.is_key_pressed(imgui.Key.escape):
+            return True
+        if choice == "Cancel":
+            return True
+        if (choice == ok_label or entered) and self.name.strip():
+            picked = Path(os.path.expanduser(self.name.strip()))
+            if not picked.is_absolute():
+                picked = self.directory / picked
+        if picked is None:
+            return False
+        if picked.is_dir():
+            self._cd(picked)
+            self.name = ""
+            return False
+        if self.mode != "open" and picked.suffix == "":
+            picked = picked.with_suffix(".json")
+        self.on_pick(picked)
+        return True
+
+
+# ---------------------------------------------------------------------------
+# Rendering in the background
+# ---------------------------------------------------------------------------
+
+@dataclass
+class RenderSettings:
+    directory: str = "out/render"
+    first: int = 1
+    last: int = 48
+    width: int = 1280
+    height: int = 720
+    overlays: dict[str, bool] = field(default_factory=dict)
+    gif: bool = False
+
+
+class RenderJob:
+    """Renders a snapshot of the document to PNG files on a worker thread.
+
+    The worker owns a separate headless GL context: GL contexts belong to one
+    thread, and the editor's own keeps drawing the UI meanwhile. Progress is
+    read by the UI each frame; ``cancel()`` stops after the current frame.
+    """
+
+    def __init__(self, doc, settings: RenderSettings, base_dir: Path | None) -> None:
+        self.doc = doc.copy()  # the user may keep editing while this renders
+        self.settings = settings
+        self.base_dir = base_dir
+        self.total = max(settings.last - settings.first + 1, 0)
+        self.done = 0
+        self.error: str | None = None
+        self.finished = False
+        self.written: list[Path] = []
+        self._cancel = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="inbetween-render", daemon=True)
+
+    def start(self) -> None:
+        self._thread.start()
+
+    def cancel(self) -> None:
+        self._cancel.set()
+
+    @property
+    def cancelled(self) -> bool:
+        return self._cancel.is_set()
+
+    def join(self, timeout: float | None = None) -> None:
+        self._thread.join(timeout)
+
+    def _run(self) -> None:
+        try:
+            self._render()
+        except Exception as exc:  # shown in the Render window, never a crash
+            self.error = f"{type(exc).__name__}: {exc}"
+        finally:
+            self.finished = True
+
+    def _render(self) -> None:
+        from PIL import Image
+
+        from app.gl.context import create_headless_context
+        from app.render import Renderer
+
+        s = self.settings
+        out = Path(s.directory)
+        out.mkdir(parents=True, exist_ok=True)
+        ctx = create_headless_context()
+        try:
+            renderer = Renderer(ctx, self.doc, base_dir=self.base_dir) \
+                if _accepts(Renderer, "base_dir") else Renderer(ctx, self.doc)
+            size = (int(s.width), int(s.height))
+            color = ctx.renderbuffer(size, 4)
+            fbo = ctx.framebuffer(color_attachments=[color])
+            overlays = {k for k, v in s.overlays.items() if v}
+            frames_for_gif = []
+            for frame in range(s.first, s.last + 1):
+                if self._cancel.is_set():
+                    break
+                renderer.render(float(frame), fbo, size, overlays)
+                data = fbo.read(components=3, alignment=1)
+                img = Image.frombytes("RGB", size, data).transpose(Image.FLIP_TOP_BOTTOM)
+                path = out / f"frame_{frame:04d}.png"
+                img.save(path, compress_level=1)
+                self.written.append(path)
+                if s.gif:
+                    frames_for_gif.append(img)
+                self.done += 1
+            if s.gif and frames_for_gif and not self._cancel.is_set():
+                duration = int(round(1000 / float(self.doc.fps)))
+                frames_for_gif[0].save(out / "animation.gif", save_all=True,
+                                       append_images=frames_for_gif[1:], duration=duration,
+                                       loop=0)
+            fbo.release()
+            color.release()
+            if hasattr(renderer, "release"):
+                renderer.release()
+        finally:
+            ctx.release()
+
+
+def _accepts(cls, name: str) -> bool:
+    import inspect
+
+    try:
+        return name in inspect.signature(cls).parameters
+    except (TypeError, ValueError):
+        return False
+
+
+# ---------------------------------------------------------------------------
+# The dialog manager
+# ---------------------------------------------------------------------------
+
+class Dialogs:
+    def __init__(self, app: EditorApp) -> None:
+        self.app = app
+        self.queue: list[Dialog] = []
+        self._opened: Dialog | None = None
+        self._serial = 0
+        self._ids: dict[int, str] = {}
+        self.render_settings = RenderSettings()
+        self.render_job: RenderJob | None = None
+        self.show_render = False
+
+    # -- queries --------------------------------------------------------------
+    @property
+    def modal_open(self) -> bool:
+        return bool(self.queue)
+
+    @property
+    def current(self) -> Dialog | None:
+        return self.queue[0] if self.queue else None
+
+    def record(self, name: str) -> None:
+        self.app.state.record_item(name)
+
+    # -- requests -------------------------------------------------------------
+    def push(self, dialog: Dialog) -> None:
+        self.queue.append(dialog)
+
+    def message(self, title: str, text: str) -> None:
+        self.push(Message(title, text))
+
+    def guard_discard(self, then: Callable[[], None]) -> None:
+        """Run ``then`` now, or after the user agreed to lose or save unsaved work."""
+        if self.app.state.dirty:
+            self.push(ConfirmDiscard(then))
+        else:
+            then()
+
+    def _start_dir(self) -> Path:
+        path = self.app.state.path
+        return path.resolve().parent if path is not None else Path.cwd()
+
+    def open_file(self) -> None:
+        self.push(FileBrowser("open", self.app.open_document, self._start_dir(),
+                              title="Open Document"))
+
+    def save_file_as(self, after: Callable[[], None] | None = None) -> None:
+        def pick(path: Path) -> None:
+            if self.app.save(path) and after is not None:
+                after()
+
+        path = self.app.state.path
+        self.push(FileBrowser("save", pick, self._start_dir(),
+                              name=path.name if path else "untitled.json",
+                              title="Save Document As"))
+
+    def export_keyframes(self) -> None:
+        stem = self.app.state.path.stem if self.app.state.path else "untitled"
+        self.push(FileBrowser("export", self._export, self._start_dir(),
+                              name=f"{stem}.baked.json", title="Export Keyframe JSON"))
+
+    def _export(self, path: Path) -> None:
+        doc = self.app.state.doc
+        try:
+            how = export_baked(doc, path)
+        except Exception as exc:  # any failure becomes a message, the editor goes on
+            self.message("Export failed", f"{path}: {exc}")
+            return
+        self.app.state.notify(f"Exported {how} to {path.name}")
+
+    def offer_recovery(self, recovery: Path) -> None:
+        if not any(isinstance(d, OfferRecovery) for d in self.queue):
+            self.push(OfferRecovery(recovery))
+
+    def open_render(self) -> None:
+        doc = self.app.state.doc
+        s = self.render_settings
+        if self.render_job is None:
+            s.first, s.last = int(doc.frame_start), int(doc.frame_end)
+            s.overlays = {k: v for k, v in self.app.state.overlays.items()}
+            if self.app.state.path is not None:
+                s.directory = str(Path("out") / self.app.state.path.stem)
+        self.show_render = True
+
+    def start_render(self) -> None:
+        if self.render_job is not None and not self.render_job.finished:
+            return
+        base = self.app.state.path.resolve().parent if self.app.state.path else None
+        self.render_job = RenderJob(self.app.state.doc, self.render_settings, base)
+        self.render_job.start()
+
+    def poll_background(self) -> None:
+        job = self.render_job
+        if job is not None and job.finished and job.error and not getattr(job, "_told", False):
+            job._told = True
+            self.message("Render failed", job.error)
+
+    def cancel_background(self) -> None:
+        if self.render_job is not None:
+            self.render_job.cancel()
+            self.render_job.join(5.0)
+
+    # -- drawing ------------------------------------------------------------
+    def _popup_id(self, dialog: Dialog) -> str:
+        key = id(dialog)
+        if key not in self._ids:
+            self._serial += 1
+            self._ids = {key: f"{dialog.title}##dialog{self._serial}"}
+        return self._ids[key]
+
+    def draw(self) -> None:
+        if self.show_render:
+            self._draw_render_window()
+        dialog = self.current
+        if dialog is None:
+            return
+        popup = self._popup_id(dialog)
+        if self._opened is not dialog:
+            imgui.open_popup(popup)
+            self._opened = dialog
+        vp = imgui.get_main_viewport()
+        imgui.set_next_window_pos(vp.get_center(), imgui.Cond_.appearing, imgui.ImVec2(0.5, 0.5))
+        flags = int(imgui.WindowFlags_.always_auto_resize | imgui.WindowFlags_.no_saved_settings)
+        if imgui.begin_popup_modal(popup, None, flags)[0]:
+            pos, size = imgui.get_window_pos(), imgui.get_window_size()
+            self.app.state.record_rect("dialog", pos.x, pos.y, pos.x + size.x, pos.y + size.y)
+            finished = dialog.draw(self)
+            if finished:
+                imgui.close_current_popup()
+                if self.queue and self.queue[0] is dialog:
+                    self.queue.pop(0)
+                self._opened = None
+            imgui.end_popup()
+        else:
+            # Closed by ImGui itself (never expected with no close button): drop it.
+            self.queue.pop(0)
+            self._opened = None
+
+    def _draw_render_window(self) -> None:
+        s = self.render_settings
+        job = self.render_job
+        busy = job is not None and not job.finished
+        em = imgui.get_font_size()
+        imgui.set_next_window_size(imgui.ImVec2(em * 26, 0), imgui.Cond_.appearing)
+        vp = imgui.get_main_viewport()
+        imgui.set_next_window_pos(vp.get_center(), imgui.Cond_.appearing, imgui.ImVec2(0.5, 0.5))
+        opened, self.show_render = imgui.begin(
+            "Render", self.show_render,
+            int(imgui.WindowFlags_.no_docking | imgui.WindowFlags_.always_auto_resize))
+        if opened:
+            imgui.begin_disabled(busy)
+            imgui.set_next_item_width(em * 16)
+            _, s.directory = imgui.input_text("Output folder", s.directory)
+            imgui.set_next_item_width(em * 16)
+            _, (s.first, s.last) = _pair(imgui.input_int2("Frames", [s.first, s.last]))
+            imgui.set_next_item_width(em * 16)
+            _, (s.width, s.height) = _pair(imgui.input_int2("Size", [s.width, s.height]))
+            s.width, s.height = max(16, min(s.width, 8192)), max(16, min(s.height, 8192))
+            imgui.text("Overlays")
+            for name in s.overlays:
+                imgui.same_line()
+                _, s.overlays[name] = imgui.checkbox(name, s.overlays[name])
+            _, s.gif = imgui.checkbox("Also write an animated GIF", s.gif)
+            imgui.end_disabled()
+            imgui.separator()
+            if job is not None:
+                fraction = job.done / job.total if job.total else 1.0
+                label = f"{job.done} / {job.total} frames"
+                if job.finished:
+                    label += " (cancelled)" if job.cancelled else \
+                        (" (failed)" if job.error else " done")
+                imgui.progress_bar(fraction, imgui.ImVec2(-1, 0), label)
+                if job.finished and job.written and not job.error:
+                    imgui.text_disabled(f"Written to {Path(s.directory).resolve()}")
+            if busy:
+                if _buttons("Cancel", record=self.record) == "Cancel":
+                    job.cancel()
+            else:
+                choice = _buttons("Render", "Close", record=self.record)
+                if choice == "Render":
+                    if s.last < s.first:
+                        self.message("Nothing to render", "The last frame is before the first.")
+                    else:
+                        self.start_render()
+                elif choice == "Close":
+                    self.show_render = False
+        imgui.end()
+
+
+def _pair(result):
+    changed, values = result
+    return changed, (int(values[0]), int(values[1]))
+
+
+def export_baked(doc, path: Path) -> str:
+    """Write baked keyframe JSON through ``app.interchange`` where it provides it.
+
+    Returns what was written ("baked keyframes" or "the document").
+    """
+    import importlib
+
+    for module_name, func_name in (("app.interchange.baked", "export_baked"),
+                                   ("app.interchange.baked", "write_baked"),
+                                   ("app.interchange", "export_baked")):
+        try:
+            module = importlib.import_module(module_name)
+        except ModuleNotFoundError:
+            continue
+        func = getattr(module, func_name, None)
+        if func is not None:
+            func(doc, path)
+            return "baked keyframes"
+    from app.document import save
+
+    save(doc, path)
+    return "the document"

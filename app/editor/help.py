@@ -1,0 +1,40 @@
+"""The Help window: every shortcut, grouped by area."""
+
+from __future__ import annotations
+
+from imgui_bundle import imgui
+
+from app.editor.shortcuts import AREAS, SHORTCUTS
+
+
+def draw(visible: bool) -> bool:
+    """Draw the window; returns whether it stays open."""
+    em = imgui.get_font_size()
+    imgui.set_next_window_size(imgui.ImVec2(em * 34, em * 36), imgui.Cond_.first_use_ever)
+    vp = imgui.get_main_viewport()
+    imgui.set_next_window_pos(vp.get_center(), imgui.Cond_.first_use_ever,
+                              imgui.ImVec2(0.5, 0.5))
+    opened, visible = imgui.begin("Keyboard Shortcuts", visible,
+                                  imgui.WindowFlags_.no_docking.value)
+    if opened:
+        imgui.text_disabled("Shortcuts follow Blender where Blender has one.")
+        flags = int(imgui.TableFlags_.row_bg | imgui.TableFlags_.borders_inner_h
+                    | imgui.TableFlags_.sizing_stretch_prop)
+        for area in AREAS:
+            rows = [s for s in SHORTCUTS if s.area == area]
+            if not rows:
+                continue
+            imgui.separator_text(area)
+            if imgui.begin_table(f"##keys_{area}", 2, flags):
+                imgui.table_setup_column("Keys", imgui.TableColumnFlags_.width_fixed.value,
+                                         em * 11)
+                imgui.table_setup_column("Action")
+                for s in rows:
+                    imgui.table_next_row()
+                    imgui.table_next_column()
+                    imgui.text_colored(imgui.ImVec4(0.62, 0.75, 0.95, 1.0), s.keys)
+                    imgui.table_next_column()
+                    imgui.text(s.description)
+                imgui.end_table()
+    imgui.end()
+    return visible

@@ -1,0 +1,119 @@
+"""Keyboard shortcuts: one table for dispatch, the Help window and README.
+
+The keys follow Blender wherever Blender has one. Each entry names the area
+where it applies; global entries are dispatched by the application, panel
+entries by the panel under the mouse.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from imgui_bundle import imgui
+
+
+@dataclass(frozen=True)
+class Shortcut:
+    action: str          # identifier used by the code that dispatches it
+    keys: str            # how it is written for people
+    description: str
+    area: str            # "Global", "Viewport", "Graph Editor", "Timeline", "Properties"
+    chord: int = 0       # ImGui key chord (mods | key); 0 = handled by the panel itself
+
+
+def chord(*parts: imgui.Key) -> int:
+    value = 0
+    for p in parts:
+        value |= int(p)
+    return value
+
+
+K = imgui.Key
+CTRL, SHIFT, ALT = K.mod_ctrl, K.mod_shift, K.mod_alt
+
+SHORTCUTS: tuple[Shortcut, ...] = (
+    # Global
+    Shortcut("new", "Ctrl+N", "New document", "Global", chord(CTRL, K.n)),
+    Shortcut("open", "Ctrl+O", "Open a document", "Global", chord(CTRL, K.o)),
+    Shortcut("save", "Ctrl+S", "Save", "Global", chord(CTRL, K.s)),
+    Shortcut("save_as", "Ctrl+Shift+S", "Save as", "Global", chord(CTRL, SHIFT, K.s)),
+    Shortcut("render", "F12", "Render the animation to images", "Global", chord(K.f12)),
+    Shortcut("quit", "Ctrl+Q", "Quit", "Global", chord(CTRL, K.q)),
+    Shortcut("undo", "Ctrl+Z", "Undo", "Global", chord(CTRL, K.z)),
+    Shortcut("redo", "Ctrl+Shift+Z", "Redo", "Global", chord(CTRL, SHIFT, K.z)),
+    Shortcut("redo_alt", "Ctrl+Y", "Redo", "Global", chord(CTRL, K.y)),
+    Shortcut("history", "Ctrl+Alt+Z", "Undo history", "Global", chord(CTRL, ALT, K.z)),
+    Shortcut("play", "Space", "Play / pause", "Global", chord(K.space)),
+    Shortcut("prev_frame", "Left", "Previous frame", "Global", chord(K.left_arrow)),
+    Shortcut("next_frame", "Right", "Next frame", "Global", chord(K.right_arrow)),
+    Shortcut("first_frame", "Shift+Left", "Jump to start", "Global", chord(SHIFT, K.left_arrow)),
+    Shortcut("last_frame", "Shift+Right", "Jump to end", "Global", chord(SHIFT, K.right_arrow)),
+    Shortcut("help", "F1", "This list of shortcuts", "Global", chord(K.f1)),
+    # Viewport
+    Shortcut("v_select", "Left click", "Select object / bone / path point (Shift: add)",
+             "Viewport"),
+    Shortcut("v_drag", "Left drag", "Move object, rotate bone, move path point or handle",
+             "Viewport"),
+    Shortcut("v_cancel", "Right click / Esc", "Cancel the drag in progress", "Viewport"),
+    Shortcut("v_pan", "Middle drag", "Pan the view", "Viewport"),
+    Shortcut("v_zoom", "Wheel", "Zoom around the cursor", "Viewport"),
+    Shortcut("v_home", "Home", "Frame all", "Viewport"),
+    Shortcut("v_insert", "I", "Insert keys for the selection's transform", "Viewport"),
+    Shortcut("v_delete_key", "Alt+I", "Delete the selection's keys at this frame", "Viewport"),
+    Shortcut("v_deselect", "Alt+A", "Deselect all", "Viewport"),
+    Shortcut("v_autokey", "Shift+Alt+K", "Toggle auto-key (not Blender: no record button)",
+             "Viewport"),
+    # Properties
+    Shortcut("p_insert", "I over a field", "Insert a key for the hovered property",
+             "Properties"),
+    Shortcut("p_delete", "Alt+I over a field", "Delete the hovered property's key",
+             "Properties"),
+    # Graph Editor (handled by the Graph Editor panel)
+    Shortcut("g_select", "Click / Shift+click", "Select keys and handles", "Graph Editor"),
+    Shortcut("g_box", "B or drag on empty space", "Box select", "Graph Editor"),
+    Shortcut("g_all", "A / Alt+A", "Select all / none", "Graph Editor"),
+    Shortcut("g_move", "G or drag", "Move selected keys (Ctrl: no snapping)", "Graph Editor"),
+    Shortcut("g_interp", "T", "Interpolation / easing menu", "Graph Editor"),
+    Shortcut("g_ease", "Ctrl+E", "Easing mode menu", "Graph Editor"),
+    Shortcut("g_handle", "V", "Handle type menu", "Graph Editor"),
+    Shortcut("g_extrap", "Shift+E", "Extrapolation / cycles menu", "Graph Editor"),
+    Shortcut("g_insert", "Ctrl+right click", "Insert a key on the active channel",
+             "Graph Editor"),
+    Shortcut("g_delete", "X / Delete", "Delete selected keys", "Graph Editor"),
+    Shortcut("g_home", "Home", "Frame all", "Graph Editor"),
+    Shortcut("g_frame_sel", "Numpad . / F", "Frame selected", "Graph Editor"),
+    Shortcut("g_copy", "Ctrl+C / Ctrl+V", "Copy / paste keys", "Graph Editor"),
+    # Timeline / Dope Sheet
+    Shortcut("t_scrub", "Drag in the ruler", "Scrub the current frame", "Timeline"),
+    Shortcut("t_move", "G or drag", "Move selected keys", "Timeline"),
+    Shortcut("t_dup", "Shift+D", "Duplicate selected keys", "Timeline"),
+    Shortcut("t_copy", "Ctrl+C / Ctrl+V", "Copy / paste keys (also onto other channels)",
+             "Timeline"),
+)
+
+AREAS = ("Global", "Viewport", "Properties", "Graph Editor", "Timeline")
+
+
+def global_shortcuts() -> list[Shortcut]:
+    return [s for s in SHORTCUTS if s.area == "Global" and s.chord]
+
+
+def keys_for(action: str) -> str:
+    """The shortcut text for a menu item ("" if none)."""
+    for s in SHORTCUTS:
+        if s.action == action:
+            return s.keys
+    return ""
+
+
+def pressed(action_chord: int) -> bool:
+    """True on the frame a chord is pressed (exact modifiers, key repeat for arrows)."""
+    return imgui.is_key_chord_pressed(action_chord)
+
+
+def markdown_table() -> str:
+    """The shortcut list as a Markdown table (kept in README)."""
+    lines = ["| Area | Keys | Action |", "|---|---|---|"]
+    for s in SHORTCUTS:
+        lines.append(f"| {s.area} | {s.keys} | {s.description} |")
+    return "\n".join(lines)

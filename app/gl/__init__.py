@@ -1,0 +1,1 @@
+"""OpenGL plumbing shared by the renderer and the editor: shader loading, contexts."""

@@ -1,0 +1,39 @@
+"""Headless OpenGL contexts (EGL: no window, no X server)."""
+
+from __future__ import annotations
+
+
+class GLUnavailable(RuntimeError):
+    """No OpenGL 3.3 context could be created; the message says why and what to install."""
+
+
+def create_headless_context(require: int = 330):
+    """Create a standalone OpenGL context on EGL (Mesa's llvmpipe works without a GPU).
+
+    Parameters
+    ----------
+    require : int
+        Minimum OpenGL version code (330 = 3.3 core, what every shader here needs).
+
+    Returns
+    -------
+    moderngl.Context
+
+    Raises
+    ------
+    GLUnavailable
+        When moderngl or EGL is missing or no context of that version can be made.
+    """
+    try:
+        import moderngl
+    except ImportError as exc:
+        raise GLUnavailable(f"moderngl is not installed ({exc})") from None
+    try:
+        return moderngl.create_standalone_context(require=require, backend="egl")
+    except Exception as exc:
+        raise GLUnavailable(
+            "cannot create a headless OpenGL 3.3 context on EGL "
+            f"({str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__}); "
+            "install Mesa's EGL and GL drivers (e.g. libegl1 libgl1-mesa-dri) or run on a "
+            "machine with a GPU driver"
+        ) from None

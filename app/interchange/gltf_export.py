@@ -1,0 +1,914 @@
+"""Export a document as glTF 2.0: node hierarchy, meshes, skins and one animation.
+
+Mapping (docs/interchange.md has the full table): every object is a node
+(z = 0; translation (x, y, 0), rotation about +z as a quaternion, scale
+(sx, sy, 1), squash folded into the scale), every bone a node under its
+armature, shapes become triangle meshes with an unlit material of the
+object's colour. Time in seconds is ``(frame − start) / fps``.
+
+Sampling, per channel (one node property, x and y tracks combined):
+
+* written **exactly** when every track feeding it is piecewise cubic in time
+  over the range: bezier segments whose handles sit at 1/3 of the segment in
+  time, linear segments, flat stretches → CUBICSPLINE (keys at the union of
+  the tracks' key frames; a bezier split at another track's key frame is
+  still a 1/3-handle bezier); all linear → LINEAR; all constant → STEP.
+  Rotation angles linear in time are exact as LINEAR (slerp about one axis
+  is linear in the angle; segments are split below 180°).
+* **resampled** otherwise (easings, other handles, cycles or extrapolation
+  past the keys, follow-path, animated squash, auto stretch, rotations that
+  are not linear): :func:`app.interchange.resample.fit_keys` places
+  CUBICSPLINE keys with the curve's own one-sided derivatives as tangents,
+  as few as keep every sub-frame sample within the tolerance.
+"""
+
+from __future__ import annotations
+
+import importlib.resources
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from app.interchange import DEFAULT_TOLERANCE, as_document, frame_range
+from app.interchange.gltf_io import (
+    ARRAY_BUFFER,
+    ELEMENT_ARRAY_BUFFER,
+    FLOAT,
+    UNSIGNED_BYTE,
+    UNSIGNED_INT,
+    UNSIGNED_SHORT,
+    GltfBuilder,
+    write_gltf,
+)
+from app.interchange.resample import fit_keys
+
+# Handles count as "at 1/3 of the segment" within this fraction of its length
+# (handles typed in or computed in float64 land within ~1e-15 of it).
+THIRD_TOLERANCE = 1e-9
+# Float32 storage: a tolerance below a few units in the last place of the
+# stored values cannot be met, so it is floored there.
+FLOAT32_ULPS = 8 * float(np.finfo(np.float32).eps)
+# Fitting aims at this fraction of the tolerance: the rest covers float32
+# rounding of times, values and tangents and the motion between check samples.
+FIT_SAFETY = 0.5
+# Rotations are never held to less than this (degrees): float32 quaternions
+# resolve angles to ~1e-5 degrees.
+MIN_ANGLE_TOLERANCE = 1e-4
+# A LINEAR rotation segment must turn less than 180° (slerp takes the short
+# way round); longer ones are split into pieces of at most this many degrees.
+MAX_SLERP_DEGREES = 120.0
+# Samples per frame used to measure a channel's value range.
+RANGE_SAMPLES_PER_FRAME = 8
+
+GENERATOR = "Inbetween"
+
+
+# ----------------------------------------------------------------------------
+# Results
+# ----------------------------------------------------------------------------
+
+
+@dataclass
+class ChannelReport:
+    """How one animation channel was written."""
+
+    node: str
+    path: str  # translation | rotation | scale
+    interpolation: str  # STEP | LINEAR | CUBICSPLINE
+    keys: int
+    exact: bool
+    tolerance: float  # absolute (degrees for rotation); 0 for exact channels
+
+
+@dataclass
+class ExportResult:
+    files: list[Path]
+    channels: list[ChannelReport]
+    frame_start: float
+    frame_end: float
+    fps: float
+
+    @property
+    def frame_count(self) -> int:
+        return int(round(self.frame_end - self.frame_start)) + 1
+
+
+# ----------------------------------------------------------------------------
+# Value sources: what feeds a channel
+# ----------------------------------------------------------------------------
+
+
+@dataclass
+class Component:
+    """``scale · curve(frame) + offset`` (``offset`` alone when there is no curve)."""
+
+    curve: object | None = None
+    scale: float = 1.0
+    offset: float = 0.0
+
+    def evaluate(self, frames: np.ndarray) -> np.ndarray:
+        if self.curve is None:
+            return np.full(len(frames), self.offset)
+        values = np.asarray(self.curve.evaluate(np.asarray(frames, dtype=np.float64)))
+        return self.scale * values + self.offset
+
+
+@dataclass
+class Channel:
+    """One glTF channel to write: its node, property and where its values come from.
+
+    ``components`` is set when the channel is an affine function of tracks
+    (the only case that can be written exactly); ``sample`` always gives the
+    values: frames (n,) → (n, 3) for translation/scale, (n,) degrees for rotation.
+    """
+
+    node: int
+    node_name: str
+    path: str
+    sample: Callable[[np.ndarray], np.ndarray]
+    components: list[Component] | None
+    curves: list = field(default_factory=list)  # every track curve involved (breakpoints)
+
+
+def quaternions(degrees: np.ndarray) -> np.ndarray:
+    """Unit quaternions (x, y, z, w) of rotations about +z, (n,) degrees → (n, 4)."""
+    half = np.radians(np.asarray(degrees, dtype=np.float64)) / 2
+    zeros = np.zeros_like(half)
+    return np.stack([zeros, zeros, np.sin(half), np.cos(half)], axis=-1)
+
+
+def quaternion_angle_error(true: np.ndarray, approx: np.ndarray) -> np.ndarray:
+    """Angle in degrees between rotations about z, as a player shows them (normalised)."""
+    a_true = np.arctan2(true[:, 2], true[:, 3])
+    a_approx = np.arctan2(approx[:, 2], approx[:, 3])
+    diff = np.angle(np.exp(2j * (a_true - a_approx)))  # wrap the full angle to ±π
+    return np.abs(np.degrees(diff))
+
+
+# ----------------------------------------------------------------------------
+# Exact conversion of piecewise-cubic tracks
+# ----------------------------------------------------------------------------
+
+
+def _cycles_active(curve, side: str) -> bool:
+    cycles = getattr(curve, "cycles", None)
+    return bool(cycles) and cycles.get(side, "none") != "none"
+
+
+def _segment_kind(curve, handles: np.ndarray, k: int, end_frame: float) -> str | None:
+    """flat | linear | cubic | step for segment ``k`` of ``curve``; None if not cubic in time."""
+    keys = curve.keys
+    f0, f1 = keys[k].frame, keys[k + 1].frame
+    v0, v1 = keys[k].value, keys[k + 1].value
+    interpolation = keys[k].interpolation
+    if interpolation == "constant":
+        return "step" if v1 != v0 and f1 <= end_frame else "flat"
+    if interpolation == "linear":
+        return "linear" if v1 != v0 else "flat"
+    if interpolation != "bezier":
+        return "flat" if v1 == v0 else None  # an easing is b + c·f(t): flat when c = 0
+    d = f1 - f0
+    right, left = handles[k, 1], handles[k + 1, 0]
+    tol = THIRD_TOLERANCE * max(1.0, d)
+    if abs(right[0] - f0 - d / 3) > tol or abs(f1 - left[0] - d / 3) > tol:
+        return None
+    if right[1] == v0 and left[1] == v1 and v0 == v1:
+        return "flat"
+    return "cubic"
+
+
+def _segment_slopes(curve, handles: np.ndarray, k: int) -> tuple[float, float]:
+    """d value / d frame at the start and at the end of segment ``k`` (exact kinds only)."""
+    keys = curve.keys
+    f0, f1 = keys[k].frame, keys[k + 1].frame
+    v0, v1 = keys[k].value, keys[k + 1].value
+    interpolation = keys[k].interpolation
+    if interpolation == "linear":
+        slope = (v1 - v0) / (f1 - f0)
+        return slope, slope
+    if interpolation == "bezier":
+        right, left = handles[k, 1], handles[k + 1, 0]
+        return (right[1] - v0) / (right[0] - f0), (v1 - left[1]) / (f1 - left[0])
+    return 0.0, 0.0
+
+
+def _extrapolation_slope(curve, side: str) -> float:
+    if getattr(curve, "extrapolation", "constant") != "linear":
+        return 0.0
+    keys = curve.keys
+    probe = keys[0].frame - 1.0 if side == "before" else keys[-1].frame + 1.0
+    return float(np.asarray(curve.derivative(np.array([probe])))[0])
+
+
+@dataclass
+class _CurveInfo:
+    kinds: set[str]
+    frames: np.ndarray  # key frames inside [start, end]
+    constant_before: bool  # no change between start and its first key
+    constant_after: bool
+
+
+def _analyse(curve, start: float, end: float) -> _CurveInfo | None:
+    """Piece kinds of ``curve`` over ``[start, end]``, or None if it is not exactly cubic."""
+    keys = curve.keys
+    frames = np.array([k.frame for k in keys], dtype=np.float64)
+    handles = np.asarray(curve.handles(), dtype=np.float64)
+    kinds: set[str] = set()
+    for k in range(len(keys) - 1):
+        if frames[k + 1] <= start or frames[k] >= end:
+            continue
+        kind = _segment_kind(curve, handles, k, end)
+        if kind is None:
+            return None
+        kinds.add(kind)
+    before = after = True
+    if start < frames[0]:
+        if _cycles_active(curve, "before"):
+            return None
+        slope = _extrapolation_slope(curve, "before")
+        kinds.add("linear" if slope else "flat")
+        before = slope == 0
+    if end > frames[-1]:
+        if _cycles_active(curve, "after"):
+            return None
+        slope = _extrapolation_slope(curve, "after")
+        kinds.add("linear" if slope else "flat")
+        after = slope == 0
+    if frames[0] < start:
+        before = False
+    if frames[-1] > end:
+        after = False
+    inside = frames[(frames >= start) & (frames <= end)]
+    return _CurveInfo(kinds, inside, before, after)
+
+
+def _one_sided(curve, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Exact left/right derivatives (per frame) of an exactly-cubic curve at ``times``."""
+    keys = curve.keys
+    frames = np.array([k.frame for k in keys], dtype=np.float64)
+    handles = np.asarray(curve.handles(), dtype=np.float64)
+    left = np.asarray(curve.derivative(times), dtype=np.float64).copy()
+    right = left.copy()
+    for i, t in enumerate(times):
+        hit = np.nonzero(frames == t)[0]
+        if len(hit) == 0:
+            continue  # inside a segment or an extrapolated stretch: smooth there
+        k = int(hit[0])
+        left[i] = (
+            _segment_slopes(curve, handles, k - 1)[1] if k > 0
+            else _extrapolation_slope(curve, "before")
+        )
+        right[i] = (
+            _segment_slopes(curve, handles, k)[0] if k < len(keys) - 1
+            else _extrapolation_slope(curve, "after")
+        )
+    return left, right
+
+
+@dataclass
+class SampledKeys:
+    """Keys of one channel in frame units, ready to be written."""
+
+    interpolation: str
+    frames: np.ndarray  # (n,)
+    values: np.ndarray  # (n, d)
+    in_tangents: np.ndarray | None = None  # (n, d) per frame, CUBICSPLINE only
+    out_tangents: np.ndarray | None = None
+    exact: bool = True
+    tolerance: float = 0.0
+
+
+def exact_keys(components: list[Component], start: float, end: float) -> SampledKeys | None:
+    """Keys reproducing ``components`` exactly on ``[start, end]``, or None.
+
+    Returns None when a track is not piecewise cubic in time there, or when
+    the channel does not change at all (then the node's static value suffices).
+    """
+    infos = []
+    for comp in components:
+        if comp.curve is None:
+            continue
+        info = _analyse(comp.curve, start, end)
+        if info is None:
+            return None
+        infos.append((comp, info))
+    kinds = set().union(*(info.kinds for _, info in infos)) if infos else set()
+    if kinds <= {"flat"}:
+        return None
+    if "step" in kinds:
+        if not kinds <= {"flat", "step"}:
+            return None
+        interpolation = "STEP"
+    elif kinds <= {"flat", "linear"}:
+        interpolation = "LINEAR"
+    else:
+        interpolation = "CUBICSPLINE"
+    times = np.unique(np.concatenate([info.frames for _, info in infos] + [np.empty(0)]))
+    if len(times) == 0 or times[0] > start:
+        first = times[0] if len(times) else end
+        if len(times) == 0 or not all(info.constant_before and info.frames.size and
+                                      info.frames[0] >= first for _, info in infos):
+            times = np.concatenate([[start], times])
+    if times[-1] < end:
+        last = times[-1]
+        if not all(info.constant_after and info.frames.size and info.frames[-1] <= last
+                   for _, info in infos):
+            times = np.concatenate([times, [end]])
+    if len(times) > 1 and np.min(np.diff(times)) < 1e-4:
+        return None  # keys closer than float32 seconds can separate: resample instead
+    values = np.stack([c.evaluate(times) for c in components], axis=1)
+    if interpolation != "CUBICSPLINE":
+        return SampledKeys(interpolation, times, values)
+    d_in = np.zeros_like(values)
+    d_out = np.zeros_like(values)
+    for j, comp in enumerate(components):
+        if comp.curve is not None:
+            left, right = _one_sided(comp.curve, times)
+            d_in[:, j], d_out[:, j] = comp.scale * left, comp.scale * right
+    if len(times) < 2:
+        return None
+    return SampledKeys(interpolation, times, values, d_in, d_out)
+
+
+def _split_for_slerp(keys: SampledKeys) -> SampledKeys:
+    """Insert keys so that no LINEAR rotation segment turns by 180° or more."""
+    frames, angles = [keys.frames[0]], [keys.values[0, 0]]
+    for k in range(len(keys.frames) - 1):
+        turn = keys.values[k + 1, 0] - keys.values[k, 0]
+        pieces = max(1, int(np.ceil(abs(turn) / MAX_SLERP_DEGREES)))
+        for p in range(1, pieces + 1):
+            s = p / pieces
+            frames.append(keys.frames[k] + s * (keys.frames[k + 1] - keys.frames[k]))
+            angles.append(keys.values[k, 0] + s * turn)
+    return SampledKeys("LINEAR", np.array(frames), np.array(angles)[:, None])
+
+
+# ----------------------------------------------------------------------------
+# Choosing keys for a channel
+# ----------------------------------------------------------------------------
+
+
+def _breakpoints(curves: list, start: float, end: float) -> np.ndarray:
+    """Key frames of the curves inside the range, repeated over cycles."""
+    points = []
+    for curve in curves:
+        frames = np.array([k.frame for k in curve.keys], dtype=np.float64)
+        points.append(frames)
+        period = frames[-1] - frames[0]
+        cyclic = _cycles_active(curve, "before") or _cycles_active(curve, "after")
+        if cyclic and period > 0:
+            lo = int(np.floor((start - frames[-1]) / period))
+            hi = int(np.ceil((end - frames[0]) / period))
+            for m in range(lo, hi + 1):
+                points.append(frames + m * period)
+    if not points:
+        return np.empty(0)
+    allp = np.concatenate(points)
+    return np.unique(allp[(allp > start) & (allp < end)])
+
+
+def choose_keys(channel: Channel, start: float, end: float, tolerance: float) -> SampledKeys | None:
+    """Exact keys where possible, else error-bounded resampled keys; None if constant."""
+    is_rotation = channel.path == "rotation"
+    if channel.components is not None:
+        exact = exact_keys(channel.components, start, end)
+        if exact is not None:
+            if not is_rotation:
+                return exact
+            if exact.interpolation == "STEP":
+                return exact
+            if exact.interpolation == "LINEAR":
+                return _split_for_slerp(exact)
+    n_range = max(2, int(np.ceil((end - start) * RANGE_SAMPLES_PER_FRAME)) + 1)
+    probe = np.asarray(channel.sample(np.linspace(start, end, n_range)), dtype=np.float64)
+    probe = probe.reshape(n_range, -1)
+    value_range = float(np.max(np.ptp(probe, axis=0)))
+    magnitude = float(np.max(np.abs(probe)))
+    if is_rotation:
+        tol = max(tolerance * value_range, MIN_ANGLE_TOLERANCE)
+        if value_range <= MIN_ANGLE_TOLERANCE * 1e-3:
+            return None
+    else:
+        tol = max(tolerance * value_range, FLOAT32_ULPS * magnitude, 1e-12)
+        if value_range <= FLOAT32_ULPS * max(magnitude, 1.0) * 1e-2:
+            return None
+    breakpoints = _breakpoints(channel.curves, start, end)
+    if is_rotation:
+        keys = fit_keys(lambda f: quaternions(channel.sample(f)), start, end, FIT_SAFETY * tol,
+                        error=quaternion_angle_error, breakpoints=breakpoints)
+    else:
+        keys = fit_keys(channel.sample, start, end, FIT_SAFETY * tol, breakpoints=breakpoints)
+    return SampledKeys("CUBICSPLINE", keys.frames, keys.values, keys.in_tangents,
+                       keys.out_tangents, exact=False, tolerance=tol)
+
+
+# ----------------------------------------------------------------------------
+# Geometry and materials
+# ----------------------------------------------------------------------------
+
+
+def shape_geometry(obj) -> tuple[np.ndarray, np.ndarray, np.ndarray | None] | None:
+    """(vertices (n, 2), triangles (m, 3), uvs (n, 2) or None) of an object, None if empty."""
+    from app.render import geometry  # numpy only: the renderer's own tessellation
+
+    kind = obj.kind
+    if kind == "circle":
+        v, t = geometry.circle(float(obj.radius))
+    elif kind == "rectangle":
+        v, t = geometry.rectangle(float(obj.width), float(obj.height))
+    elif kind == "polygon":
+        v = np.asarray(obj.points, dtype=np.float64).reshape(-1, 2)
+        t = geometry.ear_clip(v)
+    elif kind == "mesh":
+        v = np.asarray(obj.vertices, dtype=np.float64).reshape(-1, 2)
+        t = np.asarray(obj.triangles, dtype=np.int64).reshape(-1, 3)
+        uvs = None if obj.uvs is None else np.asarray(obj.uvs, dtype=np.float64).reshape(-1, 2)
+        return v, t, uvs
+    else:
+        return None
+    return v, np.asarray(t, dtype=np.int64).reshape(-1, 3), None
+
+
+def srgb_to_linear(c: np.ndarray) -> np.ndarray:
+    """Document colours are sRGB (drawn as is); glTF's baseColorFactor is linear."""
+    c = np.asarray(c, dtype=np.float64)
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+
+
+def find_texture(name: str, base_dir: Path | None) -> Path | None:
+    """The texture file: beside the document first, then in the bundled assets."""
+    candidates = [] if base_dir is None else [Path(base_dir) / name]
+    candidates.append(Path(str(importlib.resources.files("assets"))) / name)
+    return next((c for c in candidates if c.is_file()), None)
+
+
+def _image_payload(path: Path) -> tuple[bytes, str]:
+    data = path.read_bytes()
+    if data[:8] == b"\x89PNG\r\n\x1a\n":
+        return data, "image/png"
+    if data[:3] == b"\xff\xd8\xff":
+        return data, "image/jpeg"
+    import io
+
+    from PIL import Image  # other formats are converted: glTF core knows PNG and JPEG
+
+    with Image.open(path) as image:
+        buf = io.BytesIO()
+        image.convert("RGBA").save(buf, format="PNG")
+    return buf.getvalue(), "image/png"
+
+
+# ----------------------------------------------------------------------------
+# The exporter
+# ----------------------------------------------------------------------------
+
+
+class ExportError(ValueError):
+    """The document cannot be exported (e.g. a missing texture)."""
+
+
+class _Exporter:
+    def __init__(self, doc, start: float, end: float, tolerance: float, base_dir: Path | None):
+        from app.scene import MIN_SQUASH, SceneEvaluator
+
+        self.doc = doc
+        self.start, self.end = start, end
+        self.tolerance = tolerance
+        self.base_dir = base_dir
+        self.fps = float(doc.fps)
+        self.min_squash = MIN_SQUASH
+        self.evaluator = SceneEvaluator(doc)
+        self.pose = self.evaluator.evaluate(start)
+        self.b = GltfBuilder(generator=GENERATOR)
+        self.curves = {t.target: t.fcurve for t in doc.tracks}
+        self.objects = {o.name: o for o in doc.objects}
+        self.node_of: dict[str, int] = {}  # object name → node carrying its children
+        self.bone_node: dict[tuple[str, str], int] = {}
+        self.roots: list[int] = []
+        self.textures: dict[Path, int] = {}
+        self.channels: list[Channel] = []
+        self.reports: list[ChannelReport] = []
+        self.used_unlit = False
+
+    # -- values ----------------------------------------------------------------
+
+    def component(self, target: str, static: float, scale: float = 1.0, offset: float = 0.0):
+        curve = self.curves.get(target)
+        if curve is None:
+            return Component(None, 1.0, scale * static + offset)
+        return Component(curve, scale, offset)
+
+    def values(self, target: str, static: float, frames: np.ndarray) -> np.ndarray:
+        curve = self.curves.get(target)
+        if curve is None:
+            return np.full(len(frames), float(static))
+        return np.asarray(curve.evaluate(np.asarray(frames, dtype=np.float64)), dtype=np.float64)
+
+    def animated(self, *targets: str) -> bool:
+        return any(t in self.curves for t in targets)
+
+    # -- nodes -----------------------------------------------------------------
+
+    def add_node(self, name: str, parent: int | None, trs: tuple, extras: dict | None = None):
+        t, angle, s = trs
+        node: dict = {"name": name}
+        if any(abs(v) > 0 for v in t):
+            node["translation"] = [float(t[0]), float(t[1]), 0.0]
+        if angle % 360.0 != 0.0:
+            node["rotation"] = [float(v) for v in quaternions(np.array([angle]))[0]]
+        if s[0] != 1.0 or s[1] != 1.0:
+            node["scale"] = [float(s[0]), float(s[1]), 1.0]
+        if extras:
+            node["extras"] = extras
+        index = self.b.append("nodes", node)
+        if parent is None:
+            self.roots.append(index)
+        else:
+            self.b.gltf["nodes"][parent].setdefault("children", []).append(index)
+        return index
+
+    def object_nodes(self) -> None:
+        for name in self.evaluator.object_order:  # parents first
+            obj = self.objects[name]
+            parent = self.node_of[obj.parent] if obj.parent else None
+            node = self.add_object_node(obj, parent)
+            self.node_of[name] = node
+            if obj.kind == "armature":
+                self.bone_nodes(obj, node)
+
+    def add_object_node(self, obj, parent: int | None) -> int:
+        name = obj.name
+        p = obj.props
+        x, y = self.object_translation(obj, np.array([self.start]))[0, :2]
+        angle = float(self.object_rotation(obj, np.array([self.start]))[0])
+        sx, sy = self.object_scale(obj, np.array([self.start]))[0, :2]
+        node = self.add_node(name, parent, ((x, y), angle, (sx, sy)),
+                             {"inbetween": {"object": name, "kind": obj.kind}})
+        follow = obj.follow_path is not None
+        orient = follow and obj.follow_path.orient
+        base = f"{name}/"
+        # translation
+        moves = follow and self.animated(base + "path_offset")
+        if moves or (not follow and self.animated(base + "location.x", base + "location.y")):
+            comps = None if follow else [
+                self.component(base + "location.x", p["location.x"]),
+                self.component(base + "location.y", p["location.y"]),
+                Component(None, 1.0, 0.0),
+            ]
+            self.channels.append(Channel(
+                node, name, "translation", lambda f, o=obj: self.object_translation(o, f), comps,
+                self.curves_of(base, ("location.x", "location.y", "path_offset")),
+            ))
+        # rotation
+        turns = orient and self.animated(base + "path_offset")
+        if turns or self.animated(base + "rotation"):
+            comps = None if orient else [self.component(base + "rotation", p["rotation"])]
+            self.channels.append(Channel(
+                node, name, "rotation", lambda f, o=obj: self.object_rotation(o, f), comps,
+                self.curves_of(base, ("rotation", "path_offset")),
+            ))
+        # scale (squash folded in: scale.x / q, scale.y · q)
+        if self.animated(base + "scale.x", base + "scale.y", base + "squash"):
+            comps = None
+            if not self.animated(base + "squash"):
+                q = self.clamp_squash(float(p["squash"]))
+                comps = [self.component(base + "scale.x", p["scale.x"], 1.0 / q),
+                         self.component(base + "scale.y", p["scale.y"], q),
+                         Component(None, 1.0, 1.0)]
+            self.channels.append(Channel(
+                node, name, "scale", lambda f, o=obj: self.object_scale(o, f), comps,
+                self.curves_of(base, ("scale.x", "scale.y", "squash")),
+            ))
+        return node
+
+    def curves_of(self, base: str, props: tuple[str, ...]) -> list:
+        return [self.curves[base + p] for p in props if base + p in self.curves]
+
+    def clamp_squash(self, q):
+        q = np.asarray(q, dtype=np.float64)
+        return np.where(np.abs(q) < self.min_squash, np.copysign(self.min_squash, q), q)
+
+    def local_matrices(self, obj, frames: np.ndarray) -> np.ndarray:
+        """(n, 3, 3) object matrices relative to the parent (follow-path objects)."""
+        worlds = self.evaluator.world_many(frames)
+        own = worlds[obj.name]
+        if not obj.parent:
+            return own
+        return np.linalg.inv(worlds[obj.parent]) @ own
+
+    def object_translation(self, obj, frames: np.ndarray) -> np.ndarray:
+        base, p = f"{obj.name}/", obj.props
+        if obj.follow_path is not None:
+            xy = self.local_matrices(obj, frames)[:, :2, 2]
+        else:
+            xy = np.stack([self.values(base + "location.x", p["location.x"], frames),
+                           self.values(base + "location.y", p["location.y"], frames)], axis=1)
+        return np.column_stack([xy, np.zeros(len(frames))])
+
+    def object_rotation(self, obj, frames: np.ndarray) -> np.ndarray:
+        base, p = f"{obj.name}/", obj.props
+        angle = self.values(base + "rotation", p["rotation"], frames)
+        if obj.follow_path is not None and obj.follow_path.orient:
+            # The tangent's angle is what the local matrix adds to the rotation value.
+            scale = self.object_scale(obj, frames)
+            lin = self.local_matrices(obj, frames)[:, :2, :2] / scale[:, None, :2]
+            total = np.degrees(np.unwrap(np.arctan2(lin[:, 1, 0], lin[:, 0, 0])))
+            offset = total - angle
+            offset -= 360.0 * np.round(offset[0] / 360.0)
+            angle = angle + offset
+        return angle
+
+    def object_scale(self, obj, frames: np.ndarray) -> np.ndarray:
+        base, p = f"{obj.name}/", obj.props
+        q = self.clamp_squash(self.values(base + "squash", p["squash"], frames))
+        sx = self.values(base + "scale.x", p["scale.x"], frames) / q
+        sy = self.values(base + "scale.y", p["scale.y"], frames) * q
+        return np.column_stack([sx, sy, np.ones(len(frames))])
+
+    def bone_nodes(self, arm, arm_node: int) -> None:
+        for bone in arm.bones:  # parent-before-child order
+            parent = arm_node if bone.parent is None else self.bone_node[(arm.name, bone.parent)]
+            base = f"{arm.name}/{bone.name}/"
+            p = bone.props
+            hx, hy = bone.head
+            rest = float(bone.rest_rotation)
+            f0 = np.array([self.start])
+            trs = ((hx + self.values(base + "location.x", p["location.x"], f0)[0],
+                    hy + self.values(base + "location.y", p["location.y"], f0)[0]),
+                   rest + self.values(base + "rotation", p["rotation"], f0)[0],
+                   (self.values(base + "scale.x", p["scale.x"], f0)[0],
+                    self.values(base + "scale.y", p["scale.y"], f0)[0]))
+            name = f"{arm.name}/{bone.name}"
+            node = self.add_node(name, parent, trs,
+                                 {"inbetween": {"armature": arm.name, "bone": bone.name}})
+            self.bone_node[(arm.name, bone.name)] = node
+            specs = {
+                "translation": ([base + "location.x", base + "location.y"],
+                                [self.component(base + "location.x", p["location.x"], 1.0, hx),
+                                 self.component(base + "location.y", p["location.y"], 1.0, hy),
+                                 Component(None, 1.0, 0.0)]),
+                "rotation": ([base + "rotation"],
+                             [self.component(base + "rotation", p["rotation"], 1.0, rest)]),
+                "scale": ([base + "scale.x", base + "scale.y"],
+                          [self.component(base + "scale.x", p["scale.x"]),
+                           self.component(base + "scale.y", p["scale.y"]),
+                           Component(None, 1.0, 1.0)]),
+            }
+            for path, (targets, comps) in specs.items():
+                if not self.animated(*targets):
+                    continue
+                if path == "rotation":
+                    sample = lambda f, c=comps[0]: c.evaluate(f)  # noqa: E731
+                else:
+                    sample = lambda f, cs=comps: np.stack(  # noqa: E731
+                        [c.evaluate(f) for c in cs], axis=1)
+                self.channels.append(Channel(node, name, path, sample, comps,
+                                             [self.curves[t] for t in targets if t in self.curves]))
+
+    # -- meshes, materials, skins ---------------------------------------------
+
+    def meshes(self) -> None:
+        for obj in self.doc.objects:
+            geometry = shape_geometry(obj)
+            if geometry is None:
+                continue
+            vertices, triangles, uvs = geometry
+            keep = self.non_degenerate(vertices, triangles)
+            triangles = triangles[keep]
+            if len(triangles) == 0:
+                continue
+            skin = getattr(obj, "skin", None) if obj.kind == "mesh" else None
+            mesh = self.add_mesh(obj, vertices, triangles, uvs, skin)
+            if skin is None:
+                self.b.gltf["nodes"][self.node_of[obj.name]]["mesh"] = mesh
+            else:
+                # A skinned mesh node's own transform is ignored by glTF (and must
+                # sit at the root): its vertices are posed by the joints alone.
+                node = self.add_node(f"{obj.name}.skinned", None, ((0, 0), 0.0, (1, 1)),
+                                     {"inbetween": {"skinned_mesh": obj.name}})
+                self.b.gltf["nodes"][node]["mesh"] = mesh
+                self.b.gltf["nodes"][node]["skin"] = self.add_skin(obj, skin)
+
+    @staticmethod
+    def non_degenerate(vertices: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+        p = vertices[triangles]
+        cross = ((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
+                 - (p[:, 1, 1] - p[:, 0, 1]) * (p[:, 2, 0] - p[:, 0, 0]))
+        scale = float(np.ptp(vertices, axis=0).max()) or 1.0
+        distinct = ((triangles[:, 0] != triangles[:, 1]) & (triangles[:, 1] != triangles[:, 2])
+                    & (triangles[:, 0] != triangles[:, 2]))
+        return distinct & (np.abs(cross) > 1e-12 * scale * scale)
+
+    def add_mesh(self, obj, vertices, triangles, uvs, skin) -> int:
+        b = self.b
+        positions = np.column_stack([vertices, np.zeros(len(vertices))])
+        attributes = {"POSITION": b.add_accessor(positions, FLOAT, "VEC3",
+                                                 target=ARRAY_BUFFER, bounds=True)}
+        texture = self.add_texture(obj) if obj.kind == "mesh" and obj.texture else None
+        if texture is not None:
+            # Document UVs have v = 0 at the bottom of the image, glTF at the top.
+            tex = np.column_stack([uvs[:, 0], 1.0 - uvs[:, 1]])
+            attributes["TEXCOORD_0"] = b.add_accessor(tex, FLOAT, "VEC2", target=ARRAY_BUFFER)
+        if skin is not None:
+            joints, weights = self.skin_attributes(skin)
+            ctype = UNSIGNED_BYTE if joints.max(initial=0) < 256 else UNSIGNED_SHORT
+            attributes["JOINTS_0"] = b.add_accessor(joints, ctype, "VEC4", target=ARRAY_BUFFER)
+            attributes["WEIGHTS_0"] = b.add_accessor(weights, FLOAT, "VEC4", target=ARRAY_BUFFER)
+        index_type = UNSIGNED_SHORT if len(vertices) < 65535 else UNSIGNED_INT
+        indices = b.add_accessor(triangles.reshape(-1), index_type, "SCALAR",
+                                 target=ELEMENT_ARRAY_BUFFER)
+        material = self.add_material(obj, texture)
+        return b.append("meshes", {
+            "name": obj.name,
+            "primitives": [{"attributes": attributes, "indices": indices,
+                            "material": material, "mode": 4}],
+        })
+
+    @staticmethod
+    def skin_attributes(skin) -> tuple[np.ndarray, np.ndarray]:
+        """JOINTS_0 / WEIGHTS_0: duplicate joints merged, unused slots zeroed, sums of 1."""
+        joints = np.asarray(skin.joints, dtype=np.int64).reshape(-1, 4).copy()
+        weights = np.asarray(skin.weights, dtype=np.float64).reshape(-1, 4).copy()
+        for slot in range(1, 4):
+            for other in range(slot):
+                same = (joints[:, slot] == joints[:, other]) & (weights[:, other] > 0)
+                weights[same, other] += weights[same, slot]
+                weights[same, slot] = 0.0
+        weights[weights < 0] = 0.0
+        joints[weights == 0] = 0
+        total = weights.sum(axis=1, keepdims=True)
+        weights = np.where(total > 0, weights / np.where(total > 0, total, 1.0), [1.0, 0, 0, 0])
+        w32 = weights.astype(np.float32)
+        # Put the float32 rounding residue on the largest weight so each row sums to 1.
+        big = np.argmax(w32, axis=1)
+        rows = np.arange(len(w32))
+        w32[rows, big] += np.float32(1.0) - w32.sum(axis=1, dtype=np.float32)
+        return joints, w32
+
+    def add_skin(self, obj, skin) -> int:
+        arm = self.objects[skin.armature]
+        rest = np.zeros((len(arm.bones), 3, 3))
+        index = {b.name: i for i, b in enumerate(arm.bones)}
+        for i, bone in enumerate(arm.bones):
+            local = _trs3(bone.head[0], bone.head[1], bone.rest_rotation)
+            rest[i] = local if bone.parent is None else rest[index[bone.parent]] @ local
+        inverse = np.linalg.inv(rest)
+        ibm = np.zeros((len(arm.bones), 4, 4))
+        ibm[:, :2, :2] = inverse[:, :2, :2]
+        ibm[:, :2, 3] = inverse[:, :2, 2]
+        ibm[:, 2, 2] = ibm[:, 3, 3] = 1.0
+        columns = np.transpose(ibm, (0, 2, 1)).reshape(len(arm.bones), 16)  # column-major
+        accessor = self.b.add_accessor(columns, FLOAT, "MAT4")
+        joints = [self.bone_node[(arm.name, b.name)] for b in arm.bones]
+        return self.b.append("skins", {
+            "name": obj.name,
+            "joints": joints,
+            "inverseBindMatrices": accessor,
+            "skeleton": self.node_of[arm.name],
+        })
+
+    def add_texture(self, obj) -> int:
+        path = find_texture(obj.texture, self.base_dir)
+        if path is None:
+            raise ExportError(f"object {obj.name!r}: texture {obj.texture!r} not found")
+        if path not in self.textures:
+            data, mime = _image_payload(path)
+            image = self.b.add_image(data, mime)
+            self.textures[path] = self.b.append("textures", {"source": image})
+        return self.textures[path]
+
+    def add_material(self, obj, texture: int | None) -> int:
+        self.used_unlit = True
+        opacity = float(self.pose.opacity.get(obj.name, 1.0))
+        color = [float(c) for c in srgb_to_linear(obj.color)] + [opacity]
+        pbr: dict = {"baseColorFactor": color, "metallicFactor": 0.0, "roughnessFactor": 1.0}
+        if texture is not None:
+            pbr["baseColorTexture"] = {"index": texture}
+        material = {
+            "name": obj.name,
+            "pbrMetallicRoughness": pbr,
+            "doubleSided": True,
+            "extensions": {"KHR_materials_unlit": {}},
+        }
+        if opacity < 1.0 or texture is not None:
+            material["alphaMode"] = "BLEND"
+        return self.b.append("materials", material)
+
+    # -- animation ---------------------------------------------------------------
+
+    def animation(self) -> None:
+        samplers, channels = [], []
+        input_cache: dict[bytes, int] = {}
+        for channel in self.channels:
+            keys = choose_keys(channel, self.start, self.end, self.tolerance)
+            if keys is None:
+                continue
+            seconds = ((keys.frames - self.start) / self.fps).astype(np.float32)
+            if np.any(np.diff(seconds) <= 0):
+                raise ExportError(f"{channel.node_name}: keys closer than float32 seconds allow")
+            key = seconds.tobytes()
+            if key not in input_cache:
+                input_cache[key] = self.b.add_accessor(seconds, FLOAT, "SCALAR", bounds=True)
+            output = self.output_values(channel, keys)
+            out_type = "VEC4" if channel.path == "rotation" else "VEC3"
+            samplers.append({
+                "input": input_cache[key],
+                "output": self.b.add_accessor(output, FLOAT, out_type),
+                "interpolation": keys.interpolation,
+            })
+            channels.append({"sampler": len(samplers) - 1,
+                             "target": {"node": channel.node, "path": channel.path}})
+            self.reports.append(ChannelReport(channel.node_name, channel.path,
+                                              keys.interpolation, len(keys.frames), keys.exact,
+                                              keys.tolerance))
+        if channels:
+            self.b.append("animations", {"name": "animation", "samplers": samplers,
+                                         "channels": channels})
+
+    def output_values(self, channel: Channel, keys: SampledKeys) -> np.ndarray:
+        values = keys.values
+        if channel.path == "rotation" and values.shape[1] == 1:
+            if keys.interpolation == "CUBICSPLINE":
+                raise AssertionError("cubic rotations are fitted on quaternions")
+            return quaternions(values[:, 0])
+        if keys.interpolation != "CUBICSPLINE":
+            return values
+        # Tangents are per second in glTF: d/dt = fps · d/dframe.
+        a = keys.in_tangents * self.fps
+        b = keys.out_tangents * self.fps
+        return np.stack([a, values, b], axis=1).reshape(-1, values.shape[1])
+
+    # -- the camera and the scene ----------------------------------------------------
+
+    def camera(self) -> None:
+        cam = self.doc.camera
+        half = float(cam.height) / 2
+        aspect = 16.0 / 9.0  # documents have no aspect of their own; the editor's default
+        index = self.b.append("cameras", {
+            "name": "camera",
+            "type": "orthographic",
+            "orthographic": {"xmag": half * aspect, "ymag": half, "znear": 0.01, "zfar": 100.0},
+        })
+        node = {"name": "camera", "camera": index,
+                "translation": [float(cam.center[0]), float(cam.center[1]), 10.0],
+                "extras": {"inbetween": {"camera": True}}}
+        self.roots.append(self.b.append("nodes", node))
+
+    def build(self) -> GltfBuilder:
+        self.object_nodes()
+        self.meshes()
+        self.camera()
+        if self.end > self.start:
+            self.animation()
+        if self.used_unlit:
+            self.b.gltf["extensionsUsed"] = ["KHR_materials_unlit"]
+        self.b.gltf["scenes"] = [{"name": "scene", "nodes": self.roots}]
+        self.b.gltf["scene"] = 0
+        return self.b
+
+
+def _trs3(x: float, y: float, degrees: float) -> np.ndarray:
+    r = np.radians(degrees)
+    c, s = np.cos(r), np.sin(r)
+    return np.array([[c, -s, x], [s, c, y], [0.0, 0.0, 1.0]])
+
+
+def build_gltf(
+    doc, *, tolerance: float = DEFAULT_TOLERANCE,
+    frames: tuple[float, float] | None = None, base_dir: str | Path | None = None,
+) -> tuple[GltfBuilder, list[ChannelReport], tuple[float, float]]:
+    """Build the glTF asset of ``doc`` in memory (see :func:`export_gltf`)."""
+    doc = as_document(doc)
+    start, end = frame_range(doc, frames)
+    if not tolerance > 0:
+        raise ValueError(f"tolerance must be > 0 (got {tolerance!r})")
+    exporter = _Exporter(doc, start, end, float(tolerance),
+                         None if base_dir is None else Path(base_dir))
+    return exporter.build(), exporter.reports, (start, end)
+
+
+def export_gltf(
+    doc, out: str | Path, *, tolerance: float = DEFAULT_TOLERANCE,
+    frames: tuple[float, float] | None = None, separate_bin: bool = False,
+    base_dir: str | Path | None = None,
+) -> ExportResult:
+    """Write ``doc`` as ``out`` (``.gltf`` or ``.glb``).
+
+    Parameters
+    ----------
+    doc : Document or document dict
+    out : path ending in ``.gltf`` (buffer embedded as a data URI, or in
+        ``<stem>.bin`` with ``separate_bin``) or ``.glb``
+    tolerance : float
+        Resampled channels stay within ``tolerance × value range`` of the
+        document at every sub-frame sample (rotations: of the angle range).
+    frames : (start, end), optional
+        Frame range; default the document's. Time 0 s is ``start``.
+    base_dir : directory where textures are looked up first (the document's)
+    """
+    builder, reports, (start, end) = build_gltf(doc, tolerance=tolerance, frames=frames,
+                                                base_dir=base_dir)
+    files = write_gltf(builder, out, separate_bin=separate_bin)
+    return ExportResult(files, reports, start, end, float(as_document(doc).fps))

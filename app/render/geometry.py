@@ -1,0 +1,96 @@
+"""Triangle geometry of the shape kinds, in object-local coordinates (numpy, built once)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+CIRCLE_SEGMENTS = 128  # chord error 0.03 % of the radius: under 0.1 px for a 300 px circle
+
+
+def circle(radius: float, segments: int = CIRCLE_SEGMENTS) -> tuple[np.ndarray, np.ndarray]:
+    """A triangle fan around the origin.
+
+    Returns
+    -------
+    vertices : (segments + 1, 2) float array, the centre first
+    triangles : (segments, 3) int array, counter-clockwise
+    """
+    angles = np.linspace(0.0, 2.0 * np.pi, segments, endpoint=False)
+    ring = radius * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    vertices = np.vstack([[0.0, 0.0], ring])
+    k = np.arange(segments)
+    triangles = np.stack([np.zeros(segments, int), 1 + k, 1 + (k + 1) % segments], axis=1)
+    return vertices, triangles
+
+
+def rectangle(width: float, height: float) -> tuple[np.ndarray, np.ndarray]:
+    """Two triangles of a ``width`` × ``height`` rectangle centred on the origin."""
+    w, h = 0.5 * width, 0.5 * height
+    vertices = np.array([[-w, -h], [w, -h], [w, h], [-w, h]], dtype=np.float64)
+    return vertices, np.array([[0, 1, 2], [0, 2, 3]])
+
+
+def signed_area(points: np.ndarray) -> float:
+    """Shoelace area of a closed polygon (positive when counter-clockwise)."""
+    p = np.asarray(points, dtype=np.float64)
+    q = np.roll(p, -1, axis=0)
+    return 0.5 * float(np.sum(p[:, 0] * q[:, 1] - q[:, 0] * p[:, 1]))
+
+
+def ear_clip(points) -> np.ndarray:
+    """Triangulate a simple polygon by ear clipping.
+
+    Parameters
+    ----------
+    points : (n, 2) array-like, n >= 3, either winding
+
+    Returns
+    -------
+    (n - 2, 3) int array of indices into ``points``, every triangle counter-clockwise
+    (fewer rows when collinear vertices are dropped).
+    """
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    if len(pts) < 3:
+        raise ValueError("a polygon needs at least 3 points")
+    ring = list(range(len(pts)))
+    if signed_area(pts) < 0:
+        ring.reverse()
+    scale = float(np.ptp(pts, axis=0).max()) or 1.0
+    eps = 1e-12 * scale * scale
+    triangles: list[tuple[int, int, int]] = []
+    while len(ring) > 3:
+        m = len(ring)
+        clipped = False
+        for k in range(m):
+            i0, i1, i2 = ring[k - 1], ring[k], ring[(k + 1) % m]
+            if _cross(pts[i0], pts[i1], pts[i2]) <= eps:
+                continue  # reflex or flat corner: not an ear
+            others = [j for j in ring if j not in (i0, i1, i2)]
+            if others and _any_inside(pts[others], pts[i0], pts[i1], pts[i2]):
+                continue
+            triangles.append((i0, i1, i2))
+            del ring[k]
+            clipped = True
+            break
+        if not clipped:
+            # Only flat corners left (or a self-touching outline): drop the flattest
+            # corner, which adds no area, so the loop always terminates.
+            flatness = [abs(_cross(pts[ring[k - 1]], pts[ring[k]], pts[ring[(k + 1) % m]]))
+                        for k in range(m)]
+            del ring[int(np.argmin(flatness))]
+    if abs(_cross(pts[ring[0]], pts[ring[1]], pts[ring[2]])) > eps:
+        triangles.append((ring[0], ring[1], ring[2]))
+    return np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
+
+
+def _cross(a, b, c) -> float:
+    return float((b[0] - a[0]) * (c[1] - b[1]) - (b[1] - a[1]) * (c[0] - b[0]))
+
+
+def _any_inside(points: np.ndarray, a, b, c) -> bool:
+    """Whether any of ``points`` (m, 2) lies in the closed triangle abc (CCW)."""
+    def side(p, q):
+        return (q[0] - p[0]) * (points[:, 1] - p[1]) - (q[1] - p[1]) * (points[:, 0] - p[0])
+
+    inside = (side(a, b) >= 0) & (side(b, c) >= 0) & (side(c, a) >= 0)
+    return bool(inside.any())

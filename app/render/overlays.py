@@ -1,0 +1,254 @@
+"""Overlays drawn over the scene: motion paths, handles, spacing ticks, bones.
+
+Paths, handles and spacing ticks depend only on the document, so they are built
+once into GPU batches (:class:`~app.render.lines.LineBatch`,
+:class:`~app.render.markers.MarkerBatch`) and only redrawn per frame. Bones and
+the current-position dots follow the pose: a handful of points per frame, drawn
+through the shared immediate drawers.
+
+Ticks are an animator's spacing chart: one short mark across each animated
+object's trajectory per frame (longer and warmer on the frames where that object
+has keys), so closely packed ticks read as slow and wide gaps as fast.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from app.render.camera import Camera
+from app.render.lines import LineBatch, LineDrawer
+from app.render.markers import MarkerBatch, MarkerDrawer
+from app.render.model import field
+
+PATH_COLOR = (0.45, 0.72, 1.0, 0.9)
+PATH_WIDTH = 2.0
+POLYGON_COLOR = (0.7, 0.75, 0.85, 0.35)
+HANDLE_LINE_COLOR = (0.85, 0.88, 0.95, 0.8)
+KNOT_COLOR = (0.96, 0.96, 0.98, 1.0)
+HANDLE_COLOR = (0.45, 0.72, 1.0, 1.0)
+TRAIL_COLOR = (1.0, 0.8, 0.4, 0.3)
+TICK_COLOR = (1.0, 0.84, 0.5, 0.9)
+KEY_TICK_COLOR = (1.0, 0.5, 0.28, 1.0)
+CURRENT_COLOR = (1.0, 0.62, 0.15, 1.0)
+BONE_COLOR = (0.86, 0.89, 0.97, 0.95)
+JOINT_COLOR = (0.86, 0.89, 0.97, 1.0)
+
+FLATTEN_PIXELS = 0.2       # flattening tolerance, in pixels of the document camera at 720 p
+TICK_HALF = 0.011          # tick half-length, in document-camera heights
+KEY_TICK_HALF = 0.02
+TRAIL_SAMPLES_PER_FRAME = 4
+TRANSFORM_PROPERTIES = ("location.x", "location.y", "rotation", "scale.x", "scale.y",
+                        "squash", "path_offset")
+
+
+def path2d(path):
+    """The engine's ``Path2D`` of a document path (dataclass or dict)."""
+    if hasattr(path, "to_path2d"):
+        return path.to_path2d()
+    from spline.path import Path2D
+
+    return Path2D.from_dict(path)
+
+
+def path_handles(segments: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Knots, handle points and handle lines of a piecewise cubic Bézier.
+
+    Parameters
+    ----------
+    segments : (n, 4, 2) array of Bézier control points
+
+    Returns
+    -------
+    knots : (n + 1, 2) on-curve points
+    handles : (2n, 2) off-curve points
+    handle_lines : (2n, 2, 2) knot → handle segments
+    """
+    seg = np.asarray(segments, dtype=np.float64).reshape(-1, 4, 2)
+    knots = np.vstack([seg[:, 0], seg[-1:, 3]])
+    handles = seg[:, 1:3].reshape(-1, 2)
+    lines = np.concatenate([seg[:, [0, 1]], seg[:, [3, 2]]], axis=0)
+    return knots, handles, lines
+
+
+def control_polygon(curve, segments: np.ndarray) -> np.ndarray:
+    """The polygon an animator edits: Bézier control points, or the knots of the other kinds.
+
+    Returns
+    -------
+    (m, 2) polyline (closed paths repeat their first point).
+    """
+    if getattr(curve, "kind", "bezier") == "bezier":
+        return np.vstack([segments[:, :3].reshape(-1, 2), segments[-1:, 3]])
+    return np.vstack([segments[:, 0], segments[-1:, 3]])
+
+
+def tick_marks(positions: np.ndarray, half_length: float) -> np.ndarray:
+    """Short marks across a trajectory, one per sample.
+
+    Parameters
+    ----------
+    positions : (F, 2) positions at consecutive frames
+    half_length : float, world units
+
+    Returns
+    -------
+    (F, 2, 2) segments centred on each position, perpendicular to the motion (a
+    stationary sample borrows the direction of its nearest moving neighbour).
+    """
+    p = np.asarray(positions, dtype=np.float64)
+    if len(p) < 2:
+        return np.zeros((0, 2, 2))
+    velocity = np.gradient(p, axis=0)
+    speed = np.hypot(velocity[:, 0], velocity[:, 1])
+    moving = speed > 1e-9
+    if not moving.any():
+        return np.zeros((0, 2, 2))
+    idx = np.arange(len(p))
+    moving_idx = idx[moving]
+    nearest = moving_idx[np.abs(idx[:, None] - moving_idx[None, :]).argmin(axis=1)]
+    direction = velocity[nearest] / speed[nearest][:, None]
+    normal = np.stack([-direction[:, 1], direction[:, 0]], axis=1) * half_length
+    return np.stack([p - normal, p + normal], axis=1)
+
+
+def _stack(arrays: list) -> np.ndarray:
+    return np.vstack(arrays) if arrays else np.zeros((0, 2))
+
+
+def _key_frames(doc, name: str) -> set[float]:
+    frames: set[float] = set()
+    for track in field(doc, "tracks", []) or []:
+        target = str(field(track, "target"))
+        parts = target.split("/")
+        if len(parts) != 2 or parts[0] != name or parts[1] not in TRANSFORM_PROPERTIES:
+            continue
+        keys = track.fcurve.keys if hasattr(track, "fcurve") else field(track, "keys", [])
+        frames.update(float(field(k, "frame")) for k in keys)
+    return frames
+
+
+class Overlays:
+    """Builds the static overlay batches on demand; draws any subset of overlays."""
+
+    def __init__(self, ctx, doc, scene, lines: LineDrawer, markers: MarkerDrawer):
+        self.ctx = ctx
+        self.doc = doc
+        self.scene = scene
+        self.lines = lines
+        self.markers = markers
+        self._batches: dict[str, tuple] = {}
+        self._trails: dict[str, np.ndarray] = {}
+        self._doc_camera = Camera.from_document(doc, (1280, 720))
+
+    def invalidate(self) -> None:
+        for batch in self._batches.values():
+            for part in batch:
+                part.release()
+        self._batches.clear()
+        self._trails = {}
+
+    # -- static batches ------------------------------------------------------
+
+    def _paths(self):
+        if "paths" not in self._batches:
+            tolerance = FLATTEN_PIXELS / self._doc_camera.pixels_per_unit
+            curves = [np.asarray(path2d(p).flatten(tolerance)) for p in self._doc_paths()]
+            self._batches["paths"] = (LineBatch(self.ctx, curves, PATH_COLOR),)
+        return self._batches["paths"]
+
+    def _handles(self):
+        if "handles" not in self._batches:
+            polygons, handle_lines, knots, handles = [], [], [], []
+            for p in self._doc_paths():
+                curve = path2d(p)
+                seg = np.asarray(curve.segments, dtype=np.float64)
+                if len(seg) == 0:
+                    continue
+                polygons.append(control_polygon(curve, seg))
+                k, h, lines = path_handles(seg)
+                knots.append(k)
+                handles.append(h)
+                handle_lines.extend(lines)
+            self._batches["handles"] = (
+                LineBatch(self.ctx, polygons, POLYGON_COLOR),
+                LineBatch(self.ctx, handle_lines, HANDLE_LINE_COLOR),
+                MarkerBatch(self.ctx, _stack(handles), shape="circle", size=7.0,
+                            color=HANDLE_COLOR),
+                MarkerBatch(self.ctx, _stack(knots), shape="square", size=9.0, color=KNOT_COLOR),
+            )
+        return self._batches["handles"]
+
+    def _ticks(self):
+        if "ticks" not in self._batches:
+            start = math.ceil(float(field(self.doc, "frame_start", 1.0)))
+            end = math.floor(float(field(self.doc, "frame_end", start)))
+            frames = np.arange(start, end + 1, dtype=np.float64)
+            fine = np.linspace(start, end, max(2, (end - start) * TRAIL_SAMPLES_PER_FRAME + 1))
+            moving = [n for n in self.scene.object_order if self.scene.is_moving(n)]
+            height = self._doc_camera.height
+            trails, ticks, key_ticks = [], [], []
+            if moving and end > start:
+                per_frame = self.scene.evaluate_many(frames)
+                per_sample = self.scene.evaluate_many(fine)
+                for name in moving:
+                    positions = per_frame[name]
+                    if np.ptp(positions, axis=0).max() < 1e-9:
+                        continue  # turns or squashes in place: no spacing to chart
+                    trails.append(per_sample[name])
+                    keyed = np.isin(frames, sorted(_key_frames(self.doc, name)))
+                    marks = tick_marks(positions, TICK_HALF * height)
+                    long_marks = tick_marks(positions, KEY_TICK_HALF * height)
+                    ticks.extend(marks[~keyed])
+                    key_ticks.extend(long_marks[keyed])
+                    self._trails[name] = positions
+            self._batches["ticks"] = (
+                LineBatch(self.ctx, trails, TRAIL_COLOR),
+                LineBatch(self.ctx, ticks, TICK_COLOR),
+                LineBatch(self.ctx, key_ticks, KEY_TICK_COLOR),
+            )
+        return self._batches["ticks"]
+
+    def _doc_paths(self):
+        return list(field(self.doc, "paths", []) or [])
+
+    # -- drawing -------------------------------------------------------------
+
+    def draw(self, names, pose, camera: Camera) -> None:
+        """Draw the overlays in ``names`` (any of ``app.render.OVERLAY_NAMES``) at ``pose``."""
+        view, size = camera.view_matrix(), camera.size
+        if "paths" in names:
+            self._paths()[0].draw(view, size, PATH_WIDTH)
+        if "ticks" in names:
+            trail, ticks, key_ticks = self._ticks()
+            trail.draw(view, size, 1.5)
+            ticks.draw(view, size, 1.5)
+            key_ticks.draw(view, size, 2.5)
+            current = [pose.world[n][:2, 2] for n in self._trails if n in pose.world]
+            if current:
+                self.markers.draw(current, "circle", 9.0, CURRENT_COLOR, camera=camera)
+        if "handles" in names:
+            polygon, handle_lines, handles, knots = self._handles()
+            polygon.draw(view, size, 1.0)
+            handle_lines.draw(view, size, 1.25)
+            handles.draw(view, size)
+            knots.draw(view, size)
+        if "bones" in names and pose.bones:
+            self._draw_bones(pose, camera)
+
+    def _draw_bones(self, pose, camera: Camera) -> None:
+        heads = np.array([b.head for b in pose.bones.values()], dtype=np.float64)
+        tails = np.array([b.tail for b in pose.bones.values()], dtype=np.float64)
+        axis = tails - heads
+        across = np.stack([-axis[:, 1], axis[:, 0]], axis=1)
+        # Blender-style octahedral outline: widest a fifth of the way along.
+        side_a = heads + 0.2 * axis + 0.1 * across
+        side_b = heads + 0.2 * axis - 0.1 * across
+        outlines = np.stack([heads, side_a, tails, side_b, heads], axis=1)
+        self.lines.draw(list(outlines), BONE_COLOR, 2.0, camera=camera)
+        self.markers.draw(heads, "circle", 8.0, JOINT_COLOR, camera=camera)
+        self.markers.draw(tails, "circle", 5.0, JOINT_COLOR, camera=camera)
+
+    def release(self) -> None:
+        self.invalidate()

@@ -1,0 +1,212 @@
+"""Draw a document at a frame into any moderngl framebuffer.
+
+::
+
+    renderer = Renderer(ctx, doc, base_dir=Path("shots"))
+    renderer.render(12, framebuffer, (1280, 720), overlays={"paths", "ticks"})
+    renderer.lines.draw([points], color=(1, 0.6, 0.1, 1), width=3)   # editor extras
+    renderer.markers.draw(points, shape="diamond", size=9, selected=True)
+
+Order of a frame: background, grid, onion skins, objects (``z`` then list order),
+then overlays (paths, ticks, handles, bones). Objects are drawn multisampled
+(``samples``, 4 by default) and resolved into the target; overlays are analytically
+anti-aliased and drawn straight into the target. Colours are blended as
+premultiplied alpha everywhere.
+
+Per frame the scene evaluator computes transforms and skin matrices and the
+renderer only writes uniforms: geometry, paths and ticks are uploaded once. After
+editing the document call :meth:`Renderer.invalidate` (geometry changed) or
+:meth:`Renderer.invalidate_animation` (only tracks or paths changed).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from pathlib import Path
+
+import moderngl
+
+from app.render import OVERLAY_NAMES
+from app.render.camera import Camera
+from app.render.grid import GridPass
+from app.render.lines import LineDrawer
+from app.render.markers import MarkerDrawer
+from app.render.model import field
+from app.render.overlays import Overlays
+from app.render.scene_layer import SceneLayer
+
+DEFAULT_BACKGROUND = (0.12, 0.12, 0.14)
+ONION_BEFORE = (0.95, 0.35, 0.35)   # past frames lean red, future frames green
+ONION_AFTER = (0.35, 0.85, 0.45)
+ONION_TINT = 0.65
+ONION_ALPHA = 0.4
+
+
+class Renderer:
+    """GPU drawing of one document.
+
+    Parameters
+    ----------
+    ctx : moderngl.Context
+    doc : app.document.Document (or a document dict)
+    base_dir : path, optional
+        Folder of the document file, where textures are looked up before ``assets/``.
+    samples : int
+        Multisampling of the scene (1 disables it).
+    """
+
+    def __init__(self, ctx: moderngl.Context, doc, base_dir: str | Path | None = None,
+                 samples: int = 4):
+        from app.scene import SceneEvaluator
+
+        self.ctx = ctx
+        self.doc = doc
+        self.base_dir = Path(base_dir) if base_dir is not None else None
+        self.samples = max(1, min(int(samples), ctx.max_samples))
+        self.onion_frames = 3
+        self.onion_step = 2
+        self.scene = SceneEvaluator(doc)
+        self.lines = LineDrawer(ctx)
+        self.markers = MarkerDrawer(ctx)
+        self.camera: Camera | None = None
+        self._grid: GridPass | None = None
+        self._layer: SceneLayer | None = None
+        self._overlays = Overlays(ctx, doc, self.scene, self.lines, self.markers)
+        self._msaa: tuple[tuple[int, int], moderngl.Framebuffer] | None = None
+        self._onion_names: set[str] | None = None
+
+    # -- document changes ----------------------------------------------------
+
+    def invalidate(self) -> None:
+        """The document changed (objects, geometry): rebuild everything on the next frame."""
+        if self._layer is not None:
+            self._layer.release()
+            self._layer = None
+        self.invalidate_animation()
+
+    def invalidate_animation(self) -> None:
+        """Only tracks, keys or paths changed: re-read the animation, keep the geometry."""
+        self.scene.rebuild()
+        self._overlays.invalidate()
+        self._onion_names = None
+
+    # -- drawing -------------------------------------------------------------
+
+    def render(
+        self,
+        frame: float,
+        framebuffer: moderngl.Framebuffer,
+        size: tuple[int, int],
+        overlays: Iterable[str] = (),
+        camera: Camera | None = None,
+    ) -> None:
+        """Draw the document at ``frame`` into ``framebuffer`` (viewport ``(0, 0, *size)``).
+
+        ``overlays`` is any of ``app.render.OVERLAY_NAMES``; ``camera``
+        defaults to the document's camera at ``size``.
+        """
+        overlays = set(overlays)
+        unknown = overlays - set(OVERLAY_NAMES)
+        if unknown:
+            raise ValueError(f"unknown overlay(s) {', '.join(sorted(unknown))}; "
+                             f"choose from {', '.join(OVERLAY_NAMES)}")
+        size = (int(size[0]), int(size[1]))
+        camera = camera or Camera.from_document(self.doc, size)
+        self.camera = camera
+        self.lines.camera = camera
+        self.markers.camera = camera
+        pose = self.scene.evaluate(frame)
+
+        target = self._scene_target(framebuffer, size)
+        target.use()
+        target.viewport = (0, 0, *size)
+        background = tuple(field(self.doc, "background", DEFAULT_BACKGROUND))
+        target.clear(*background[:3], 1.0)
+        if "grid" in overlays:
+            self._grid_pass().draw(camera)
+        if "onion" in overlays:
+            self._draw_onion(frame, camera)
+        self._scene_layer().draw(pose, camera)
+        if target is not framebuffer:
+            self.ctx.copy_framebuffer(framebuffer, target)
+        framebuffer.use()
+        framebuffer.viewport = (0, 0, *size)
+        if overlays - {"grid", "onion"}:
+            self._overlays.draw(overlays, pose, camera)
+
+    def _scene_target(self, framebuffer: moderngl.Framebuffer, size) -> moderngl.Framebuffer:
+        attachments = framebuffer.color_attachments
+        already = attachments and getattr(attachments[0], "samples", 0) > 1
+        if self.samples <= 1 or already:
+            return framebuffer
+        if self._msaa is None or self._msaa[0] != size:
+            if self._msaa is not None:
+                self._release_msaa()
+            color = self.ctx.renderbuffer(size, 4, samples=self.samples)
+            self._msaa = (size, self.ctx.framebuffer(color_attachments=[color]))
+        return self._msaa[1]
+
+    def _scene_layer(self) -> SceneLayer:
+        if self._layer is None:
+            self._layer = SceneLayer(self.ctx, self.doc, self.base_dir)
+        return self._layer
+
+    def _grid_pass(self) -> GridPass:
+        if self._grid is None:
+            self._grid = GridPass(self.ctx)
+        return self._grid
+
+    def _draw_onion(self, frame: float, camera: Camera) -> None:
+        names = self._onion_objects()
+        if not names:
+            return
+        start = float(field(self.doc, "frame_start", frame))
+        end = float(field(self.doc, "frame_end", frame))
+        layer = self._scene_layer()
+        # Farthest first, so nearer ghosts sit on top.
+        for k in range(self.onion_frames, 0, -1):
+            alpha = ONION_ALPHA * (1.0 - (k - 1) / self.onion_frames)
+            for sign, tint in ((-1, ONION_BEFORE), (1, ONION_AFTER)):
+                ghost = frame + sign * k * self.onion_step
+                if start <= ghost <= end:
+                    layer.draw(self.scene.evaluate(ghost), camera, (*tint, ONION_TINT), alpha,
+                               only=names)
+
+    def _onion_objects(self) -> set[str]:
+        """Objects that move (own or parent's animation, or a posed armature's skin)."""
+        if self._onion_names is None:
+            animated_armatures = {
+                str(field(t, "target")).split("/")[0]
+                for t in field(self.doc, "tracks", []) or []
+                if str(field(t, "target")).count("/") == 2
+            }
+            names = set()
+            for obj in field(self.doc, "objects", []) or []:
+                name = str(field(obj, "name"))
+                skin = field(obj, "skin", None)
+                armature = str(field(skin, "armature")) if skin else None
+                if self.scene.is_moving(name) or (
+                    armature and (armature in animated_armatures or self.scene.is_moving(armature))
+                ):
+                    names.add(name)
+            self._onion_names = names
+        return self._onion_names
+
+    def _release_msaa(self) -> None:
+        if self._msaa is not None:
+            fbo = self._msaa[1]
+            for attachment in fbo.color_attachments:
+                attachment.release()
+            fbo.release()
+            self._msaa = None
+
+    def release(self) -> None:
+        """Free every GPU resource this renderer made."""
+        if self._layer is not None:
+            self._layer.release()
+        self._overlays.release()
+        self.lines.release()
+        self.markers.release()
+        if self._grid is not None:
+            self._grid.release()
+        self._release_msaa()

@@ -1,0 +1,253 @@
+"""The document's objects on the GPU: geometry uploaded once, drawn per pose by uniforms.
+
+Every drawable object becomes a :class:`DrawItem` holding its vertex array. Circles,
+rectangles, polygons and meshes keep local-space vertices and get their 3×3 world
+matrix as ``u_model``; skinned meshes keep rest vertices and get their skin matrices
+through the ``Bones`` uniform block. A frame therefore writes a few uniforms per
+object and one small uniform buffer per skin: no per-vertex work on the CPU.
+"""
+
+from __future__ import annotations
+
+import importlib.resources
+from dataclasses import dataclass
+from pathlib import Path
+
+import moderngl
+import numpy as np
+
+from app.gl.shaders import load_program, set_uniforms
+from app.render import geometry
+from app.render.camera import Camera, mat3_bytes
+from app.render.gpu import use_premultiplied_blend
+from app.render.model import field
+
+DEFAULT_COLOR = (0.8, 0.8, 0.8)
+NO_TINT = (0.0, 0.0, 0.0, 0.0)
+BONE_BLOCK_BINDING = 0
+
+
+class RenderError(ValueError):
+    """A document cannot be drawn (missing texture, broken geometry); the message says where."""
+
+
+@dataclass
+class DrawItem:
+    name: str
+    kind: str  # "flat" | "textured" | "skinned"
+    program: moderngl.Program
+    vao: moderngl.VertexArray
+    color: tuple[float, float, float]
+    texture: moderngl.Texture | None = None
+    bones: moderngl.Buffer | None = None
+    armature: str | None = None
+
+
+def draw_order(objects: list) -> list:
+    """Objects sorted by ``z``, ties in list order (later on top)."""
+    indexed = list(enumerate(objects))
+    indexed.sort(key=lambda item: (float(field(item[1], "z", 0.0)), item[0]))
+    return [obj for _, obj in indexed]
+
+
+class SceneLayer:
+    """GPU resources of every drawable object of a document."""
+
+    def __init__(self, ctx: moderngl.Context, doc, base_dir: Path | None = None):
+        self.ctx = ctx
+        self.base_dir = base_dir
+        self.items: list[DrawItem] = []
+        self._textures: dict[Path, moderngl.Texture] = {}
+        objects = list(field(doc, "objects", []) or [])
+        bone_counts = {
+            str(field(o, "name")): len(field(o, "bones", []) or [])
+            for o in objects
+            if field(o, "kind") == "armature"
+        }
+        for obj in draw_order(objects):
+            item = self._build(obj, bone_counts)
+            if item is not None:
+                self.items.append(item)
+
+    # -- building ----------------------------------------------------------
+
+    def _build(self, obj, bone_counts: dict[str, int]) -> DrawItem | None:
+        kind = field(obj, "kind")
+        name = str(field(obj, "name"))
+        color = tuple(float(c) for c in field(obj, "color", DEFAULT_COLOR))[:3]
+        if kind == "circle":
+            vertices, triangles = geometry.circle(float(field(obj, "radius", 0.5)))
+        elif kind == "rectangle":
+            vertices, triangles = geometry.rectangle(
+                float(field(obj, "width", 1.0)), float(field(obj, "height", 1.0))
+            )
+        elif kind == "polygon":
+            vertices = np.asarray(field(obj, "points", []), dtype=np.float64).reshape(-1, 2)
+            if len(vertices) < 3:
+                raise RenderError(f"object {name!r}: a polygon needs at least 3 points")
+            triangles = geometry.ear_clip(vertices)
+        elif kind == "mesh":
+            return self._build_mesh(obj, name, color, bone_counts)
+        else:
+            return None  # empty, armature: nothing to fill
+        return self._flat_item(name, color, vertices, triangles)
+
+    def _flat_item(self, name, color, vertices, triangles) -> DrawItem:
+        program = load_program(self.ctx, "mesh_flat")
+        vbo = self.ctx.buffer(np.asarray(vertices, np.float32).tobytes())
+        ibo = self.ctx.buffer(np.asarray(triangles, np.uint32).tobytes())
+        vao = self.ctx.vertex_array(
+            program, [(vbo, "2f", "in_pos")], index_buffer=ibo, index_element_size=4
+        )
+        return DrawItem(name, "flat", program, vao, color)
+
+    def _build_mesh(self, obj, name, color, bone_counts) -> DrawItem:
+        vertices = np.asarray(field(obj, "vertices", []), dtype=np.float32).reshape(-1, 2)
+        triangles = np.asarray(field(obj, "triangles", []), dtype=np.int64).reshape(-1, 3)
+        n = len(vertices)
+        if len(triangles) and (triangles.min() < 0 or triangles.max() >= n):
+            raise RenderError(f"object {name!r}: triangle index out of range (0..{n - 1})")
+        uvs = field(obj, "uvs", None)
+        texture_name = field(obj, "texture", None)
+        texture = None
+        if texture_name:
+            if uvs is None:
+                raise RenderError(f"object {name!r}: a texture needs 'uvs'")
+            texture = self._texture(str(texture_name), name)
+        skin = field(obj, "skin", None)
+        columns = [vertices]
+        layout = ["2f"]
+        attributes = ["in_pos"]
+        defines = {}
+        if skin:
+            armature = str(field(skin, "armature"))
+            joints = np.asarray(field(skin, "joints", []), dtype=np.float32).reshape(-1, 4)
+            weights = np.asarray(field(skin, "weights", []), dtype=np.float32).reshape(-1, 4)
+            if len(joints) != n or len(weights) != n:
+                raise RenderError(f"object {name!r}: skin needs one joints/weights row per vertex")
+            n_bones = bone_counts.get(armature, 0)
+            defines["MAX_BONES"] = max(256, n_bones)
+            columns += [joints, weights]
+            layout += ["4f", "4f"]
+            attributes += ["in_joints", "in_weights"]
+        if texture is not None:
+            columns.append(np.asarray(uvs, dtype=np.float32).reshape(-1, 2))
+            layout.append("2f")
+            attributes.append("in_uv")
+        if skin:
+            if texture is not None:
+                defines["TEXTURED"] = 1
+            program = load_program(self.ctx, "mesh_skinned", defines=defines)
+            kind = "skinned"
+        else:
+            program = load_program(self.ctx, "mesh_textured" if texture else "mesh_flat")
+            kind = "textured" if texture else "flat"
+        interleaved = np.hstack(columns).astype(np.float32)
+        vbo = self.ctx.buffer(interleaved.tobytes())
+        ibo = self.ctx.buffer(triangles.astype(np.uint32).tobytes())
+        vao = self.ctx.vertex_array(
+            program,
+            [(vbo, " ".join(layout), *attributes)],
+            index_buffer=ibo,
+            index_element_size=4,
+        )
+        item = DrawItem(name, kind, program, vao, color, texture=texture)
+        if skin:
+            item.armature = str(field(skin, "armature"))
+            item.bones = self.ctx.buffer(reserve=32 * defines["MAX_BONES"], dynamic=True)
+            program["Bones"].binding = BONE_BLOCK_BINDING
+        return item
+
+    def _texture(self, file_name: str, object_name: str) -> moderngl.Texture:
+        path = self._find_texture(file_name, object_name)
+        cached = self._textures.get(path)
+        if cached is not None:
+            return cached
+        from PIL import Image
+
+        try:
+            with Image.open(path) as image:
+                rgba = np.asarray(image.convert("RGBA"), dtype=np.float32) / 255.0
+        except OSError as exc:
+            raise RenderError(
+                f"object {object_name!r}: cannot read texture {path}: {exc}"
+            ) from None
+        # Bottom row first (UV v=0 at the bottom) and premultiplied, so linear filtering
+        # does not bleed the colour of transparent texels into the edges.
+        rgba = rgba[::-1].copy()
+        rgba[..., :3] *= rgba[..., 3:4]
+        data = np.round(rgba * 255.0).astype(np.uint8)
+        texture = self.ctx.texture((data.shape[1], data.shape[0]), 4, data.tobytes())
+        texture.build_mipmaps()
+        texture.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+        texture.anisotropy = 4.0
+        self._textures[path] = texture
+        return texture
+
+    def _find_texture(self, file_name: str, object_name: str) -> Path:
+        candidates = []
+        if self.base_dir is not None:
+            candidates.append(Path(self.base_dir) / file_name)
+        candidates.append(Path(str(importlib.resources.files("assets"))) / file_name)
+        for candidate in candidates:
+            if candidate.is_file():
+                return candidate
+        looked = ", ".join(str(c.parent) for c in candidates)
+        raise RenderError(
+            f"object {object_name!r}: texture {file_name!r} not found (looked in {looked})"
+        )
+
+    # -- drawing -----------------------------------------------------------
+
+    def draw(
+        self,
+        pose,
+        camera: Camera,
+        tint=NO_TINT,
+        alpha: float = 1.0,
+        only: set[str] | None = None,
+    ) -> None:
+        """Draw every object at ``pose``; ``tint``/``alpha`` for onion skins, ``only`` a subset."""
+        use_premultiplied_blend(self.ctx)
+        view = mat3_bytes(camera.view_matrix())
+        for item in self.items:
+            if only is not None and item.name not in only:
+                continue
+            opacity = float(pose.opacity.get(item.name, 1.0)) * alpha
+            if opacity <= 0.0:
+                continue
+            uniforms = {"u_view": view, "u_color": (*item.color, opacity), "u_tint": tuple(tint)}
+            if item.kind == "skinned":
+                matrices = pose.skin_matrices.get(item.name)
+                if matrices is None:
+                    continue
+                item.bones.write(bone_rows(matrices))
+                item.bones.bind_to_uniform_block(BONE_BLOCK_BINDING)
+            else:
+                world = pose.world.get(item.name)
+                if world is None:
+                    continue
+                uniforms["u_model"] = mat3_bytes(world)
+            if item.texture is not None:
+                item.texture.use(0)
+                uniforms["u_texture"] = 0
+            set_uniforms(item.program, **uniforms)
+            item.vao.render(moderngl.TRIANGLES)
+
+    def release(self) -> None:
+        for item in self.items:
+            item.vao.release()
+            if item.bones is not None:
+                item.bones.release()
+        for texture in self._textures.values():
+            texture.release()
+        self.items.clear()
+        self._textures.clear()
+
+
+def bone_rows(matrices: np.ndarray) -> bytes:
+    """Skin matrices (n, 3, 3) as the std140 rows the ``Bones`` block expects (n × 2 vec4)."""
+    m = np.asarray(matrices, dtype=np.float32)
+    rows = np.zeros((len(m), 2, 4), np.float32)
+    rows[:, :, :3] = m[:, :2, :3]
+    return rows.tobytes()

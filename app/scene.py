@@ -1,0 +1,520 @@
+"""Scene evaluation: a document at a frame → world transforms, squash & stretch,
+follow-path arcs, bone forward kinematics and skin matrices (numpy only).
+
+Everything is computed for a batch of frames at once: one ``TrackSet`` call
+evaluates every track of the document, then each object (parents first) and
+each bone (parents first) costs a handful of array operations over the batch.
+``evaluate(frame)`` is the batch of one; ``evaluate_many(frames)`` gives the
+trajectories for spacing ticks, onion skins and motion trails.
+
+Conventions (see docs/architecture.md): 2-D transforms are 3×3 homogeneous
+float64 matrices applied to column vectors ``[x, y, 1]``; angles are degrees,
+counter-clockwise.
+
+World transform of an object::
+
+    world = parent_world · T(location) · R(rotation) · S(scale) · diag(1/q, q)
+
+with ``q`` the squash (area kept). With ``follow_path`` the location is the
+path point at arc-length fraction ``path_offset`` (and with ``orient`` the
+rotation is the tangent angle plus ``rotation``). With ``auto_stretch`` k > 0
+the linear part is further stretched by ``a = 1 + k·speed`` along the world
+velocity of the object's origin and by ``1/a`` across it (area kept).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+# The vocabulary (animatable property names and their static defaults) is the
+# format's, defined once next to the document checks.
+from app.validation import BONE_PROPERTIES, OBJECT_PROPERTIES
+
+if TYPE_CHECKING:
+    from app.document import Document, SceneObject
+
+# A squash of 0 would collapse the shape and make 1/q infinite; below this
+# magnitude the value is held at it (an animator never wants a flat line).
+MIN_SQUASH = 1e-3
+# Half-width, in frames, of the central difference that measures the velocity
+# for auto stretch: wide enough to be smooth across a key, narrow enough to
+# follow an arc (0.5 frame = the motion between two rendered frames).
+VELOCITY_HALF_STEP = 0.5
+
+
+# --------------------------------------------------------------------------
+# 2-D homogeneous matrices (vectorized over a leading batch axis)
+# --------------------------------------------------------------------------
+
+
+def trs_matrices(tx, ty, rotation_deg, sx, sy) -> np.ndarray:
+    """T(tx, ty) · R(rotation) · S(sx, sy) for arrays of equal shape ``B``.
+
+    Returns
+    -------
+    (*B, 3, 3) float64 array.
+    """
+    tx, ty, rotation_deg, sx, sy = np.broadcast_arrays(
+        *(np.asarray(v, dtype=np.float64) for v in (tx, ty, rotation_deg, sx, sy))
+    )
+    r = np.radians(rotation_deg)
+    c, s = np.cos(r), np.sin(r)
+    m = np.zeros(tx.shape + (3, 3))
+    m[..., 0, 0] = c * sx
+    m[..., 0, 1] = -s * sy
+    m[..., 0, 2] = tx
+    m[..., 1, 0] = s * sx
+    m[..., 1, 1] = c * sy
+    m[..., 1, 2] = ty
+    m[..., 2, 2] = 1.0
+    return m
+
+
+def translation(x: float, y: float) -> np.ndarray:
+    """3×3 translation matrix."""
+    return trs_matrices(x, y, 0.0, 1.0, 1.0)
+
+
+def rotation(degrees: float) -> np.ndarray:
+    """3×3 counter-clockwise rotation matrix."""
+    return trs_matrices(0.0, 0.0, degrees, 1.0, 1.0)
+
+
+def scaling(sx: float, sy: float) -> np.ndarray:
+    """3×3 scale matrix."""
+    return trs_matrices(0.0, 0.0, 0.0, sx, sy)
+
+
+def stretch_matrices(direction: np.ndarray, factor: np.ndarray) -> np.ndarray:
+    """Area-keeping stretch: ``factor`` along ``direction``, ``1/factor`` across.
+
+    Parameters
+    ----------
+    direction : (B, 2) array, unit vectors (any vector where factor is 1)
+    factor : (B,) array, > 0
+
+    Returns
+    -------
+    (B, 2, 2) array ``a·d dᵀ + (1/a)·n nᵀ`` with n ⟂ d.
+    """
+    d = np.asarray(direction, dtype=np.float64)
+    a = np.asarray(factor, dtype=np.float64)[:, None, None]
+    n = np.stack([-d[:, 1], d[:, 0]], axis=-1)
+    dd = d[:, :, None] * d[:, None, :]
+    nn = n[:, :, None] * n[:, None, :]
+    return a * dd + nn / a
+
+
+def decompose(matrix: np.ndarray) -> tuple[tuple[float, float], float, tuple[float, float]]:
+    """Split a 3×3 transform into location, rotation (degrees) and scale.
+
+    The rotation is the angle of the transformed x axis; ``scale.x`` its
+    length and ``scale.y`` is signed so that ``scale.x · scale.y`` equals the
+    determinant (a mirror shows as a negative ``scale.y``). Shear, which only
+    appears under a non-uniformly scaled rotated parent, is not represented.
+    """
+    m = np.asarray(matrix, dtype=np.float64)
+    a = m[:2, :2]
+    sx = float(np.hypot(a[0, 0], a[1, 0]))
+    angle = float(np.degrees(np.arctan2(a[1, 0], a[0, 0])))
+    det = float(a[0, 0] * a[1, 1] - a[0, 1] * a[1, 0])
+    sy = det / sx if sx > 0 else float(np.hypot(a[0, 1], a[1, 1]))
+    return (float(m[0, 2]), float(m[1, 2])), angle, (sx, sy)
+
+
+# --------------------------------------------------------------------------
+# Results
+# --------------------------------------------------------------------------
+
+
+@dataclass
+class BonePose:
+    """A bone at one frame, in world space."""
+
+    head: np.ndarray  # (2,)
+    tail: np.ndarray  # (2,)
+    matrix: np.ndarray  # (3, 3) bone world matrix; the bone points along its +x
+
+
+@dataclass
+class Pose:
+    """Everything the renderer needs about a document at one frame."""
+
+    frame: float
+    values: dict[str, float] = field(default_factory=dict)
+    world: dict[str, np.ndarray] = field(default_factory=dict)
+    opacity: dict[str, float] = field(default_factory=dict)
+    bones: dict[tuple[str, str], BonePose] = field(default_factory=dict)
+    skin_matrices: dict[str, np.ndarray] = field(default_factory=dict)
+
+
+@dataclass
+class _ObjectPlan:
+    """Precomputed indices for one object (in evaluation order)."""
+
+    name: str
+    parent: int  # index into the evaluation order, -1 for a root
+    rows: dict[str, int]  # property → row of the value table
+    auto_stretch: float
+    path: Any | None  # Path2D followed, or None
+    orient: bool
+
+
+@dataclass
+class _BonePlan:
+    name: str
+    parent: int  # index into the armature's bone list, -1 for a root
+    head: tuple[float, float]
+    length: float
+    rest_rotation: float
+    rows: dict[str, int]
+
+
+@dataclass
+class _ArmaturePlan:
+    object_index: int  # in evaluation order
+    bones: list[_BonePlan]  # document order: parents first, the skin's bone indices
+    rest: np.ndarray  # (n_bones, 3, 3) rest matrices in armature space
+    inverse_rest: np.ndarray  # (n_bones, 3, 3)
+
+
+@dataclass
+class _Batch:
+    """Internal result for a batch of F frames."""
+
+    values: np.ndarray  # (n_targets, F)
+    world: np.ndarray  # (n_objects, F, 3, 3), evaluation order
+    opacity: np.ndarray  # (n_objects, F)
+    bones: dict[str, np.ndarray]  # armature name → (n_bones, F, 3, 3) world
+
+
+# --------------------------------------------------------------------------
+# The evaluator
+# --------------------------------------------------------------------------
+
+
+class SceneEvaluator:
+    """Evaluate a document at any frame.
+
+    Construction packs every track into one ``TrackSet``, builds the followed
+    paths (with their arc-length tables), and orders objects and bones parents
+    first. Call :meth:`rebuild` after editing the document.
+    """
+
+    def __init__(self, doc: Document):
+        self.doc = doc
+        self.rebuild()
+
+    # -- preparation -------------------------------------------------------
+
+    def rebuild(self) -> None:
+        """Re-read the document (objects, bones, paths, tracks)."""
+        doc = self.doc
+        order = _parents_first([o.name for o in doc.objects], [o.parent for o in doc.objects])
+        self._index = {doc.objects[i].name: n for n, i in enumerate(order)}
+
+        targets: list[str] = []
+        static: list[float] = []
+
+        def add(target: str, value: float) -> int:
+            targets.append(target)
+            static.append(float(value))
+            return len(targets) - 1
+
+        paths = {p.name: p for p in doc.paths}
+        built_paths: dict[str, Any] = {}  # one Path2D (and arc-length table) per path
+        self._plans: list[_ObjectPlan] = []
+        self._armatures: dict[str, _ArmaturePlan] = {}
+        self._skins: dict[str, str] = {}  # mesh name → armature name
+        for n, i in enumerate(order):
+            obj = doc.objects[i]
+            rows = {
+                prop: add(f"{obj.name}/{prop}", obj.props.get(prop, default))
+                for prop, default in OBJECT_PROPERTIES.items()
+            }
+            path, orient = None, False
+            if obj.follow_path is not None:
+                name = obj.follow_path.path
+                if name not in paths:
+                    raise ValueError(f"object {obj.name!r} follows unknown path {name!r}")
+                if name not in built_paths:
+                    built_paths[name] = paths[name].to_path2d()
+                path = built_paths[name]
+                orient = obj.follow_path.orient
+            self._plans.append(
+                _ObjectPlan(
+                    name=obj.name,
+                    parent=self._index[obj.parent] if obj.parent is not None else -1,
+                    rows=rows,
+                    auto_stretch=float(obj.auto_stretch),
+                    path=path,
+                    orient=orient,
+                )
+            )
+            if obj.kind == "armature":
+                self._armatures[obj.name] = self._plan_armature(n, obj, add)
+            if obj.kind == "mesh" and obj.skin is not None:
+                self._skins[obj.name] = obj.skin.armature
+        for mesh, armature in self._skins.items():
+            if armature not in self._armatures:
+                raise ValueError(f"mesh {mesh!r} is skinned to {armature!r}, not an armature")
+
+        self._targets = targets
+        self._target_rows = {t: r for r, t in enumerate(targets)}
+        self._static = np.asarray(static, dtype=np.float64)
+
+        # Tracks: one TrackSet for all of them; track k writes row _track_rows[k].
+        curves, rows = [], []
+        for track in doc.tracks:
+            if track.target not in self._target_rows:
+                raise ValueError(f"track target {track.target!r} names no animatable property")
+            curves.append(track.fcurve)
+            rows.append(self._target_rows[track.target])
+        self._track_rows = np.asarray(rows, dtype=np.intp)
+        if curves:
+            from spline.batch import TrackSet
+
+            self._trackset = TrackSet(curves)
+        else:
+            self._trackset = None
+        self._animated_rows = set(rows)
+        self._any_auto_stretch = any(p.auto_stretch > 0 for p in self._plans)
+        self._moving = self._find_moving()
+
+    def _plan_armature(self, index: int, obj: SceneObject, add) -> _ArmaturePlan:
+        # Bones come parent-before-child (the document checks it), and skins
+        # index them by list position: both orders are the list's.
+        position = {b.name: j for j, b in enumerate(obj.bones)}
+        plans = [
+            _BonePlan(
+                name=bone.name,
+                parent=position[bone.parent] if bone.parent is not None else -1,
+                head=(float(bone.head[0]), float(bone.head[1])),
+                length=float(bone.length),
+                rest_rotation=float(bone.rest_rotation),
+                rows={
+                    prop: add(f"{obj.name}/{bone.name}/{prop}", bone.props.get(prop, d))
+                    for prop, d in BONE_PROPERTIES.items()
+                },
+            )
+            for bone in obj.bones
+        ]
+        rest = np.zeros((len(plans), 3, 3))
+        for j, bone in enumerate(plans):
+            local = trs_matrices(bone.head[0], bone.head[1], bone.rest_rotation, 1.0, 1.0)
+            rest[j] = local if bone.parent < 0 else rest[bone.parent] @ local
+        return _ArmaturePlan(index, plans, rest, np.linalg.inv(rest) if plans else rest)
+
+    def _find_moving(self) -> set[str]:
+        """Objects whose world transform can change over time."""
+        transform_props = ("location.x", "location.y", "rotation", "scale.x", "scale.y", "squash")
+        moving: set[str] = set()
+        for plan in self._plans:
+            own = any(plan.rows[p] in self._animated_rows for p in transform_props)
+            if plan.path is not None and plan.rows["path_offset"] in self._animated_rows:
+                own = True
+            parent_moves = plan.parent >= 0 and self._plans[plan.parent].name in moving
+            if own or parent_moves:
+                moving.add(plan.name)
+        return moving
+
+    # -- public queries ----------------------------------------------------
+
+    @property
+    def targets(self) -> list[str]:
+        """Every animatable target ``OBJECT/PROPERTY`` and ``OBJECT/BONE/PROPERTY``."""
+        return list(self._targets)
+
+    @property
+    def object_order(self) -> list[str]:
+        """Object names, parents before children."""
+        return [p.name for p in self._plans]
+
+    def is_moving(self, name: str) -> bool:
+        """True when the object's world transform is animated (own tracks or a parent's)."""
+        return name in self._moving
+
+    def rest_segments(self, armature: str) -> np.ndarray:
+        """Rest (head, tail) of each bone in the armature's local space, (n_bones, 2, 2).
+
+        These are the segments to give :func:`app.skinning.auto_weights`.
+        """
+        plan = self._armatures[armature]
+        heads = plan.rest[:, :2, 2]
+        lengths = np.array([b.length for b in plan.bones])
+        tails = heads + plan.rest[:, :2, 0] * lengths[:, None]
+        return np.stack([heads, tails], axis=1)
+
+    def bone_names(self, armature: str) -> list[str]:
+        """Bone names of an armature in skin-index order."""
+        return [b.name for b in self._armatures[armature].bones]
+
+    def evaluate(self, frame: float) -> Pose:
+        """The pose of the whole document at ``frame``."""
+        frame = float(frame)
+        batch = self._evaluate_batch(np.array([frame]))
+        pose = Pose(frame=frame)
+        values = batch.values[:, 0]
+        pose.values = dict(zip(self._targets, values.tolist(), strict=True))
+        for i, plan in enumerate(self._plans):
+            pose.world[plan.name] = batch.world[i, 0]
+            pose.opacity[plan.name] = float(batch.opacity[i, 0])
+        for armature, plan in self._armatures.items():
+            worlds = batch.bones[armature][:, 0]
+            for j, bone in enumerate(plan.bones):
+                m = worlds[j]
+                tail = m @ np.array([bone.length, 0.0, 1.0])
+                pose.bones[(armature, bone.name)] = BonePose(m[:2, 2].copy(), tail[:2], m)
+        for mesh, armature in self._skins.items():
+            worlds = batch.bones[armature][:, 0]
+            pose.skin_matrices[mesh] = worlds @ self._armatures[armature].inverse_rest
+        return pose
+
+    def evaluate_many(self, frames: Iterable[float]) -> dict[str, np.ndarray]:
+        """World position of every object's origin at every frame.
+
+        Parameters
+        ----------
+        frames : (F,) array-like of frame numbers
+
+        Returns
+        -------
+        dict object name → (F, 2) array, for spacing ticks, trails and
+        onion skins (see :meth:`world_many` for the full matrices).
+        """
+        return {name: m[:, :2, 2].copy() for name, m in self.world_many(frames).items()}
+
+    def world_many(self, frames: Iterable[float]) -> dict[str, np.ndarray]:
+        """World matrix of every object at every frame: name → (F, 3, 3)."""
+        frames = np.asarray(list(frames) if not isinstance(frames, np.ndarray) else frames)
+        batch = self._evaluate_batch(frames.astype(np.float64).ravel())
+        return {plan.name: batch.world[i] for i, plan in enumerate(self._plans)}
+
+    # -- the batched core --------------------------------------------------
+
+    def _values(self, frames: np.ndarray) -> np.ndarray:
+        """(n_targets, F) property values: static, overwritten by the tracks."""
+        table = np.repeat(self._static[:, None], len(frames), axis=1)
+        if self._trackset is not None:
+            if len(frames) == 1:
+                animated = np.asarray(self._trackset.evaluate_at(float(frames[0])))[:, None]
+            else:
+                animated = np.asarray(self._trackset.bake(frames))
+            table[self._track_rows] = animated
+        return table
+
+    def _evaluate_batch(self, frames: np.ndarray) -> _Batch:
+        n = len(frames)
+        if self._any_auto_stretch:
+            # The velocity needs the origins half a frame either side: one
+            # evaluation of the tracks over the three batches together.
+            h = VELOCITY_HALF_STEP
+            values3 = self._values(np.concatenate([frames, frames - h, frames + h]))
+            values = values3[:, :n]
+        else:
+            values3 = None
+            values = self._values(frames)
+
+        world = np.zeros((len(self._plans), n, 3, 3))
+        opacity = np.zeros((len(self._plans), n))
+        plain3 = np.zeros((len(self._plans), 3 * n, 3, 3)) if values3 is not None else None
+        for i, plan in enumerate(self._plans):
+            local = self._local_matrices(plan, values)
+            parent = world[plan.parent] if plan.parent >= 0 else None
+            world[i] = local if parent is None else parent @ local
+            own_opacity = np.clip(values[plan.rows["opacity"]], 0.0, 1.0)
+            opacity[i] = own_opacity if plan.parent < 0 else opacity[plan.parent] * own_opacity
+            if plain3 is not None:
+                # Origins without any auto stretch, at f, f-h, f+h: the stretch
+                # is a deformation around the origin and must not feed back
+                # into the velocity it is measured from.
+                local3 = self._local_matrices(plan, values3)
+                plain3[i] = local3 if plan.parent < 0 else plain3[plan.parent] @ local3
+                if plan.auto_stretch > 0:
+                    world[i] = self._apply_auto_stretch(world[i], plain3[i], n, plan.auto_stretch)
+
+        bones = {}
+        for armature, arm in self._armatures.items():
+            bones[armature] = self._bone_worlds(arm, values, world[arm.object_index])
+        return _Batch(values=values, world=world, opacity=opacity, bones=bones)
+
+    def _local_matrices(self, plan: _ObjectPlan, values: np.ndarray) -> np.ndarray:
+        rows = plan.rows
+        x, y = values[rows["location.x"]], values[rows["location.y"]]
+        angle = values[rows["rotation"]]
+        if plan.path is not None:
+            # Path2D clamps the fraction to 0..1 (wraps it on a closed path);
+            # the arc-length inversion is done once for point and tangent.
+            u = plan.path.param_at_fraction(values[rows["path_offset"]])
+            point = plan.path.point(u)
+            x, y = point[..., 0], point[..., 1]
+            if plan.orient:
+                tangent = plan.path.tangent(u)
+                angle = angle + np.degrees(np.arctan2(tangent[..., 1], tangent[..., 0]))
+        squash = values[rows["squash"]]
+        squash = np.where(np.abs(squash) < MIN_SQUASH, np.copysign(MIN_SQUASH, squash), squash)
+        return trs_matrices(
+            x, y, angle, values[rows["scale.x"]] / squash, values[rows["scale.y"]] * squash
+        )
+
+    @staticmethod
+    def _apply_auto_stretch(world: np.ndarray, plain3: np.ndarray, n: int, k: float) -> np.ndarray:
+        origins = plain3[:, :2, 2]
+        velocity = (origins[2 * n :] - origins[n : 2 * n]) / (2.0 * VELOCITY_HALF_STEP)
+        speed = np.hypot(velocity[:, 0], velocity[:, 1])
+        direction = np.where(
+            speed[:, None] > 0, velocity / np.where(speed > 0, speed, 1.0)[:, None], [1.0, 0.0]
+        )
+        stretch = stretch_matrices(direction, 1.0 + k * speed)
+        out = world.copy()
+        out[:, :2, :2] = stretch @ world[:, :2, :2]
+        return out
+
+    @staticmethod
+    def _bone_worlds(arm: _ArmaturePlan, values: np.ndarray, armature_world: np.ndarray):
+        n = values.shape[1]
+        local_space = np.zeros((len(arm.bones), n, 3, 3))
+        for j, bone in enumerate(arm.bones):
+            rows = bone.rows
+            local = trs_matrices(
+                bone.head[0] + values[rows["location.x"]],
+                bone.head[1] + values[rows["location.y"]],
+                bone.rest_rotation + values[rows["rotation"]],
+                values[rows["scale.x"]],
+                values[rows["scale.y"]],
+            )
+            local_space[j] = local if bone.parent < 0 else local_space[bone.parent] @ local
+        return armature_world[None] @ local_space
+
+
+def _parents_first(names: Sequence[str], parents: Sequence[str | None]) -> list[int]:
+    """Indices of ``names`` ordered so that every parent precedes its children.
+
+    Keeps the given order where it already satisfies that (stable), and raises
+    ``ValueError`` on an unknown parent or a cycle.
+    """
+    index = {n: i for i, n in enumerate(names)}
+    state = [0] * len(names)  # 0 new, 1 visiting, 2 done
+    order: list[int] = []
+    for start in range(len(names)):
+        chain = []
+        i = start
+        while state[i] == 0:
+            state[i] = 1
+            chain.append(i)
+            parent = parents[i]
+            if parent is None:
+                break
+            if parent not in index:
+                raise ValueError(f"object {names[i]!r} has unknown parent {parent!r}")
+            i = index[parent]
+            if state[i] == 1:
+                raise ValueError(f"object {names[i]!r} is its own ancestor (parent cycle)")
+        order.extend(reversed(chain))
+        for j in chain:
+            state[j] = 2
+    return order

@@ -1,0 +1,70 @@
+// Skinned 2-D mesh: linear blend skinning in the vertex shader.
+//
+// Rest vertices are in the armature's local space; each vertex names 4 bones and 4
+// weights (summing to 1). Bone i's skin matrix (world * inverse bind, a 2-D affine map)
+// is stored as two rows, u_bones[2i] = (a, b, tx, 0) and u_bones[2i+1] = (c, d, ty, 0),
+// in the std140 uniform block `Bones`, rewritten once per frame. v_world is the deformed
+// world position (also captured by transform feedback to check against the numpy
+// reference). Define TEXTURED for a textured skin. u_tint is the onion-skin mode.
+
+#ifndef MAX_BONES
+#define MAX_BONES 256
+#endif
+
+#if defined(VERTEX_SHADER)
+
+layout(std140) uniform Bones {
+    vec4 u_bones[2 * MAX_BONES];
+};
+
+uniform mat3 u_view;
+
+in vec2 in_pos;
+in vec4 in_joints;          // bone indices (stored as floats, exact for < 2^24)
+in vec4 in_weights;
+#ifdef TEXTURED
+in vec2 in_uv;
+out vec2 v_uv;
+#endif
+
+out vec2 v_world;
+
+void main() {
+    vec3 rest = vec3(in_pos, 1.0);
+    vec2 world = vec2(0.0);
+    for (int i = 0; i < 4; ++i) {
+        int bone = int(in_joints[i] + 0.5);
+        vec4 row0 = u_bones[2 * bone];
+        vec4 row1 = u_bones[2 * bone + 1];
+        world += in_weights[i] * vec2(dot(row0.xyz, rest), dot(row1.xyz, rest));
+    }
+    v_world = world;
+#ifdef TEXTURED
+    v_uv = in_uv;
+#endif
+    gl_Position = vec4((u_view * vec3(world, 1.0)).xy, 0.0, 1.0);
+}
+
+#elif defined(FRAGMENT_SHADER)
+
+uniform vec4 u_color;       // straight RGB, alpha = opacity
+uniform vec4 u_tint;
+#ifdef TEXTURED
+uniform sampler2D u_texture;    // premultiplied RGBA
+in vec2 v_uv;
+#endif
+
+out vec4 frag_color;
+
+void main() {
+#ifdef TEXTURED
+    vec4 texel = texture(u_texture, v_uv);
+    vec3 rgb = mix(texel.rgb, u_tint.rgb * texel.a, u_tint.a);
+    frag_color = vec4(rgb, texel.a) * u_color.a;
+#else
+    vec3 rgb = mix(u_color.rgb, u_tint.rgb, u_tint.a);
+    frag_color = vec4(rgb * u_color.a, u_color.a);
+#endif
+}
+
+#endif

@@ -1,0 +1,542 @@
+"""Blender's F-curve handle recalculation (``BKE_fcurve_handles_recalc``).
+
+Works on plain sequences of sorted, de-duplicated keys (see
+:func:`spline.fcurve.FCurve.update` for the sort / swap / merge steps) and
+returns the recalculated handles.  Two auto-smoothing modes:
+
+``none``
+    Blender's legacy rule: auto handles point along the mean of the two secant
+    slopes, span ``l / 2.5614`` of their own interval (lengths first capped to
+    5x the other side), auto-clamped handles are flattened at extrema and kept
+    from overshooting their neighbour.
+``cont_accel``
+    Auto handles span exactly 1/3 of each interval and their heights come from
+    a global tridiagonal solve for continuous acceleration
+    (``bezier_handle_calc_smooth_fcurve``), with bounds for auto-clamped keys.
+
+Handle update runs key by key, first to last, exactly in Blender's order:
+time clamp, auto/auto-clamped, vector, aligned, end-key flattening; then the
+cyclic symmetric flattening and the ``cont_accel`` pass.
+
+The work is per curve and happens once per edit, not per frame, so it is
+plain Python over the keys: for the typical handful of keys per track this is
+faster than numpy's per-call overhead.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+# Blender's HD_* codes.
+FREE, AUTO, VECTOR, ALIGNED, AUTO_CLAMPED = 0, 1, 2, 3, 4
+HANDLE_TYPES = {"free": FREE, "auto": AUTO, "vector": VECTOR, "aligned": ALIGNED,
+                "auto_clamped": AUTO_CLAMPED}
+_AUTOS = (AUTO, AUTO_CLAMPED)
+
+# Blender's length factor of legacy auto handles.
+_LEGACY_LEN = 2.5614
+_ALIGN_EPS = 1e-5
+_F32 = np.float32
+
+
+def time_clamp_bounds(x: float) -> tuple[float, float]:
+    """Latest allowed left-handle x and earliest right-handle x for a key at ``x``.
+
+    Blender 5.0 keeps each handle at least one float32 step beyond 0.001 frames
+    from its key: ``nextafterf(f32(x - 0.001), -inf)`` and
+    ``nextafterf(f32(x + 0.001), +inf)``.
+    """
+    xf = _F32(x)
+    lo = np.nextafter(_F32(xf - _F32(0.001)), _F32(-np.inf))
+    hi = np.nextafter(_F32(xf + _F32(0.001)), _F32(np.inf))
+    return float(lo), float(hi)
+
+
+def _is_autoh(h1: int, h2: int) -> bool:
+    return h1 in _AUTOS and h2 in _AUTOS
+
+
+def recalc_handles(
+    x: Sequence[float],
+    y: Sequence[float],
+    left: Sequence[Sequence[float]],
+    right: Sequence[Sequence[float]],
+    h1: Sequence[int],
+    h2: Sequence[int],
+    select_left: Sequence[bool] | None = None,
+    *,
+    extrapolation: str = "constant",
+    cyclic: bool = False,
+    cycle_offset: bool = False,
+    smoothing: str = "none",
+) -> tuple[np.ndarray, np.ndarray]:
+    """Recalculate the handles of sorted, de-duplicated keys as Blender does.
+
+    Parameters
+    ----------
+    x, y : sequence of float, shape (n,)
+        Key frames (strictly increasing) and values.
+    left, right : sequence, shape (n, 2)
+        Current handles, absolute ``(frame, value)``, already swapped/clamped
+        by the sort step.
+    h1, h2 : sequence of int, shape (n,)
+        Left / right handle types (``HANDLE_TYPES`` codes).
+    select_left : sequence of bool, shape (n,), optional
+        Selection of the left handle: Blender's tie-break for aligned+aligned.
+    extrapolation : {"constant", "linear"}
+        The curve's extrapolation (constant flattens fully-auto end keys).
+    cyclic : bool
+        True when the curve cycles with repeat / repeat-offset on both sides
+        (Blender's ``BKE_fcurve_is_cyclic``); only then are end keys treated
+        as having wrapped neighbours, provided both ends are fully auto.
+    cycle_offset : bool
+        Unused by the math (the wrap offset is the same for both cycle modes);
+        kept for symmetry with the curve settings.
+    smoothing : {"none", "cont_accel"}
+        Auto-smoothing mode.
+
+    Returns
+    -------
+    left, right : numpy.ndarray, shape (n, 2)
+        Recalculated handles.
+    """
+    del cycle_offset
+    n = len(x)
+    L = [[float(p[0]), float(p[1])] for p in left]
+    R = [[float(p[0]), float(p[1])] for p in right]
+    if n < 2:
+        return np.array(L, dtype=np.float64).reshape(n, 2), np.array(R, dtype=np.float64).reshape(n, 2)
+    X = [float(v) for v in x]
+    Y = [float(v) for v in y]
+    H1 = [int(v) for v in h1]
+    H2 = [int(v) for v in h2]
+    sel = [bool(v) for v in select_left] if select_left is not None else [False] * n
+    smooth = smoothing != "none"
+    cycle = bool(cyclic) and _is_autoh(H1[0], H2[0]) and _is_autoh(H1[-1], H2[-1])
+    locked = [False] * n
+
+    for i in range(n):
+        # 1. time clamp (every handle type)
+        lo, hi = time_clamp_bounds(X[i])
+        if L[i][0] > lo:
+            L[i][0] = lo
+        if R[i][0] < hi:
+            R[i][0] = hi
+        # neighbours: real, wrapped through the cycle, or absent (None)
+        if i > 0:
+            prev = (X[i - 1], Y[i - 1])
+        elif cycle:
+            prev = (X[n - 2] + X[0] - X[n - 1], Y[n - 2] + Y[0] - Y[n - 1])
+        else:
+            prev = None
+        if i < n - 1:
+            nxt = (X[i + 1], Y[i + 1])
+        elif cycle:
+            nxt = (X[1] + X[n - 1] - X[0], Y[1] + Y[n - 1] - Y[0])
+        else:
+            nxt = None
+        locked[i] = _calc_key(i, X, Y, L, R, H1, H2, sel, prev, nxt, smooth)
+        # 6. end keys of a non-cyclic curve with constant extrapolation are flat
+        if _is_autoh(H1[i], H2[i]) and not cycle and i in (0, n - 1):
+            if extrapolation == "constant":
+                L[i][1] = R[i][1] = Y[i]
+                locked[i] = True
+
+    if cycle and (locked[0] or locked[-1]):
+        for i in (0, n - 1):
+            L[i][1] = R[i][1] = Y[i]
+            locked[i] = True
+
+    if smooth:
+        _smooth_fcurve(X, Y, L, R, H1, H2, locked, cycle)
+    return np.array(L, dtype=np.float64), np.array(R, dtype=np.float64)
+
+
+def _calc_key(i, X, Y, L, R, H1, H2, sel, prev, nxt, smooth) -> bool:
+    """One key of ``calchandleNurb_intern`` for F-curves; returns the 'locked' flag."""
+    h1, h2 = H1[i], H2[i]
+    if h1 == FREE and h2 == FREE:
+        return False
+    kx, ky = X[i], Y[i]
+    locked = False
+    if prev is None:
+        p1 = (2.0 * kx - nxt[0], 2.0 * ky - nxt[1])
+    else:
+        p1 = prev
+    if nxt is None:
+        p3 = (2.0 * kx - p1[0], 2.0 * ky - p1[1])
+    else:
+        p3 = nxt
+    dax, day = kx - p1[0], ky - p1[1]
+    dbx, dby = p3[0] - kx, p3[1] - ky
+    len_a = dax if dax != 0.0 else 1.0
+    len_b = dbx if dbx != 0.0 else 1.0
+
+    if h1 in _AUTOS or h2 in _AUTOS:
+        tx = dbx / len_b + dax / len_a
+        ty = dby / len_b + day / len_a
+        length = 6.0 if smooth else tx * _LEGACY_LEN
+        if length != 0.0:
+            left_violate = right_violate = False
+            if not smooth:
+                if len_a > 5.0 * len_b:
+                    len_a = 5.0 * len_b
+                if len_b > 5.0 * len_a:
+                    len_b = 5.0 * len_a
+            both = prev is not None and nxt is not None
+            yd1 = p1[1] - ky
+            yd2 = p3[1] - ky
+            extremum = (yd1 <= 0.0 and yd2 <= 0.0) or (yd1 >= 0.0 and yd2 >= 0.0)
+            if h1 in _AUTOS:
+                f = len_a / length
+                L[i][0] = kx - tx * f
+                L[i][1] = ky - ty * f
+                if h1 == AUTO_CLAMPED and both:
+                    if extremum:
+                        L[i][1] = ky
+                        locked = True
+                    elif yd1 <= 0.0:
+                        if p1[1] > L[i][1]:
+                            L[i][1] = p1[1]
+                            left_violate = True
+                    elif p1[1] < L[i][1]:
+                        L[i][1] = p1[1]
+                        left_violate = True
+            if h2 in _AUTOS:
+                f = len_b / length
+                R[i][0] = kx + tx * f
+                R[i][1] = ky + ty * f
+                if h2 == AUTO_CLAMPED and both:
+                    if extremum:
+                        R[i][1] = ky
+                        locked = True
+                    elif yd1 <= 0.0:
+                        if p3[1] < R[i][1]:
+                            R[i][1] = p3[1]
+                            right_violate = True
+                    elif p3[1] > R[i][1]:
+                        R[i][1] = p3[1]
+                        right_violate = True
+            if left_violate or right_violate:
+                # make the other handle collinear again, keeping its x
+                h1x = L[i][0] - kx
+                h2x = kx - R[i][0]
+                if left_violate:
+                    R[i][1] = ky + ((ky - L[i][1]) / h1x) * h2x
+                else:
+                    L[i][1] = ky + ((ky - R[i][1]) / h2x) * h1x
+
+    if h1 == VECTOR:
+        L[i][0] = kx - dax / 3.0
+        L[i][1] = ky - day / 3.0
+    if h2 == VECTOR:
+        R[i][0] = kx + dbx / 3.0
+        R[i][1] = ky + dby / 3.0
+
+    if FREE in (h1, h2) or ALIGNED not in (h1, h2):
+        return locked
+    la = math.hypot(kx - L[i][0], ky - L[i][1])
+    lb = math.hypot(kx - R[i][0], ky - R[i][1])
+    if la == 0.0:
+        la = 1.0
+    if lb == 0.0:
+        lb = 1.0
+    ratio = la / lb
+    if sel[i]:
+        order = ((h2, R, L, 1.0 / ratio, la), (h1, L, R, ratio, lb))
+    else:
+        order = ((h1, L, R, ratio, lb), (h2, R, L, 1.0 / ratio, la))
+    for htype, target, other, scale, other_len in order:
+        if htype == ALIGNED and other_len > _ALIGN_EPS:
+            target[i][0] = kx + scale * (kx - other[i][0])
+            target[i][1] = ky + scale * (ky - other[i][1])
+    return locked
+
+
+# --- cont_accel: continuous-acceleration smoothing --------------------------
+
+
+def _tridiagonal(a, b, c, d):
+    """Thomas algorithm in double (Blender's BLI_tridiagonal_solve)."""
+    n = len(b)
+    c1 = [0.0] * n
+    d1 = [0.0] * n
+    c_prev = c1[0] = c[0] / b[0]
+    d_prev = d1[0] = d[0] / b[0]
+    for i in range(1, n):
+        den = b[i] - a[i] * c_prev
+        c_prev = c1[i] = c[i] / den
+        d_prev = d1[i] = (d[i] - a[i] * d_prev) / den
+    x = [0.0] * n
+    x[n - 1] = x_prev = d_prev
+    for i in range(n - 2, -1, -1):
+        x_prev = d1[i] - c1[i] * x_prev
+        x[i] = x_prev
+    return x
+
+
+def _tridiagonal_cyclic(a, b, c, d):
+    """Cyclic tridiagonal solve (Sherman-Morrison), as BLI_tridiagonal_solve_cyclic."""
+    n = len(b)
+    if n == 1:
+        return [d[0] / (a[0] + b[0] + c[0])]
+    if n == 2:
+        return _tridiagonal([0.0, a[1] + c[1]], b, [a[0] + c[0], 0.0], d)
+    a0, cn = a[0], c[n - 1]
+    if a0 == 0.0 and cn == 0.0:
+        return _tridiagonal(a, b, c, d)
+    b2 = list(b)
+    b2[0] -= a0
+    b2[n - 1] -= cn
+    tmp = [0.0] * n
+    tmp[0] = a0
+    tmp[n - 1] = cn
+    tmp = _tridiagonal(a, b2, c, tmp)
+    x = _tridiagonal(a, b2, c, d)
+    coeff = (x[0] + x[n - 1]) / (1.0 + tmp[0] + tmp[n - 1])
+    return [xi - coeff * ti for xi, ti in zip(x, tmp, strict=True)]
+
+
+def _solve_with_limits(a, b, c, d, hmin, hmax):
+    """Solve, lock handles that overshoot their bounds, release them when useful."""
+    n = len(b)
+    a0, b0, c0, d0 = list(a), list(b), list(c), list(d)
+    is_locked = [False] * n
+    unlocks = [0] * n
+    while True:
+        h = _tridiagonal_cyclic(a, b, c, d)
+        if not all(math.isfinite(v) for v in h):
+            return None
+        all_ = locked = False
+        overshoot = unlocked = False
+        while True:
+            for i in range(n):
+                if hmin[i] <= h[i] <= hmax[i]:
+                    continue
+                overshoot = True
+                target = hmax[i] if h[i] > hmax[i] else hmin[i]
+                # lock only handles that move the right way, if there are any
+                if target != 0.0 or all_:
+                    is_locked[i] = True
+                    a[i] = c[i] = 0.0
+                    b[i] = 1.0
+                    d[i] = target
+                    locked = True
+            all_ = True
+            if not (overshoot and not locked):
+                break
+        if not locked:
+            for i in range(n):
+                if not is_locked[i] or unlocks[i] >= 2:
+                    continue
+                prev_h = h[(i + n - 1) % n]
+                next_h = h[(i + 1) % n]
+                state = a0[i] * prev_h + b0[i] * h[i] + c0[i] * next_h - d0[i]
+                relax = -state * b0[i]
+                if (relax > 0 and h[i] < hmax[i]) or (relax < 0 and h[i] > hmin[i]):
+                    a[i], b[i], c[i], d[i] = a0[i], b0[i], c0[i], d0[i]
+                    is_locked[i] = False
+                    unlocks[i] += 1
+                    unlocked = True
+        if not (overshoot or unlocked):
+            return h
+
+
+def _clamp_range(hmax, hmin, i, dy, active):
+    if not active:
+        return
+    if dy > 0:
+        hmax[i] = min(hmax[i], dy)
+        hmin[i] = 0.0
+    elif dy < 0:
+        hmax[i] = 0.0
+        hmin[i] = max(hmin[i], dy)
+    else:
+        hmax[i] = hmin[i] = 0.0
+
+
+def _output_handle(i, right, dy, endpoint, X, Y, L, R, H1, H2):
+    """Write a solved handle height (auto/vector sides only) and fix the opposite side."""
+    own, other = (R, L) if right else (L, R)
+    hr = H2[i] if right else H1[i]
+    hm = H1[i] if right else H2[i]
+    if hr not in (AUTO, AUTO_CLAMPED, VECTOR):
+        return
+    own[i][1] = Y[i] + dy
+    kx, ky = X[i], Y[i]
+    if hm == ALIGNED:
+        hlen = math.hypot(kx - other[i][0], ky - other[i][1])
+        h2len = math.hypot(kx - own[i][0], ky - own[i][1])
+        s = hlen / h2len
+        other[i][0] = kx + (kx - own[i][0]) * s
+        other[i][1] = ky + (ky - own[i][1]) * s
+    elif endpoint and hm in (AUTO, AUTO_CLAMPED, VECTOR):
+        other[i][0] = 2.0 * kx - own[i][0]
+        other[i][1] = 2.0 * ky - own[i][1]
+
+
+def _handle_adj(hx, hy, dx):
+    """Scale a fixed handle that overlaps in x and return its length correction."""
+    fac = dx / (hx + dx / 3.0)
+    if fac < 1.0:
+        hx *= fac
+        hy *= fac
+    return hy, 1.0 - 3.0 * hx / dx
+
+
+def _smooth_segment(X, Y, L, R, H1, H2, locked, total, start, count, cycle):
+    """``bezier_handle_calc_smooth_fcurve`` for keys start .. start+count-1 (wrapping if cyclic)."""
+    if count < 2:
+        return
+    full_cycle = start == 0 and count == total and cycle
+    first = start
+    last = start + count - total if start + count > total else start + count - 1
+
+    def solve_end(i, htype, end):
+        return htype == VECTOR or (end and htype in _AUTOS and not locked[i])
+
+    solve_first = solve_end(first, H2[first], start == 0)
+    solve_last = solve_end(last, H1[last], start + count == total)
+    if count == 2 and not full_cycle and solve_first == solve_last:
+        return
+
+    dx = [math.nan] * count
+    dy = [math.nan] * count
+    j = start + 1
+    for i in range(1, count):
+        dx[i] = X[j] - X[j - 1]
+        dy[i] = Y[j] - Y[j - 1]
+        if cycle and j == total - 1:
+            j = 0
+        j += 1
+
+    lr = [1.0] * count
+    if full_cycle:
+        dx[0] = dx[count - 1]
+        dy[0] = dy[count - 1]
+        lr[0] = lr[count - 1] = dx[1] / dx[0]
+    for i in range(1, count - 1):
+        lr[i] = dx[i + 1] / dx[i]
+
+    hmax = [math.inf] * count
+    hmin = [-math.inf] * count
+    clamped_cur = AUTO_CLAMPED in (H1[first], H2[first])
+    j = start + 1
+    for i in range(1, count):
+        clamped_prev = clamped_cur
+        clamped_cur = AUTO_CLAMPED in (H1[j], H2[j])
+        if cycle and j == total - 1:
+            j = 0
+            clamped_cur = clamped_cur or AUTO_CLAMPED in (H1[j], H2[j])
+        _clamp_range(hmax, hmin, i - 1, dy[i], clamped_prev)
+        _clamp_range(hmax, hmin, i, dy[i] * lr[i], clamped_cur)
+        j += 1
+
+    a = [0.0] * count
+    b = [0.0] * count
+    c = [0.0] * count
+    d = [0.0] * count
+
+    def eq_continuous(i):
+        a[i] = lr[i] * lr[i]
+        b[i] = 2.0 * (lr[i] + 1.0)
+        c[i] = 1.0 / lr[i + 1]
+        d[i] = dy[i] * lr[i] * lr[i] + dy[i + 1]
+
+    def lock(i, value):
+        a[i] = c[i] = 0.0
+        b[i] = 1.0
+        d[i] = value
+
+    first_adj = last_adj = 0.0
+    solve_count = count
+    if full_cycle:
+        solve_count = count - 1
+        hmin[0] = max(hmin[0], hmin[solve_count])
+        hmax[0] = min(hmax[0], hmax[solve_count])
+        solve_first = solve_last = True
+        eq_continuous(0)
+    else:
+        if not solve_first:
+            hy, first_adj = _handle_adj(R[first][0] - X[first], R[first][1] - Y[first], dx[1])
+            lock(0, hy)
+        else:  # zero acceleration at the free end (right side)
+            a[0] = 0.0
+            b[0] = 2.0
+            c[0] = 1.0 / lr[1]
+            d[0] = dy[1]
+        if not solve_last:
+            hy, last_adj = _handle_adj(X[last] - L[last][0], Y[last] - L[last][1], dx[count - 1])
+            lock(count - 1, hy)
+        else:
+            k = count - 1
+            a[k] = lr[k] * lr[k]
+            b[k] = 2.0 * lr[k]
+            c[k] = 0.0
+            d[k] = dy[k] * lr[k] * lr[k]
+
+    for i in range(1, count - 1):
+        eq_continuous(i)
+
+    if not full_cycle:
+        if count > 2 or solve_last:
+            b[1] += lr[1] * first_adj
+        if count > 2 or solve_first:
+            b[count - 2] += last_adj
+
+    n = solve_count
+    h = _solve_with_limits(a[:n], b[:n], c[:n], d[:n], hmin[:n], hmax[:n])
+    if h is None:
+        return
+    if full_cycle:
+        h.append(h[0])
+
+    j = start + 1
+    for i in range(1, count - 1):
+        end = j == total - 1
+        _output_handle(j, False, -h[i] / lr[i], end, X, Y, L, R, H1, H2)
+        if end:
+            j = 0
+        _output_handle(j, True, h[i], end, X, Y, L, R, H1, H2)
+        j += 1
+    if solve_first:
+        _output_handle(first, True, h[0], start == 0, X, Y, L, R, H1, H2)
+    if solve_last:
+        _output_handle(last, False, -h[count - 1] / lr[count - 1], start + count == total,
+                       X, Y, L, R, H1, H2)
+
+
+def _smooth_fcurve(X, Y, L, R, H1, H2, locked, cycle):
+    """``BKE_nurb_handle_smooth_fcurve``: smooth every run of free auto keys."""
+    total = len(X)
+
+    def free_auto(i):
+        return _is_autoh(H1[i], H2[i]) and not locked[i]
+
+    cycle = cycle and free_auto(0) and free_auto(total - 1)
+    search_base = 0
+    if cycle:
+        for i in range(1, total - 1):
+            if not free_auto(i):
+                search_base = i
+                break
+        if search_base == 0:
+            _smooth_segment(X, Y, L, R, H1, H2, locked, total, 0, total, cycle)
+            return
+    start, count = search_base, 1
+    j = start + 1
+    for _ in range(1, total):
+        if j == total - 1 and cycle:
+            j = 0
+        if not free_auto(j):
+            _smooth_segment(X, Y, L, R, H1, H2, locked, total, start, count + 1, cycle)
+            start = j
+            count = 1
+        else:
+            count += 1
+        j += 1
+    if count > 1:
+        _smooth_segment(X, Y, L, R, H1, H2, locked, total, start, count, cycle)

@@ -1,0 +1,821 @@
+"""`Path2D`: piecewise cubic 2-D curves (motion paths).
+
+A path is built from the document's PATH dict (``kind`` bezier | hermite |
+catmull_rom) and is held internally as Bézier segments, shape (n_seg, 4, 2).
+The global parameter ``u`` runs over [0, n_seg]: segment ``i`` covers
+[i, i + 1] with local parameter t = u − i.
+
+Joints (bezier paths only) say how neighbouring segments meet at an anchor:
+
+* ``corner``: the two handles are independent (C0);
+* ``aligned``: the handles are collinear and opposite, lengths free (G1);
+* ``smooth``: the handles mirror each other, equal lengths (C1).
+
+Joint types are enforced when the path is built (a handle pair that breaks
+its joint's rule is made to obey it, symmetrically) and kept by `move_point`,
+so a path is always as continuous as its joints say.
+
+Arc length uses Gauss–Legendre quadrature on intervals refined adaptively
+until halving an interval no longer changes its length; the cumulative table
+is rebuilt only when the path changes. Distance → parameter inverts it with
+safeguarded Newton steps.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from . import bases
+
+__all__ = ["PATH_KINDS", "JOINT_KINDS", "PathError", "Path2D"]
+
+PATH_KINDS = ("bezier", "hermite", "catmull_rom")
+JOINT_KINDS = ("corner", "aligned", "smooth")
+
+
+class PathError(ValueError):
+    """Invalid path data; the message starts with the offending field."""
+
+
+# Gauss–Legendre rule on [0, 1]: 8 nodes integrate polynomials of degree 15 exactly.
+_GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(8)
+_GL_NODES = 0.5 * (_GL_NODES + 1.0)
+_GL_WEIGHTS = 0.5 * _GL_WEIGHTS
+# Arc-length refinement: start with this many intervals per segment, halve an
+# interval while its length and the sum of its halves differ by more than
+# _LENGTH_RTOL of the whole path, at most _LENGTH_MAX_DEPTH times.
+_LENGTH_START_INTERVALS = 4
+_LENGTH_RTOL = 1e-14
+_LENGTH_MAX_DEPTH = 12
+# Closest point: coarse samples per segment, and how many of the nearest samples
+# are refined (more than one, so a near tie between two arcs is settled by Newton).
+_PICK_SAMPLES = 24
+_PICK_CANDIDATES = 3
+# Flattening stops halving a piece after this many levels (2^20 pieces per segment).
+_FLATTEN_MAX_DEPTH = 20
+
+
+# ---------------------------------------------------------------------------
+# Validation of the document's PATH dict
+# ---------------------------------------------------------------------------
+
+
+def _point_array(value, field: str) -> np.ndarray:
+    if not isinstance(value, Sequence) or isinstance(value, str):
+        raise PathError(f"{field}: must be a list of [x, y] points")
+    out = np.empty((len(value), 2))
+    for i, p in enumerate(value):
+        ok = isinstance(p, Sequence) and not isinstance(p, str) and len(p) == 2
+        if ok:
+            try:
+                out[i] = [float(p[0]), float(p[1])]
+            except (TypeError, ValueError):
+                ok = False
+        if not ok or isinstance(p[0], bool) or isinstance(p[1], bool):
+            raise PathError(f"{field}[{i}]: must be [x, y] with two numbers, got {p!r}")
+        if not np.all(np.isfinite(out[i])):
+            raise PathError(f"{field}[{i}]: must be finite numbers, got {p!r}")
+    return out
+
+
+def _segment_count(kind: str, n_points: int, closed: bool) -> int:
+    if kind == "bezier":
+        if closed:
+            if n_points < 3 or n_points % 3 != 0:
+                raise PathError(
+                    "points: a closed bezier path needs 3n control points (anchor, handle, "
+                    f"handle per segment), got {n_points}"
+                )
+            return n_points // 3
+        if n_points < 4 or (n_points - 1) % 3 != 0:
+            raise PathError(
+                f"points: an open bezier path needs 3n+1 control points, got {n_points}"
+            )
+        return (n_points - 1) // 3
+    if n_points < 2:
+        raise PathError(f"points: a {kind} path needs at least 2 knots, got {n_points}")
+    return n_points if closed else n_points - 1
+
+
+def _unit(v: np.ndarray) -> tuple[np.ndarray, float]:
+    n = float(np.hypot(v[0], v[1]))
+    return (v / n if n > 0 else v), n
+
+
+# ---------------------------------------------------------------------------
+# Path2D
+# ---------------------------------------------------------------------------
+
+
+class Path2D:
+    """Piecewise cubic 2-D curve made of Bézier segments.
+
+    Parameters
+    ----------
+    kind : {"bezier", "hermite", "catmull_rom"}
+    points : array_like, shape (n_points, 2)
+        bezier: control points, 3n+1 open (anchor, handle, handle, anchor, ...)
+        or 3n closed (the last two are the handles of the segment back to
+        point 0); hermite and catmull_rom: the knots.
+    tangents : array_like, shape (n_points, 2), hermite only
+        Derivative with respect to the segment parameter at each knot.
+    tension : float, catmull_rom only
+        Knot tangent = tension · (next − previous); 0.5 is Catmull-Rom. Open
+        ends use a knot mirrored through the end point.
+    joints : sequence of str, bezier only
+        ``joints[j]`` joins segment j to segment j + 1 (n − 1 entries open, n
+        closed, the last one at point 0); default all ``smooth``.
+    closed : bool
+    name : str, optional
+        Kept for `to_dict`.
+    """
+
+    def __init__(
+        self,
+        kind: str,
+        points,
+        *,
+        tangents=None,
+        tension: float = 0.5,
+        joints: Sequence[str] | None = None,
+        closed: bool = False,
+        name: str | None = None,
+    ) -> None:
+        if kind not in PATH_KINDS:
+            raise PathError(f"kind: must be one of {', '.join(PATH_KINDS)}, got {kind!r}")
+        if not isinstance(closed, bool):
+            raise PathError(f"closed: must be true or false, got {closed!r}")
+        self.kind = kind
+        self.closed = closed
+        self.name = name
+        self._points = _point_array(points, "points")
+        self._n_seg = _segment_count(kind, len(self._points), closed)
+        self._tangents: np.ndarray | None = None
+        self._tension = 0.5
+        if kind == "hermite":
+            if tangents is None:
+                raise PathError("tangents: a hermite path needs one tangent per knot")
+            self._tangents = _point_array(tangents, "tangents")
+            if len(self._tangents) != len(self._points):
+                raise PathError(
+                    f"tangents: need one per knot ({len(self._points)}), got {len(self._tangents)}"
+                )
+        elif tangents is not None:
+            raise PathError(f"tangents: only hermite paths have tangents, this one is {kind}")
+        if kind == "catmull_rom":
+            try:
+                self._tension = float(tension)
+            except (TypeError, ValueError):
+                raise PathError(f"tension: must be a number, got {tension!r}") from None
+            if isinstance(tension, bool) or not math.isfinite(self._tension):
+                raise PathError(f"tension: must be a finite number, got {tension!r}")
+        n_joints = self._n_seg if closed else self._n_seg - 1
+        if joints is None:
+            self._joints = ["smooth"] * (n_joints if kind == "bezier" else 0)
+        else:
+            if isinstance(joints, str) or not isinstance(joints, Sequence):
+                raise PathError("joints: must be a list of corner | aligned | smooth")
+            for i, j in enumerate(joints):
+                if j not in JOINT_KINDS:
+                    raise PathError(
+                        f"joints[{i}]: must be one of {', '.join(JOINT_KINDS)}, got {j!r}"
+                    )
+            if kind != "bezier":
+                if any(j != "smooth" for j in joints):
+                    raise PathError(
+                        f"joints: a {kind} path is smooth at every knot; only bezier paths "
+                        "take corner or aligned joints"
+                    )
+                self._joints = []
+            elif len(joints) != n_joints:
+                raise PathError(
+                    f"joints: this path has {n_joints} joint(s) between segments, "
+                    f"got {len(joints)} entries"
+                )
+            else:
+                self._joints = list(joints)
+        if kind == "bezier":
+            for j in range(len(self._joints)):
+                self._enforce_joint(j)
+        self._rebuild()
+
+    # -- document form --------------------------------------------------
+
+    @classmethod
+    def from_dict(cls, d: Mapping) -> Path2D:
+        """Build from the document's PATH dict (fields as in docs/architecture.md).
+
+        Raises
+        ------
+        PathError
+            Message ``"FIELD: reason"`` for anything invalid.
+        """
+        if not isinstance(d, Mapping):
+            raise PathError(f"path: must be an object, got {type(d).__name__}")
+        if "kind" not in d:
+            raise PathError("kind: missing (bezier | hermite | catmull_rom)")
+        if "points" not in d:
+            raise PathError("points: missing")
+        return cls(
+            d["kind"],
+            d["points"],
+            tangents=d.get("tangents"),
+            tension=d.get("tension", 0.5),
+            joints=d.get("joints"),
+            closed=d.get("closed", False),
+            name=d.get("name"),
+        )
+
+    def to_dict(self) -> dict:
+        """The document's PATH dict; ``from_dict(p.to_dict())`` rebuilds the same path."""
+        d: dict = {}
+        if self.name is not None:
+            d["name"] = self.name
+        d["kind"] = self.kind
+        d["points"] = self._points.tolist()
+        if self.kind == "hermite":
+            d["tangents"] = self._tangents.tolist()
+        if self.kind == "catmull_rom":
+            d["tension"] = self._tension
+        if self.kind == "bezier":
+            d["joints"] = list(self._joints)
+        d["closed"] = self.closed
+        return d
+
+    @classmethod
+    def from_segments(cls, segments, joints=None, closed: bool = False) -> Path2D:
+        """A bezier path from chained segments, shape (n_seg, 4, 2).
+
+        Segment i must end where segment i + 1 starts (and the last where the
+        first starts, if closed); ``joints`` default to ``corner``, so the
+        segments are kept exactly.
+        """
+        seg = np.asarray(segments, dtype=float)
+        if seg.ndim != 3 or seg.shape[1:] != (4, 2) or seg.shape[0] < 1:
+            raise PathError(f"segments: need shape (n_seg, 4, 2), got {seg.shape}")
+        ends = seg[:-1, 3] if not closed else seg[:, 3]
+        starts = seg[1:, 0] if not closed else np.roll(seg[:, 0], -1, axis=0)
+        if not np.allclose(ends, starts, rtol=0.0, atol=1e-12 * max(1.0, np.abs(seg).max())):
+            raise PathError("segments: each segment must start where the previous one ends")
+        pts = [seg[0, 0]]
+        for s in seg:
+            pts.extend([s[1], s[2], s[3]])
+        if closed:
+            pts = pts[:-1]
+        n_joints = len(seg) if closed else len(seg) - 1
+        return cls(
+            "bezier",
+            np.array(pts).tolist(),
+            joints=list(joints) if joints is not None else ["corner"] * n_joints,
+            closed=closed,
+        )
+
+    # -- read-only views ------------------------------------------------
+
+    @property
+    def points(self) -> np.ndarray:
+        """Control points / knots as given, shape (n_points, 2) (a copy)."""
+        return self._points.copy()
+
+    @property
+    def tangents(self) -> np.ndarray | None:
+        """Hermite knot tangents, shape (n_points, 2), or None."""
+        return None if self._tangents is None else self._tangents.copy()
+
+    @property
+    def tension(self) -> float:
+        return self._tension
+
+    @property
+    def joints(self) -> list[str]:
+        return list(self._joints)
+
+    @property
+    def n_segments(self) -> int:
+        return self._n_seg
+
+    @property
+    def segments(self) -> np.ndarray:
+        """Bézier control points of every segment, shape (n_seg, 4, 2) (a copy)."""
+        return self._bez.copy()
+
+    @property
+    def coefficients(self) -> np.ndarray:
+        """Power-basis coefficients per segment, rows for t³, t², t, 1; shape (n_seg, 4, 2)."""
+        return self._coef.copy()
+
+    @property
+    def length(self) -> float:
+        """Total arc length."""
+        return float(self._cum[-1])
+
+    # -- building -------------------------------------------------------
+
+    def _rebuild(self) -> None:
+        """Derived data (segments, coefficients, arc-length table, pick samples)."""
+        p = self._points
+        n = self._n_seg
+        if self.kind == "bezier":
+            idx = (3 * np.arange(n)[:, None] + np.arange(4)[None, :]) % len(p)
+            self._bez = p[idx]
+        elif self.kind == "hermite":
+            k = np.arange(n)
+            k1 = (k + 1) % len(p)
+            g = np.stack([p[k], p[k1], self._tangents[k], self._tangents[k1]], axis=1)
+            self._bez = bases.hermite_to_bezier(g)
+        else:
+            windows = bases.segment_windows(p, closed=self.closed)
+            self._bez = bases.cardinal_to_bezier(windows, self._tension)
+        self._coef = bases.power_coefficients(bases.BEZIER, self._bez)
+        self._build_length_table()
+        u = np.arange(n * _PICK_SAMPLES + (0 if self.closed else 1)) / _PICK_SAMPLES
+        self._pick_u = u
+        self._pick_xy = self.point(u)
+
+    def _joint_anchor(self, j: int) -> tuple[int, int, int]:
+        """Indices (incoming handle, anchor, outgoing handle) of joint j (bezier)."""
+        n_pts = len(self._points)
+        a = (3 * (j + 1)) % n_pts
+        return (a - 1) % n_pts, a, (a + 1) % n_pts
+
+    def _enforce_joint(self, j: int) -> None:
+        """Make the handle pair at joint j obey its type, treating both sides alike."""
+        kind = self._joints[j]
+        if kind == "corner":
+            return
+        i_in, a, i_out = self._joint_anchor(j)
+        p = self._points
+        anchor = p[a]
+        scale = max(1.0, float(np.abs(p).max()))
+        if kind == "smooth":
+            if np.abs(p[i_in] + p[i_out] - 2.0 * anchor).max() <= 1e-12 * scale:
+                return
+            half = 0.5 * (p[i_out] - p[i_in])
+            p[i_in] = anchor - half
+            p[i_out] = anchor + half
+            return
+        u_in, l_in = _unit(anchor - p[i_in])
+        u_out, l_out = _unit(p[i_out] - anchor)
+        if l_in == 0.0 or l_out == 0.0:
+            return  # a zero-length handle has no direction to align
+        cross = u_in[0] * u_out[1] - u_in[1] * u_out[0]
+        if abs(cross) <= 1e-12 and float(u_in @ u_out) > 0.0:
+            return
+        direction, norm = _unit(u_in + u_out)
+        if norm <= 1e-12:  # handles folded onto each other: keep the outgoing direction
+            direction = u_out
+        p[i_in] = anchor - l_in * direction
+        p[i_out] = anchor + l_out * direction
+
+    def set_joint(self, j: int, kind: str) -> None:
+        """Change the type of joint j (bezier) and make its handles obey it."""
+        if self.kind != "bezier":
+            raise PathError(f"joints: only bezier paths have joint types, this one is {self.kind}")
+        if kind not in JOINT_KINDS:
+            raise PathError(f"joints[{j}]: must be one of {', '.join(JOINT_KINDS)}, got {kind!r}")
+        if not 0 <= j < len(self._joints):
+            raise PathError(f"joints[{j}]: this path has {len(self._joints)} joint(s)")
+        self._joints[j] = kind
+        self._enforce_joint(j)
+        self._rebuild()
+
+    # -- evaluation -----------------------------------------------------
+
+    def _locate(self, u) -> tuple[np.ndarray, np.ndarray]:
+        """Global parameter → (segment index, local t); wraps if closed, clamps if open."""
+        u = np.asarray(u, dtype=float)
+        n = self._n_seg
+        if self.closed:
+            u = np.mod(u, n)
+        else:
+            u = np.clip(u, 0.0, n)
+        seg = np.clip(np.floor(u).astype(np.intp), 0, n - 1)
+        return seg, u - seg
+
+    def _eval(self, seg: np.ndarray, t: np.ndarray, order: int = 0) -> np.ndarray:
+        """Horner on the coefficients of segment ``seg`` at local ``t``; shape t.shape + (2,)."""
+        c = self._coef[seg]  # (..., 4, 2)
+        a, b, cc, d = c[..., 0, :], c[..., 1, :], c[..., 2, :], c[..., 3, :]
+        s = t[..., None]
+        if order == 0:
+            return ((a * s + b) * s + cc) * s + d
+        if order == 1:
+            return (3.0 * a * s + 2.0 * b) * s + cc
+        if order == 2:
+            return 6.0 * a * s + 2.0 * b
+        raise ValueError(f"derivative order must be 0, 1 or 2, got {order}")
+
+    def point(self, u) -> np.ndarray:
+        """Points at global parameters.
+
+        Parameters
+        ----------
+        u : float or array, shape (...)
+            In [0, n_seg]; wrapped for closed paths, clamped for open ones.
+
+        Returns
+        -------
+        ndarray, shape (..., 2)
+        """
+        seg, t = self._locate(u)
+        return self._eval(seg, t)
+
+    def derivative(self, u, order: int = 1) -> np.ndarray:
+        """dᵏp/duᵏ (order 1 or 2) at global parameters; shape (..., 2).
+
+        At a joint (integer u) the segment starting there is used.
+        """
+        seg, t = self._locate(u)
+        return self._eval(seg, t, order)
+
+    # -- arc length -----------------------------------------------------
+
+    def _speed(self, seg: np.ndarray, t: np.ndarray) -> np.ndarray:
+        d = self._eval(seg, t, 1)
+        return np.hypot(d[..., 0], d[..., 1])
+
+    def _gl(self, seg: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Gauss–Legendre length of segment ``seg`` between local parameters a and b."""
+        h = (b - a)[..., None]
+        t = a[..., None] + h * _GL_NODES
+        return (self._speed(seg[..., None], t) @ _GL_WEIGHTS) * h[..., 0]
+
+    def _build_length_table(self) -> None:
+        n = self._n_seg
+        k = _LENGTH_START_INTERVALS
+        seg = np.repeat(np.arange(n), k)
+        a = np.tile(np.arange(k) / k, n)
+        b = a + 1.0 / k
+        estimate = self._gl(seg, a, b)
+        tol = _LENGTH_RTOL * max(float(estimate.sum()), np.finfo(float).tiny)
+        kept_seg, kept_a, kept_b, kept_len = [], [], [], []
+        whole = estimate
+        for depth in range(_LENGTH_MAX_DEPTH + 1):
+            mid = 0.5 * (a + b)
+            left, right = self._gl(seg, a, mid), self._gl(seg, mid, b)
+            halves = left + right
+            done = np.abs(halves - whole) <= tol
+            if depth == _LENGTH_MAX_DEPTH:
+                done[:] = True
+            kept_seg.append(seg[done])
+            kept_a.append(a[done])
+            kept_b.append(b[done])
+            kept_len.append(halves[done])
+            todo = ~done
+            if not todo.any():
+                break
+            seg = np.concatenate([seg[todo], seg[todo]])
+            a, b = np.concatenate([a[todo], mid[todo]]), np.concatenate([mid[todo], b[todo]])
+            whole = np.concatenate([left[todo], right[todo]])
+        seg = np.concatenate(kept_seg)
+        a = np.concatenate(kept_a)
+        order = np.lexsort((a, seg))
+        self._iv_seg = seg[order]
+        self._iv_a = a[order]
+        self._iv_b = np.concatenate(kept_b)[order]
+        self._iv_start = self._iv_seg + self._iv_a  # global u where each interval starts
+        self._cum = np.concatenate([[0.0], np.cumsum(np.concatenate(kept_len)[order])])
+
+    def arc_length(self, u) -> np.ndarray:
+        """Arc length from u = 0 to u (clamped to [0, n_seg]).
+
+        Parameters
+        ----------
+        u : float or array, shape (...)
+
+        Returns
+        -------
+        ndarray, shape (...)
+        """
+        u = np.clip(np.asarray(u, dtype=float), 0.0, self._n_seg)
+        k = np.clip(np.searchsorted(self._iv_start, u, side="right") - 1, 0, len(self._iv_a) - 1)
+        seg = self._iv_seg[k]
+        t = np.clip(u - seg, 0.0, 1.0)
+        return self._cum[k] + self._gl(seg, self._iv_a[k], np.maximum(t, self._iv_a[k]))
+
+    def param_at_distance(self, s) -> np.ndarray:
+        """Global parameter u whose arc length from the start is s (clamped to [0, length]).
+
+        Safeguarded Newton in the table interval that brackets s; converges to
+        about 1e-13 of the path length.
+
+        Parameters
+        ----------
+        s : float or array, shape (...)
+
+        Returns
+        -------
+        u : ndarray, shape (...)
+        """
+        s_arr = np.asarray(s, dtype=float)
+        shape = s_arr.shape
+        total = self.length
+        s_flat = np.clip(s_arr.ravel(), 0.0, total)
+        m = len(self._iv_a)
+        k = np.clip(np.searchsorted(self._cum, s_flat, side="right") - 1, 0, m - 1)
+        seg = self._iv_seg[k]
+        lo, hi = self._iv_a[k].copy(), self._iv_b[k].copy()
+        base = self._cum[k]
+        width = self._cum[k + 1] - base
+        frac = np.divide(s_flat - base, width, out=np.zeros_like(s_flat), where=width > 0)
+        t = lo + frac * (hi - lo)
+        a0 = self._iv_a[k]
+        tol = 1e-13 * max(total, np.finfo(float).tiny)
+        idx = np.flatnonzero(width > 0)
+        for _ in range(60):
+            if idx.size == 0:
+                break
+            ti, segi = t[idx], seg[idx]
+            f = base[idx] + self._gl(segi, a0[idx], ti) - s_flat[idx]
+            converged = np.abs(f) <= tol
+            lo_i = np.where(f < 0.0, ti, lo[idx])
+            hi_i = np.where(f > 0.0, ti, hi[idx])
+            d = self._speed(segi, ti)
+            newton = ti - np.divide(f, d, out=np.zeros_like(f), where=d > 0)
+            ok = (d > 0) & (newton >= lo_i) & (newton <= hi_i)
+            t_next = np.where(converged, ti, np.where(ok, newton, 0.5 * (lo_i + hi_i)))
+            t[idx], lo[idx], hi[idx] = t_next, lo_i, hi_i
+            moving = ~converged & (np.abs(t_next - ti) > 4.0 * np.finfo(float).eps)
+            idx = idx[moving]
+        return (seg + t).reshape(shape)
+
+    def param_at_fraction(self, f) -> np.ndarray:
+        """Global parameter at arc-length fraction f (wrapped to [0, 1) if closed, else clamped)."""
+        f = np.asarray(f, dtype=float)
+        f = np.mod(f, 1.0) if self.closed else np.clip(f, 0.0, 1.0)
+        return self.param_at_distance(f * self.length)
+
+    def point_at_fraction(self, f) -> np.ndarray:
+        """Point at arc-length fraction f, for constant-speed travel; shape f.shape + (2,)."""
+        return self.point(self.param_at_fraction(f))
+
+    def tangent(self, u) -> np.ndarray:
+        """Unit tangent at global parameters u; shape (..., 2).
+
+        Where the derivative vanishes (a zero-length handle), the direction of
+        a short chord around u inside the same segment is used; a path of
+        zero length gets (1, 0).
+        """
+        seg, t = self._locate(u)
+        d = self._eval(seg, t, 1)
+        norm = np.hypot(d[..., 0], d[..., 1])
+        scale = max(1.0, float(np.abs(self._bez).max()))
+        flat = norm <= 1e-12 * scale
+        if np.any(flat):
+            h = 1e-6
+            chord = self._eval(seg, np.minimum(t + h, 1.0)) - self._eval(
+                seg, np.maximum(t - h, 0.0)
+            )
+            d = np.where(flat[..., None], chord, d)
+            norm = np.hypot(d[..., 0], d[..., 1])
+        out = np.divide(d, norm[..., None], out=np.zeros_like(d), where=norm[..., None] > 0)
+        out[..., 0] = np.where(norm > 0, out[..., 0], 1.0)
+        return out
+
+    def normal(self, u) -> np.ndarray:
+        """Unit left normal (tangent turned +90°, counter-clockwise); shape (..., 2)."""
+        tan = self.tangent(u)
+        return np.stack([-tan[..., 1], tan[..., 0]], axis=-1)
+
+    def tangent_at_fraction(self, f) -> np.ndarray:
+        """Unit tangent at arc-length fraction f; shape f.shape + (2,)."""
+        return self.tangent(self.param_at_fraction(f))
+
+    def normal_at_fraction(self, f) -> np.ndarray:
+        """Unit left normal at arc-length fraction f; shape f.shape + (2,)."""
+        return self.normal(self.param_at_fraction(f))
+
+    # -- drawing and picking ---------------------------------------------
+
+    def flatten(self, tolerance: float) -> np.ndarray:
+        """Polyline within ``tolerance`` of the curve (adaptive subdivision).
+
+        A piece is accepted once both inner control points lie within the
+        tolerance of its chord: the piece then lies in their convex hull, so
+        every curve point is within the tolerance of the chord. All vertices
+        are on the curve. Closed paths end with the first point repeated.
+
+        Parameters
+        ----------
+        tolerance : float, > 0 (world units)
+
+        Returns
+        -------
+        ndarray, shape (m, 2)
+        """
+        tolerance = float(tolerance)
+        if not tolerance > 0.0 or not math.isfinite(tolerance):
+            raise ValueError(f"flatten: tolerance must be a positive number, got {tolerance!r}")
+        ctrl = self._bez
+        seg = np.arange(self._n_seg)
+        t0 = np.zeros(self._n_seg)
+        width = 1.0
+        out_seg, out_t, out_pt = [], [], []
+        for depth in range(_FLATTEN_MAX_DEPTH + 1):
+            q0, q3 = ctrl[:, 0], ctrl[:, 3]
+            dist = np.maximum(
+                _distance_to_chord(ctrl[:, 1], q0, q3), _distance_to_chord(ctrl[:, 2], q0, q3)
+            )
+            flat = dist <= tolerance
+            if depth == _FLATTEN_MAX_DEPTH:
+                flat[:] = True
+            out_seg.append(seg[flat])
+            out_t.append(t0[flat])
+            out_pt.append(q0[flat])
+            rest = ~flat
+            if not rest.any():
+                break
+            left, right = bases.split_bezier(ctrl[rest], 0.5)
+            width *= 0.5
+            ctrl = np.concatenate([left, right])
+            seg = np.concatenate([seg[rest], seg[rest]])
+            t0 = np.concatenate([t0[rest], t0[rest] + width])
+        seg = np.concatenate(out_seg)
+        t0 = np.concatenate(out_t)
+        pts = np.concatenate(out_pt)
+        order = np.lexsort((t0, seg))
+        return np.concatenate([pts[order], self._bez[-1:, 3]])
+
+    def closest_point(self, p) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The point of the path nearest to p.
+
+        Coarse samples pick a few candidates; each is refined by safeguarded
+        Newton on (B(u) − p)·B'(u) = 0 between its neighbouring samples, and
+        the best result (never worse than the best sample) is returned.
+
+        Parameters
+        ----------
+        p : array, shape (2,) or (m, 2)
+
+        Returns
+        -------
+        u : float or ndarray, shape (m,)
+            Global parameter (in [0, n_seg), closed; [0, n_seg], open).
+        point : ndarray, shape (2,) or (m, 2)
+        distance : float or ndarray, shape (m,)
+        """
+        q = np.asarray(p, dtype=float)
+        single = q.ndim == 1
+        q = np.atleast_2d(q)
+        if q.shape[-1] != 2:
+            raise ValueError(f"closest_point: points must have shape (2,) or (m, 2), got {q.shape}")
+        d2 = ((q[:, None, :] - self._pick_xy[None, :, :]) ** 2).sum(-1)  # (m, n_samples)
+        n_cand = min(_PICK_CANDIDATES, d2.shape[1])
+        cand = np.argpartition(d2, n_cand - 1, axis=1)[:, :n_cand]  # (m, n_cand)
+        h = 1.0 / _PICK_SAMPLES
+        u_c = self._pick_u[cand]
+        lo, hi = u_c - h, u_c + h
+        if not self.closed:
+            lo, hi = np.maximum(lo, 0.0), np.minimum(hi, float(self._n_seg))
+        target = np.broadcast_to(q[:, None, :], u_c.shape + (2,))
+        u = self._refine_closest(u_c.copy(), lo.copy(), hi.copy(), target)
+        # never worse than the samples themselves or the bracket ends
+        trial = np.concatenate([u, u_c, lo, hi], axis=1)
+        dist = np.hypot(*(self.point(trial) - q[:, None, :]).transpose(2, 0, 1))
+        best = np.argmin(dist, axis=1)
+        rows = np.arange(len(q))
+        u_best = trial[rows, best]
+        if self.closed:
+            u_best = np.mod(u_best, self._n_seg)
+        pt = self.point(u_best)
+        dist_best = dist[rows, best]
+        if single:
+            return float(u_best[0]), pt[0], float(dist_best[0])
+        return u_best, pt, dist_best
+
+    def _refine_closest(self, u, lo, hi, target) -> np.ndarray:
+        for _ in range(40):
+            diff = self.point(u) - target
+            d1 = self.derivative(u)
+            d2 = self.derivative(u, 2)
+            g = (diff * d1).sum(-1)
+            gp = (d1 * d1).sum(-1) + (diff * d2).sum(-1)
+            # g < 0: the distance still shrinks ahead of u, the minimum lies above
+            lo = np.where(g < 0.0, u, lo)
+            hi = np.where(g > 0.0, u, hi)
+            newton = u - np.divide(g, gp, out=np.zeros_like(g), where=gp > 0)
+            ok = (gp > 0) & (newton >= lo) & (newton <= hi)
+            u_next = np.where(g == 0.0, u, np.where(ok, newton, 0.5 * (lo + hi)))
+            if np.all(np.abs(u_next - u) <= 1e-15 * max(1.0, self._n_seg)):
+                return u_next
+            u = u_next
+        return u
+
+    def control_polygon(self) -> np.ndarray:
+        """Polyline through every segment's Bézier control points, shape (3·n_seg + 1, 2).
+
+        Closed paths end with their first point repeated.
+        """
+        return np.concatenate([self._bez[:, :3].reshape(-1, 2), self._bez[-1:, 3]])
+
+    # -- editing ----------------------------------------------------------
+
+    def editable_points(self) -> np.ndarray:
+        """Points the editor can drag, shape (m, 2); indices are those of `move_point`.
+
+        bezier: the control points. hermite: the knots, then one tangent
+        handle per knot drawn at knot + tangent/3 (where the Bézier handle
+        lies). catmull_rom: the knots.
+        """
+        if self.kind == "hermite":
+            return np.concatenate([self._points, self._points + self._tangents / 3.0])
+        return self._points.copy()
+
+    def editable_roles(self) -> list[str]:
+        """``"anchor"`` or ``"handle"`` for each of `editable_points`."""
+        if self.kind == "bezier":
+            return ["anchor" if i % 3 == 0 else "handle" for i in range(len(self._points))]
+        if self.kind == "hermite":
+            return ["anchor"] * len(self._points) + ["handle"] * len(self._points)
+        return ["anchor"] * len(self._points)
+
+    def handle_lines(self) -> np.ndarray:
+        """Line segments anchor → handle for drawing, shape (k, 2, 2)."""
+        roles = self.editable_roles()
+        pts = self.editable_points()
+        lines = []
+        n = len(self._points)
+        for i, role in enumerate(roles):
+            if role != "handle":
+                continue
+            if self.kind == "hermite":
+                anchor = i - n
+            else:
+                anchor = (i - 1) if i % 3 == 1 else (i + 1) % n
+            lines.append([pts[anchor], pts[i]])
+        return np.array(lines, dtype=float).reshape(-1, 2, 2)
+
+    def move_point(self, index: int, xy) -> None:
+        """Drag editable point ``index`` to ``xy``, keeping the joint rules.
+
+        bezier: moving an anchor carries its two handles along; moving a
+        handle at a ``smooth`` joint mirrors the opposite handle (same
+        length), at an ``aligned`` joint turns it to stay opposite (its
+        length kept), at a ``corner`` leaves it. hermite: knots move with
+        their tangents; a tangent handle sets tangent = 3·(xy − knot).
+        catmull_rom: knots.
+        """
+        n_editable = len(self.editable_points())
+        if isinstance(index, bool) or not isinstance(index, (int, np.integer)):
+            raise PathError(f"move_point: index must be an integer, got {index!r}")
+        if not 0 <= index < n_editable:
+            raise PathError(f"move_point: index {index} out of range 0..{n_editable - 1}")
+        xy = np.asarray(xy, dtype=float)
+        if xy.shape != (2,) or not np.all(np.isfinite(xy)):
+            raise PathError(f"move_point: position must be two finite numbers, got {xy!r}")
+        p = self._points
+        n = len(p)
+        if self.kind == "hermite":
+            if index < n:
+                p[index] = xy
+            else:
+                self._tangents[index - n] = 3.0 * (xy - p[index - n])
+        elif self.kind == "catmull_rom":
+            p[index] = xy
+        elif index % 3 == 0:
+            delta = xy - p[index]
+            for i in (index - 1, index, index + 1):
+                if self.closed or 0 <= i < n:
+                    p[i % n] += delta
+        else:
+            self._move_handle(index, xy)
+        self._rebuild()
+
+    def _move_handle(self, index: int, xy: np.ndarray) -> None:
+        p = self._points
+        n = len(p)
+        if index % 3 == 1:
+            anchor, opposite = index - 1, index - 2
+        else:
+            anchor, opposite = (index + 1) % n, (index + 2) % n
+        p[index] = xy
+        is_joint = self.closed or 0 < anchor < n - 1
+        if not is_joint:
+            return
+        j = (anchor // 3 - 1) % len(self._joints)
+        kind = self._joints[j]
+        opposite %= n
+        if kind == "smooth":
+            p[opposite] = 2.0 * p[anchor] - xy
+        elif kind == "aligned":
+            direction, norm = _unit(xy - p[anchor])
+            if norm > 0.0:
+                length = float(np.hypot(*(p[opposite] - p[anchor])))
+                p[opposite] = p[anchor] - length * direction
+
+    def __repr__(self) -> str:
+        closed = ", closed" if self.closed else ""
+        return f"<Path2D {self.kind}, {self._n_seg} segment(s){closed}, length {self.length:.6g}>"
+
+
+def _distance_to_chord(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distance from points p to the line segments a–b; all (k, 2) → (k,)."""
+    ab = b - a
+    denom = (ab * ab).sum(-1)
+    s = np.divide(((p - a) * ab).sum(-1), denom, out=np.zeros(len(p)), where=denom > 0)
+    s = np.clip(s, 0.0, 1.0)
+    d = p - (a + s[:, None] * ab)
+    return np.hypot(d[:, 0], d[:, 1])

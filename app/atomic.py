@@ -21,11 +21,13 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
     """Replace the file at ``path`` with ``data`` atomically.
 
     The file keeps the permission bits of the file it replaces (a new file
-    gets the usual ``0o666 & ~umask``). On any error the original file is
-    untouched, the temporary file is removed and the error propagates.
+    gets the usual ``0o666 & ~umask``); a symlink is followed and stays a
+    link. On any error the original file is untouched, the temporary file is
+    removed and the error propagates.
     """
-    target = Path(path)
-    directory = target.parent if str(target.parent) else Path(".")
+    # Through a symlink, replace the file it points to rather than the link.
+    target = Path(os.path.realpath(path))
+    directory = target.parent
     fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=directory)
     try:
         with os.fdopen(fd, "wb") as tmp:

@@ -7,16 +7,18 @@ check it completely (:mod:`app.validation`) and build the dataclasses below;
 present, 2-space indent, short arrays on one line), so that
 ``dumps(loads(dumps(doc))) == dumps(doc)``. :func:`save` is atomic.
 
-Tracks hold a :class:`spline.fcurve.FCurve`; it is built from the checked
-track dict on first use, so reading and writing documents does not need the
-engine.
+Tracks hold a :class:`spline.fcurve.FCurve`. Loading builds them (so that
+anything the engine refuses is reported with its JSON path at once); a
+:class:`Track` made from a dict builds its curve on first use.
+
+Handles of ``vector`` / ``auto`` / ``auto_clamped`` sides are derived data:
+the engine recomputes them, and files store ``null`` for them.
 """
 
 from __future__ import annotations
 
 import copy
 import json
-import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -55,6 +57,7 @@ __all__ = [
     "Bone", "Camera", "Document", "DocumentError", "FollowPath", "MotionPath",
     "SceneObject", "Skin", "Track",
     "dumps", "load", "loads", "new_document", "parse_target", "save", "validate_file",
+    "validate_all",
 ]
 
 Vec2 = tuple[float, float]
@@ -307,18 +310,18 @@ class Track:
         return len(self._fcurve.keys) if self._fcurve is not None else len(self._data["keys"])
 
     def to_dict(self) -> dict:
+        """The track JSON dict (plain values; :func:`dumps` checks and canonicalises it)."""
         if self._fcurve is not None:
-            d = dict(self._fcurve.to_dict())
-            d["target"] = self.target
-            return check_track(_plain(d))
-        d = copy.deepcopy(self._data)
+            d = _plain(self._fcurve.to_dict())
+        else:
+            d = copy.deepcopy(self._data)
         d["target"] = self.target
         return d
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Track):
             return NotImplemented
-        return self.to_dict() == other.to_dict()
+        return check_track(self.to_dict()) == check_track(other.to_dict())
 
     __hash__ = None  # mutable
 
@@ -389,8 +392,15 @@ class Document:
 
     @classmethod
     def from_dict(cls, data: Any, source: str = "<document>") -> Document:
-        """Check ``data`` (parsed JSON) and build a document; raises :class:`DocumentError`."""
-        return cls._from_checked(check_document(data, source))
+        """Check ``data`` (parsed JSON) and build a document; raises :class:`DocumentError`.
+
+        The tracks' f-curves are built here too, so that anything the engine
+        refuses is reported now, with its JSON path, rather than at first use.
+        """
+        doc = cls._from_checked(check_document(data, source))
+        for error in _engine_problems(doc, source):
+            raise error
+        return doc
 
     @classmethod
     def _from_checked(cls, d: dict) -> Document:
@@ -447,7 +457,36 @@ def validate_file(path: str | os.PathLike) -> list[DocumentError]:
         data = parse_json(_decode(_read(source), source), source)
     except DocumentError as err:
         return [err]
-    return validate_all(data, source)
+    errors = validate_all(data, source)
+    if errors:
+        return errors
+    return list(_engine_problems(Document._from_checked(check_document(data, source)), source))
+
+
+def _engine_problems(doc: Document, source: str):
+    """DocumentErrors for tracks and paths the engine cannot build (normally none).
+
+    The checker in :mod:`app.validation` mirrors the engine's rules; this is
+    the safety net that keeps a disagreement from surfacing as a traceback.
+    """
+    from spline.path import PathError
+
+    for i, track in enumerate(doc.tracks):
+        if track._fcurve is not None:
+            continue
+        from spline.fcurve import FCurve
+
+        try:
+            track.fcurve = FCurve.from_dict(track._data, where=f"tracks[{i}]")
+        except ValueError as err:
+            path, _, reason = str(err).partition(": ")
+            yield DocumentError(source, path, reason)
+    for i, motion_path in enumerate(doc.paths):
+        try:
+            motion_path.to_path2d()
+        except PathError as err:
+            field_name, _, reason = str(err).partition(": ")
+            yield DocumentError(source, f"paths[{i}].{field_name}", reason)
 
 
 def dumps(doc: Document) -> str:
@@ -493,6 +532,13 @@ def _plain(value: Any) -> Any:
 _WIDTH = 100  # a container goes on one line when it fits in this many columns
 
 
+def _float(value: float) -> str:
+    # repr is the shortest text that reads back to the same double; integral
+    # values drop the ".0" ("24", not "24.0"), except -0.0 which would lose its sign.
+    text = repr(value)
+    return text[:-2] if text.endswith(".0") and text != "-0.0" else text
+
+
 def _scalar(value: Any) -> str:
     if value is None:
         return "null"
@@ -500,39 +546,63 @@ def _scalar(value: Any) -> str:
         return "true"
     if value is False:
         return "false"
+    if isinstance(value, float):
+        return _float(value)
     if isinstance(value, int):
         return str(value)
-    if isinstance(value, float):
-        # Integral values print as integers ("24", not "24.0"); everything
-        # else uses repr, the shortest text that reads back to the same float.
-        negative_zero = value == 0 and math.copysign(1.0, value) < 0
-        if value.is_integer() and abs(value) < 1e15 and not negative_zero:
-            return str(int(value))
-        return repr(value)
     return json.dumps(value, ensure_ascii=False)
 
 
 def _inline(value: Any) -> str:
-    if isinstance(value, dict):
+    kind = type(value)  # exact type checks: this runs once per number of a big mesh
+    if kind is float:
+        return _float(value)
+    if kind is list:
+        return "[" + ", ".join(map(_inline, value)) + "]"
+    if kind is dict:
         return "{" + ", ".join(f"{_scalar(k)}: {_inline(v)}" for k, v in value.items()) + "}"
-    if isinstance(value, list):
-        return "[" + ", ".join(_inline(v) for v in value) + "]"
     return _scalar(value)
+
+
+def _inline_within(value: Any, budget: int) -> str | None:
+    """``_inline(value)`` if it is at most ``budget`` characters long, else None.
+
+    Gives up as soon as the budget is spent, so that asking whether a whole
+    mesh fits on one line costs a line's worth of work, not the mesh's.
+    """
+    kind = type(value)
+    if kind is not list and kind is not dict:
+        text = _scalar(value)
+        return text if len(text) <= budget else None
+    used = 2  # the brackets
+    parts = []
+    for item in (value if kind is list else value.items()):
+        if kind is dict:
+            key = _scalar(item[0]) + ": "
+            text = _inline_within(item[1], budget - used - len(key))
+            text = None if text is None else key + text
+        else:
+            text = _inline_within(item, budget - used)
+        if text is None:
+            return None
+        used += len(text) + (2 if parts else 0)
+        if used > budget:
+            return None
+        parts.append(text)
+    body = ", ".join(parts)
+    return f"[{body}]" if kind is list else f"{{{body}}}"
 
 
 def _format(value: Any, indent: int, key: str | None = None) -> str:
     if not isinstance(value, (dict, list)) or not value:
         return _inline(value)
+    pad = " " * (indent + 2)
     if key == "keys" and isinstance(value, list):
         # One keyframe per line, however long: keys are what diffs are about.
-        pad = " " * (indent + 2)
         return "[\n" + ",\n".join(pad + _inline(k) for k in value) + "\n" + " " * indent + "]"
-    # Cheap size guess first: long arrays never fit on one line.
-    if len(value) <= _WIDTH // 3:
-        one_line = _inline(value)
-        if indent + len(one_line) <= _WIDTH:
-            return one_line
-    pad = " " * (indent + 2)
+    one_line = _inline_within(value, _WIDTH - indent)
+    if one_line is not None:
+        return one_line
     if isinstance(value, dict):
         body = ",\n".join(f"{pad}{_scalar(k)}: {_format(v, indent + 2, k)}"
                           for k, v in value.items())
@@ -548,14 +618,15 @@ def _format(value: Any, indent: int, key: str | None = None) -> str:
 
 def new_document() -> Document:
     """A small starter scene: an orange ball that rolls across and hops once."""
+    # cont_accel is what Blender gives curves made in its UI (see the f-curve reference).
     track_x = {
         "target": "ball/location.x", "extrapolation": "constant", "cycles": None,
-        "auto_smoothing": "none",
+        "auto_smoothing": "cont_accel",
         "keys": [_key(1, -3.0), _key(48, 3.0)],
     }
     track_y = {
         "target": "ball/location.y", "extrapolation": "constant", "cycles": None,
-        "auto_smoothing": "none",
+        "auto_smoothing": "cont_accel",
         "keys": [_key(1, 0.0), _key(24, 2.0), _key(48, 0.0)],
     }
     data = {

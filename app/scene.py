@@ -15,11 +15,26 @@ World transform of an object::
 
     world = parent_world · T(location) · R(rotation) · S(scale) · diag(1/q, q)
 
-with ``q`` the squash (area kept). With ``follow_path`` the location is the
-path point at arc-length fraction ``path_offset`` (and with ``orient`` the
-rotation is the tangent angle plus ``rotation``). With ``auto_stretch`` k > 0
-the linear part is further stretched by ``a = 1 + k·speed`` along the world
-velocity of the object's origin and by ``1/a`` across it (area kept).
+with ``q`` the squash (area kept). Children inherit everything in their
+parent's world matrix, squash and stretch included (a squash pivot is an
+empty at the contact point with the shape as its child).
+
+* Follow path: the path point at arc-length fraction ``path_offset``
+  replaces ``location`` (in the parent's space); with ``orient`` the rotation
+  is the tangent angle plus ``rotation``.
+* Auto stretch (``auto_stretch`` k > 0): the linear part is further
+  stretched by ``a = 1 + k·speed`` along the world velocity of the object's
+  origin and by ``1/a`` across it (area kept), around the origin. The
+  velocity is the central difference over ±half a frame of the origin
+  computed without any auto stretch (so the stretch never feeds back into
+  its own measurement).
+* Opacity multiplies down the hierarchy (a faded parent fades its children).
+* Bones: local = T(head + location) · R(rest_rotation + rotation) · S(scale),
+  world = armature world · parent bone world · local; the tail is
+  world · (length, 0).
+* Skin matrices: bone world · inverse(bone rest matrix in armature space),
+  so they take a skinned mesh's rest vertices (armature space) straight to
+  world space; the mesh object's own transform does not move its vertices.
 """
 
 from __future__ import annotations
@@ -142,7 +157,15 @@ class BonePose:
 
 @dataclass
 class Pose:
-    """Everything the renderer needs about a document at one frame."""
+    """Everything the renderer needs about a document at one frame.
+
+    ``values``: every animatable target (``OBJECT/PROPERTY``,
+    ``OBJECT/BONE/PROPERTY``) → its value (the track's, else the static one);
+    ``world``: object name → (3, 3) world matrix, squash and stretch included;
+    ``opacity``: object name → opacity multiplied down the hierarchy;
+    ``bones``: (armature, bone) → :class:`BonePose`;
+    ``skin_matrices``: skinned mesh name → (n_bones, 3, 3).
+    """
 
     frame: float
     values: dict[str, float] = field(default_factory=dict)
@@ -338,6 +361,14 @@ class SceneEvaluator:
         """True when the object's world transform is animated (own tracks or a parent's)."""
         return name in self._moving
 
+    def rest_matrices(self, armature: str) -> np.ndarray:
+        """Rest matrix of each bone in the armature's local space, (n_bones, 3, 3).
+
+        The bind pose: skinned vertices are given in this space, and the skin
+        matrices are the posed bone world matrices times their inverses.
+        """
+        return self._armatures[armature].rest.copy()
+
     def rest_segments(self, armature: str) -> np.ndarray:
         """Rest (head, tail) of each bone in the armature's local space, (n_bones, 2, 2).
 
@@ -390,8 +421,9 @@ class SceneEvaluator:
 
     def world_many(self, frames: Iterable[float]) -> dict[str, np.ndarray]:
         """World matrix of every object at every frame: name → (F, 3, 3)."""
-        frames = np.asarray(list(frames) if not isinstance(frames, np.ndarray) else frames)
-        batch = self._evaluate_batch(frames.astype(np.float64).ravel())
+        if not isinstance(frames, np.ndarray):
+            frames = list(frames)  # ranges and generators too
+        batch = self._evaluate_batch(np.asarray(frames, dtype=np.float64).ravel())
         return {plan.name: batch.world[i] for i, plan in enumerate(self._plans)}
 
     # -- the batched core --------------------------------------------------
@@ -410,32 +442,33 @@ class SceneEvaluator:
     def _evaluate_batch(self, frames: np.ndarray) -> _Batch:
         n = len(frames)
         if self._any_auto_stretch:
-            # The velocity needs the origins half a frame either side: one
-            # evaluation of the tracks over the three batches together.
+            # The velocity needs the origins half a frame either side: the
+            # tracks and local matrices are evaluated over [f, f-h, f+h] at once.
             h = VELOCITY_HALF_STEP
-            values3 = self._values(np.concatenate([frames, frames - h, frames + h]))
-            values = values3[:, :n]
+            sample_frames = np.concatenate([frames, frames - h, frames + h])
         else:
-            values3 = None
-            values = self._values(frames)
+            sample_frames = frames
+        samples = self._values(sample_frames)
+        values = samples[:, :n]
 
         world = np.zeros((len(self._plans), n, 3, 3))
         opacity = np.zeros((len(self._plans), n))
-        plain3 = np.zeros((len(self._plans), 3 * n, 3, 3)) if values3 is not None else None
+        # World matrices without auto stretch at every sampled frame, for the
+        # velocities: the stretch is a deformation around the origin and must
+        # not feed back into the velocity it is measured from.
+        plain = None
+        if self._any_auto_stretch:
+            plain = np.zeros((len(self._plans), len(sample_frames), 3, 3))
         for i, plan in enumerate(self._plans):
-            local = self._local_matrices(plan, values)
-            parent = world[plan.parent] if plan.parent >= 0 else None
-            world[i] = local if parent is None else parent @ local
+            local = self._local_matrices(plan, samples)
+            root = plan.parent < 0
+            world[i] = local[:n] if root else world[plan.parent] @ local[:n]
             own_opacity = np.clip(values[plan.rows["opacity"]], 0.0, 1.0)
-            opacity[i] = own_opacity if plan.parent < 0 else opacity[plan.parent] * own_opacity
-            if plain3 is not None:
-                # Origins without any auto stretch, at f, f-h, f+h: the stretch
-                # is a deformation around the origin and must not feed back
-                # into the velocity it is measured from.
-                local3 = self._local_matrices(plan, values3)
-                plain3[i] = local3 if plan.parent < 0 else plain3[plan.parent] @ local3
+            opacity[i] = own_opacity if root else opacity[plan.parent] * own_opacity
+            if plain is not None:
+                plain[i] = local if root else plain[plan.parent] @ local
                 if plan.auto_stretch > 0:
-                    world[i] = self._apply_auto_stretch(world[i], plain3[i], n, plan.auto_stretch)
+                    world[i] = self._apply_auto_stretch(world[i], plain[i], n, plan.auto_stretch)
 
         bones = {}
         for armature, arm in self._armatures.items():

@@ -126,3 +126,31 @@ def auto_weights(
     joints[:, :k] = order
     weights[:, :k] = kept
     return joints, weights
+
+
+def auto_skin(doc, mesh: str, armature: str, falloff: float = 4.0):
+    """Bind document mesh ``mesh`` to ``armature`` with automatic weights.
+
+    The mesh's vertices are taken as they are, in the armature's local space
+    at rest pose (the document's convention for skinned meshes), and weighted
+    against the bones' rest segments. Returns a new :class:`app.document.Skin`;
+    assign it to ``doc.object(mesh).skin`` (through an undoable command in the
+    editor) and rebuild the scene evaluator.
+    """
+    from app.document import Skin
+    from app.scene import SceneEvaluator
+
+    target = doc.object(mesh)
+    if target.kind != "mesh":
+        raise ValueError(f"{mesh!r} is a {target.kind}, not a mesh")
+    if doc.object(armature).kind != "armature":
+        raise ValueError(f"{armature!r} is not an armature")
+    if not doc.object(armature).bones:
+        raise ValueError(f"armature {armature!r} has no bones")
+    segments = SceneEvaluator(doc).rest_segments(armature)
+    joints, weights = auto_weights(np.asarray(target.vertices), segments, falloff=falloff)
+    return Skin(
+        armature=armature,
+        joints=[tuple(int(j) for j in row) for row in joints],
+        weights=[tuple(float(w) for w in row) for row in weights],
+    )

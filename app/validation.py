@@ -60,6 +60,8 @@ INTERPOLATIONS = (
 )
 EASINGS = ("auto", "ease_in", "ease_out", "ease_in_out")
 HANDLE_TYPES = ("free", "aligned", "vector", "auto", "auto_clamped")
+#: Handle types whose positions are computed from the keys (given positions are ignored).
+DERIVED_HANDLE_TYPES = ("vector", "auto", "auto_clamped")
 EXTRAPOLATIONS = ("constant", "linear")
 CYCLE_MODES = ("none", "repeat", "repeat_offset", "mirror")
 AUTO_SMOOTHING = ("none", "cont_accel")
@@ -223,6 +225,10 @@ def _unit(value: Any, path: str) -> float:
 
 
 def _index(value: Any, path: str) -> int:
+    # 3.0 is accepted as 3: writers that keep numbers as doubles (JavaScript,
+    # numpy) cannot tell them apart, and JSON Schema counts 3.0 as an integer.
+    if isinstance(value, float) and value.is_integer():
+        value = int(value)
     if isinstance(value, bool) or not isinstance(value, int):
         raise _Bad(path, f"must be a non-negative integer (got {_json_type(value)})")
     if value < 0:
@@ -434,7 +440,8 @@ class _Checker:
             self.report(path, f"must be an object (got {_json_type(value)})")
             raise _SkipItem
         name = self.field(value, "name", path, _name)
-        kind = self.field(value, "kind", path, _enum(OBJECT_KINDS), "empty")
+        # A bad kind leaves the object out (its other fields cannot be judged).
+        kind = self.field(value, "kind", path, _enum(OBJECT_KINDS)) if "kind" in value else "empty"
         allowed = _COMMON_OBJECT_KEYS + _KIND_KEYS[kind]
         self.mapping(value, path, allowed, f"a {kind} object")
 
@@ -563,7 +570,7 @@ class _Checker:
             self.report(path, f"must be an object (got {_json_type(value)})")
             raise _SkipItem
         name = self.field(value, "name", path, _name)
-        kind = self.field(value, "kind", path, _enum(PATH_KINDS), "bezier")
+        kind = self.field(value, "kind", path, _enum(PATH_KINDS)) if "kind" in value else "bezier"
         self.mapping(value, path, _PATH_KEYS[kind], f"a {kind} path")
         out: dict[str, Any] = {"name": name, "kind": kind}
         points = self.field(value, "points", path, _list_of(_vec2, 2))
@@ -659,11 +666,12 @@ class _Checker:
         for side in ("left", "right"):
             handle = self.field(value, f"handle_{side}", path, _optional(_vec2), None)
             kind = out[f"handle_{side}_type"]
-            if handle is None and kind in ("free", "aligned"):
+            if handle is None and kind not in DERIVED_HANDLE_TYPES:
                 self.report(_join(path, f"handle_{side}"),
                             f"is required when handle_{side}_type is {kind!r} "
                             "(an absolute [frame, value] point)")
-            out[f"handle_{side}"] = handle
+            # Derived data is not kept: these handles are recomputed from the keys.
+            out[f"handle_{side}"] = None if kind in DERIVED_HANDLE_TYPES else handle
         for param in ("back", "amplitude", "period"):
             out[param] = self.field(value, param, path, _number, d[param])
         return out

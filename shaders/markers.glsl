@@ -71,10 +71,10 @@ void main() {
     }
     float inside = clamp(0.5 - (d + u_outline_width), 0.0, 1.0);
     vec4 fill = v_selected > 0.5 ? u_selected_color : v_color;
-    vec3 rgb = mix(u_outline_color.rgb, fill.rgb, inside);
-    float alpha = total * mix(u_outline_color.a, fill.a, inside);
-    // A hollow marker (fill alpha 0) keeps only its outline band.
-    frag_color = vec4(rgb * alpha, alpha);
+    // Mix premultiplied colours: a hollow marker (fill alpha 0) keeps only its outline band.
+    vec4 outline = vec4(u_outline_color.rgb * u_outline_color.a, u_outline_color.a);
+    vec4 body = vec4(fill.rgb * fill.a, fill.a);
+    frag_color = mix(outline, body, inside) * total;
 }
 
 #endif

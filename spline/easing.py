@@ -25,7 +25,8 @@ from __future__ import annotations
 import numpy as np
 
 #: interpolation names that use Penner easing (Blender's BEZT_IPO_* easing modes)
-EASING_TYPES = ("sine", "quad", "cubic", "quart", "quint", "expo", "circ", "back", "bounce", "elastic")
+EASING_TYPES = ("sine", "quad", "cubic", "quart", "quint", "expo", "circ", "back", "bounce",
+                "elastic")
 #: easing directions as stored on a key
 EASING_MODES = ("auto", "ease_in", "ease_out", "ease_in_out")
 
@@ -55,7 +56,15 @@ def resolve_easing(interpolation: str, easing: str) -> int:
 
 
 def _arr(*xs):
-    return [np.asarray(x, dtype=np.float64) for x in xs]
+    """Inputs as arrays of one float dtype: float32 when every array input is float32.
+
+    Blender evaluates easings in float32; the F-curve kernel passes float32
+    arrays to follow it, while plain Python numbers and float64 arrays give a
+    double-precision evaluation of the same formulas.
+    """
+    arrays = [x for x in xs if isinstance(x, np.ndarray | np.floating)]
+    dtype = np.float32 if arrays and all(a.dtype == np.float32 for a in arrays) else np.float64
+    return [np.asarray(x, dtype=dtype) for x in xs]
 
 
 # --- power families -------------------------------------------------------
@@ -157,9 +166,11 @@ def expo(direction, t, b, c, d):
     """EXPO easing, normalised as Blender does so both ends meet the keys."""
     t, b, c, d = _arr(t, b, c, d)
     if direction == EASE_IN:
-        return np.where(t == 0.0, b, c * (np.exp2(10.0 * (t / d - 1.0)) - _POW_MIN) * _POW_SCALE + b)
+        rise = (np.exp2(10.0 * (t / d - 1.0)) - _POW_MIN) * _POW_SCALE
+        return np.where(t == 0.0, b, c * rise + b)
     if direction == EASE_OUT:
-        return np.where(t == 0.0, b, c * (1.0 - (np.exp2(-10.0 * t / d) - _POW_MIN) * _POW_SCALE) + b)
+        fall = (np.exp2(-10.0 * t / d) - _POW_MIN) * _POW_SCALE
+        return np.where(t == 0.0, b, c * (1.0 - fall) + b)
     dh, ch = d / 2.0, c / 2.0
     return np.where(t <= dh, expo(EASE_IN, t, b, ch, dh), expo(EASE_OUT, t - dh, b + ch, ch, dh))
 
@@ -189,8 +200,8 @@ def back(direction, t, b, c, d, overshoot):
 def _bounce_out(t, b, c, d):
     u = t / d
     k1, k2, k3 = 1.0 / 2.75, 2.0 / 2.75, 2.5 / 2.75
-    shift = np.where(u < k1, 0.0, np.where(u < k2, 1.5 / 2.75, np.where(u < k3, 2.25 / 2.75, 2.625 / 2.75)))
-    top = np.where(u < k1, 0.0, np.where(u < k2, 0.75, np.where(u < k3, 0.9375, 0.984375)))
+    shift = np.select([u < k1, u < k2, u < k3], [0.0, 1.5 / 2.75, 2.25 / 2.75], 2.625 / 2.75)
+    top = np.select([u < k1, u < k2, u < k3], [0.0, 0.75, 0.9375], 0.984375)
     v = u - shift
     return c * (7.5625 * v * v + top) + b
 
@@ -234,7 +245,8 @@ def elastic(direction, t, b, c, d, amplitude, period):
         ratio = np.where(small, 0.0, c / np.where(amp == 0.0, 1.0, amp))
         s = np.where(small, per / 4.0, per / (2.0 * np.pi) * np.arcsin(np.clip(ratio, -1.0, 1.0)))
         # Blender's elastic_blend: fade from the reduced amplitude to full near the key.
-        f = np.where(abs_c > 0.0, np.where(amp != 0.0, amp / np.where(abs_c > 0, abs_c, 1.0), 0.0), 1.0)
+        reduced = np.where(amp != 0.0, amp / np.where(abs_c > 0, abs_c, 1.0), 0.0)
+        f = np.where(abs_c > 0.0, reduced, 1.0)
         dist = np.abs(tau * d)
         width = np.abs(s)
         lam = np.where(width > 0.0, dist / np.where(width > 0.0, width, 1.0), 1.0)

@@ -136,51 +136,54 @@ class Key:
 class CurvePack:
     """Prepared arrays of one or many curves, concatenated.
 
-    Per curve (shape ``(n_curves,)``): ``key0`` index of its first key,
-    ``nkeys``, first/last key ``x0, x1`` (float64) and ``x0f, x1f`` (float32),
-    ``y0, y1``, extrapolation slopes ``lslope, rslope`` (0 = constant),
-    cycle modes ``cyc_before, cyc_after``, period ``cyc_dx`` (float32) and
-    value change per cycle ``cyc_dy``.
+    Blender keeps keys and handles in float32 and evaluates mostly in float32
+    arithmetic; the pack holds the float32 images of the (double) keys and
+    handles so that evaluation can follow Blender's arithmetic step by step.
 
-    Per key (shape ``(n_keys,)``): ``kx, ky`` and the float32 ``kxf`` used for
-    comparisons; and per segment starting at that key (the last key of each
-    curve carries an unused constant segment): ``kind``, easing ``direction``,
-    ``back, amp, per``; for Bézier segments the x polynomial ``xc`` (n, 4) in
-    t (``xc[:, 0]`` is the segment's start frame), the y polynomial ``yc``
-    (n, 4), the solver class ``solver`` and the Cardano constants
-    ``ca, cp, cp3, cq, ch`` (see :func:`_solve_bezier_t`).
+    Per curve, shape ``(n_curves,)``: ``key0`` index of its first key,
+    ``nkeys``; first / last key ``x0f, x1f, y0f, y1f`` (float32);
+    extrapolation slopes ``lslope, rslope`` (float32, 0 = constant); cycle
+    modes ``cyc_before, cyc_after``, period ``cyc_dx`` and value change per
+    cycle ``cyc_dy`` (float32).
+
+    Per key, shape ``(n_keys,)``: ``kxf, kyf`` (float32) and, for the segment
+    starting at that key (the last key of each curve carries an unused
+    constant segment): ``kind``, easing ``direction``, ``back, amp, per``
+    (float32); for Bézier segments the corrected control points ``bez``
+    (n, 4, 2) float32, the x polynomial ``xc`` (n, 4) float32 as Blender's
+    ``findzero`` builds it (``xc[:, 0]`` is the start frame), the y polynomial
+    ``yc`` (n, 4) float32 as ``berekeny``, the solver class ``solver`` and the
+    double constants ``ca, cb, ck, cp, cp3`` of Cardano's formula.
     """
 
     key0: np.ndarray
     nkeys: np.ndarray
-    x0: np.ndarray
-    x1: np.ndarray
     x0f: np.ndarray
     x1f: np.ndarray
-    y0: np.ndarray
-    y1: np.ndarray
+    y0f: np.ndarray
+    y1f: np.ndarray
     lslope: np.ndarray
     rslope: np.ndarray
     cyc_before: np.ndarray
     cyc_after: np.ndarray
     cyc_dx: np.ndarray
     cyc_dy: np.ndarray
-    kx: np.ndarray
-    ky: np.ndarray
     kxf: np.ndarray
+    kyf: np.ndarray
     kind: np.ndarray
     direction: np.ndarray
     back: np.ndarray
     amp: np.ndarray
     per: np.ndarray
+    bez: np.ndarray
     xc: np.ndarray
     yc: np.ndarray
     solver: np.ndarray
     ca: np.ndarray
+    cb: np.ndarray
+    ck: np.ndarray
     cp: np.ndarray
     cp3: np.ndarray
-    cq: np.ndarray
-    ch: np.ndarray
     kinds_present: frozenset = field(default_factory=frozenset)
     any_cycles: bool = False
 
@@ -192,8 +195,8 @@ class CurvePack:
     def concatenate(cls, packs: list[CurvePack]) -> CurvePack:
         """Pack several prepared curves into one (key indices are re-based)."""
         if not packs:
-            return _empty_pack()
-        offsets = np.cumsum([0] + [p.kx.shape[0] for p in packs[:-1]])
+            return _pack_arrays(0, 0)
+        offsets = np.cumsum([0] + [p.kxf.shape[0] for p in packs[:-1]])
         fields = {}
         for name in cls.__dataclass_fields__:
             if name in ("kinds_present", "any_cycles"):
@@ -206,19 +209,30 @@ class CurvePack:
                    any_cycles=any(p.any_cycles for p in packs))
 
 
-def _empty_pack() -> CurvePack:
-    z = np.zeros(0)
-    zi = np.zeros(0, dtype=np.int64)
-    z32 = np.zeros(0, dtype=np.float32)
-    return CurvePack(zi, zi, z, z, z32, z32, z, z, z, z, zi.astype(np.int8), zi.astype(np.int8),
-                     z32, z, z, z, z32, zi.astype(np.int8), zi.astype(np.int8), z, z, z,
-                     np.zeros((0, 4)), np.zeros((0, 4)), zi.astype(np.int8), z, z, z, z, z)
+_CURVE_FIELDS = {"key0": np.int64, "nkeys": np.int64, "x0f": _F32, "x1f": _F32, "y0f": _F32,
+                 "y1f": _F32, "lslope": _F32, "rslope": _F32, "cyc_before": np.int8,
+                 "cyc_after": np.int8, "cyc_dx": _F32, "cyc_dy": _F32}
+_KEY_FIELDS = {"kxf": _F32, "kyf": _F32, "kind": np.int8, "direction": np.int8, "back": _F32,
+               "amp": _F32, "per": _F32, "solver": np.int8, "ca": np.float64,
+               "cb": np.float64, "ck": np.float64, "cp": np.float64, "cp3": np.float64}
+
+
+def _pack_arrays(n_curves: int, n_keys: int) -> CurvePack:
+    """A zero-filled pack of the given sizes."""
+    arrays = {name: np.zeros(n_curves, dtype=dt) for name, dt in _CURVE_FIELDS.items()}
+    arrays.update({name: np.zeros(n_keys, dtype=dt) for name, dt in _KEY_FIELDS.items()})
+    arrays["bez"] = np.zeros((n_keys, 4, 2), dtype=_F32)
+    arrays["xc"] = np.zeros((n_keys, 4), dtype=_F32)
+    arrays["yc"] = np.zeros((n_keys, 4), dtype=_F32)
+    return CurvePack(**arrays)
 
 
 def _correct_bezpart(v1, v2, v3, v4):
-    """Blender's BKE_fcurve_correct_bezpart, vectorized: pull handles that pass the other key.
+    """Blender's BKE_fcurve_correct_bezpart in float32, vectorized over segments.
 
-    v1..v4 are (m, 2) arrays; returns corrected copies of v2 and v3.
+    v1..v4 are (m, 2) float32 arrays; returns corrected copies of v2 and v3:
+    a handle reaching past the other key is scaled about its own key, direction
+    kept, so that its x lands on the other key.
     """
     v2 = v2.copy()
     v3 = v3.copy()
@@ -227,144 +241,122 @@ def _correct_bezpart(v1, v2, v3, v4):
     length = v4[:, 0] - v1[:, 0]
     len1 = np.abs(h1[:, 0])
     len2 = np.abs(h2[:, 0])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        m1 = (len1 + len2 != 0.0) & (len1 > length)
-        fac1 = np.where(m1, length / np.where(m1, len1, 1.0), 1.0)
-        m2 = (len1 + len2 != 0.0) & (len2 > length)
-        fac2 = np.where(m2, length / np.where(m2, len2, 1.0), 1.0)
-    v2[m1] = v1[m1] - fac1[m1, None] * h1[m1]
-    v3[m2] = v4[m2] - fac2[m2, None] * h2[m2]
+    some = (len1 + len2) != 0
+    m1 = some & (len1 > length)
+    m2 = some & (len2 > length)
+    if m1.any():
+        fac = (length[m1] / len1[m1])[:, None]
+        v2[m1] = v1[m1] - fac * h1[m1]
+    if m2.any():
+        fac = (length[m2] / len2[m2])[:, None]
+        v3[m2] = v4[m2] - fac * h2[m2]
     return v2, v3
 
 
 def _bezier_poly(q0, q1, q2, q3):
-    """Power-basis coefficients [c0, c1, c2, c3] of a cubic Bézier, as Blender's findzero."""
-    return np.stack([q0, 3.0 * (q1 - q0), 3.0 * (q0 - 2.0 * q1 + q2), q3 - q0 + 3.0 * (q1 - q2)],
-                    axis=-1)
+    """Power-basis coefficients [c0, c1, c2, c3] with Blender's float32 operation order."""
+    three = _F32(3.0)
+    two = _F32(2.0)
+    return np.stack([q0, three * (q1 - q0), three * ((q0 - two * q1) + q2),
+                     (q3 - q0) + three * (q1 - q2)], axis=-1).astype(_F32)
 
 
 def _prepare_single(fc: FCurve) -> CurvePack:
     """Prepare one updated curve into a CurvePack of one curve."""
     keys = fc.keys
     n = len(keys)
+    pack = _pack_arrays(1, n)
     if n == 0:
-        pack = _empty_pack()
-        # one curve, no keys: evaluates to 0 everywhere
-        pack.key0 = np.zeros(1, dtype=np.int64)
-        pack.nkeys = np.zeros(1, dtype=np.int64)
-        for name in ("x0", "x1", "y0", "y1", "lslope", "rslope", "cyc_dy"):
-            setattr(pack, name, np.zeros(1))
-        pack.x0f = np.zeros(1, dtype=np.float32)
-        pack.x1f = np.zeros(1, dtype=np.float32)
-        pack.cyc_dx = np.zeros(1, dtype=np.float32)
-        pack.cyc_before = np.zeros(1, dtype=np.int8)
-        pack.cyc_after = np.zeros(1, dtype=np.int8)
         return pack
-    kx = np.array([k.frame for k in keys], dtype=np.float64)
-    ky = np.array([k.value for k in keys], dtype=np.float64)
-    hl = np.array([k.handle_left for k in keys], dtype=np.float64).reshape(n, 2)
-    hr = np.array([k.handle_right for k in keys], dtype=np.float64).reshape(n, 2)
+    kxf = np.array([k.frame for k in keys], dtype=np.float64).astype(_F32)
+    kyf = np.array([k.value for k in keys], dtype=np.float64).astype(_F32)
+    hl = np.array([k.handle_left for k in keys], dtype=np.float64).reshape(n, 2).astype(_F32)
+    hr = np.array([k.handle_right for k in keys], dtype=np.float64).reshape(n, 2).astype(_F32)
     kind = np.array([_KIND[k.interpolation] for k in keys], dtype=np.int8)
-    direction = np.array([_easing.resolve_easing(k.interpolation, k.easing)
-                          if k.interpolation in _easing.EASING_TYPES else 0 for k in keys],
-                         dtype=np.int8)
-    back = np.array([k.back for k in keys], dtype=np.float64)
-    amp = np.array([k.amplitude for k in keys], dtype=np.float64)
-    per = np.array([k.period for k in keys], dtype=np.float64)
-
-    xc = np.zeros((n, 4))
-    yc = np.zeros((n, 4))
-    solver = np.full(n, S_LINEAR, dtype=np.int8)
-    ca = np.zeros(n)
-    cp = np.zeros(n)
-    cp3 = np.zeros(n)
-    cq = np.zeros(n)
-    ch = np.zeros(n)
+    pack.direction[:] = [_easing.resolve_easing(k.interpolation, k.easing)
+                         if k.interpolation in _easing.EASING_TYPES else 0 for k in keys]
+    pack.back[:] = [k.back for k in keys]
+    pack.amp[:] = [k.amplitude for k in keys]
+    pack.per[:] = [k.period for k in keys]
+    lslope, rslope = _extrapolation_slopes(fc.extrapolation, keys, kxf, kyf, hl, hr)
     kind[n - 1] = K_CONST  # the last key starts no segment
     if n >= 2:
-        seg = np.arange(n - 1)
-        bz = seg[kind[:-1] == K_BEZIER]
+        bz = np.nonzero(kind[:-1] == K_BEZIER)[0]
         if bz.size:
-            v1 = np.stack([kx[bz], ky[bz]], axis=1)
+            v1 = np.stack([kxf[bz], kyf[bz]], axis=1)
             v2 = hr[bz]
             v3 = hl[bz + 1]
-            v4 = np.stack([kx[bz + 1], ky[bz + 1]], axis=1)
-            flat = ((np.abs(v1[:, 1] - v4[:, 1]) < _FLT_EPSILON)
-                    & (np.abs(v2[:, 1] - v3[:, 1]) < _FLT_EPSILON)
-                    & (np.abs(v3[:, 1] - v4[:, 1]) < _FLT_EPSILON))
-            kind[bz[flat]] = K_CONST  # all four heights equal: the segment is that value
+            v4 = np.stack([kxf[bz + 1], kyf[bz + 1]], axis=1)
+            eps = _F32(_FLT_EPSILON)
+            flat = ((np.abs(v1[:, 1] - v4[:, 1]) < eps) & (np.abs(v2[:, 1] - v3[:, 1]) < eps)
+                    & (np.abs(v3[:, 1] - v4[:, 1]) < eps))
+            kind[bz[flat]] = K_CONST  # all heights equal: the segment is that value
             v2c, v3c = _correct_bezpart(v1, v2, v3, v4)
+            pack.bez[bz] = np.stack([v1, v2c, v3c, v4], axis=1)
             xcb = _bezier_poly(v1[:, 0], v2c[:, 0], v3c[:, 0], v4[:, 0])
-            ycb = _bezier_poly(v1[:, 1], v2c[:, 1], v3c[:, 1], v4[:, 1])
-            xc[bz] = xcb
-            yc[bz] = ycb
-            solver[bz], ca[bz], cp[bz], cp3[bz], cq[bz], ch[bz] = _cardano_constants(xcb)
-    xf = kx.astype(np.float32)
-    lslope, rslope = _extrapolation_slopes(fc, kx, ky, hl, hr, kind_raw=[k.interpolation for k in keys])
-    cyc = fc.cycles or {}
-    before = _CYCLE[cyc.get("before", "none")] if fc.cycles else C_NONE
-    after = _CYCLE[cyc.get("after", "none")] if fc.cycles else C_NONE
-    return CurvePack(
-        key0=np.zeros(1, dtype=np.int64), nkeys=np.array([n], dtype=np.int64),
-        x0=kx[:1].copy(), x1=kx[-1:].copy(), x0f=xf[:1].copy(), x1f=xf[-1:].copy(),
-        y0=ky[:1].copy(), y1=ky[-1:].copy(),
-        lslope=np.array([lslope]), rslope=np.array([rslope]),
-        cyc_before=np.array([before], dtype=np.int8), cyc_after=np.array([after], dtype=np.int8),
-        cyc_dx=np.array([xf[-1] - xf[0]], dtype=np.float32),
-        cyc_dy=np.array([float(_F32(ky[-1]) - _F32(ky[0]))]),
-        kx=kx, ky=ky, kxf=xf, kind=kind, direction=direction, back=back, amp=amp, per=per,
-        xc=xc, yc=yc, solver=solver, ca=ca, cp=cp, cp3=cp3, cq=cq, ch=ch,
-        kinds_present=frozenset(int(k) for k in np.unique(kind[:-1])) if n > 1 else frozenset(),
-        any_cycles=bool(before or after),
-    )
+            pack.xc[bz] = xcb
+            pack.yc[bz] = _bezier_poly(v1[:, 1], v2c[:, 1], v3c[:, 1], v4[:, 1])
+            (pack.solver[bz], pack.ca[bz], pack.cb[bz], pack.ck[bz], pack.cp[bz],
+             pack.cp3[bz]) = _cardano_constants(xcb)
+    pack.kxf[:] = kxf
+    pack.kyf[:] = kyf
+    pack.kind[:] = kind
+    pack.nkeys[0] = n
+    pack.x0f[0], pack.x1f[0] = kxf[0], kxf[-1]
+    pack.y0f[0], pack.y1f[0] = kyf[0], kyf[-1]
+    pack.lslope[0], pack.rslope[0] = lslope, rslope
+    if fc.cycles:
+        pack.cyc_before[0] = _CYCLE[fc.cycles.get("before", "none")]
+        pack.cyc_after[0] = _CYCLE[fc.cycles.get("after", "none")]
+    pack.cyc_dx[0] = kxf[-1] - kxf[0]
+    pack.cyc_dy[0] = kyf[-1] - kyf[0]
+    pack.kinds_present = frozenset(int(k) for k in np.unique(kind[:-1])) if n > 1 else frozenset()
+    pack.any_cycles = bool(pack.cyc_before[0] or pack.cyc_after[0])
+    return pack
 
 
 def _cardano_constants(xc):
-    """Per-segment constants of the depressed cubic for x(t) = frame.
+    """Per-segment parts of Blender's ``solve_cubic`` that do not depend on the frame.
 
-    With a = c2/(3 c3), b = c1/c3: p = b/3 - a², and q = cq + (x0 - frame)·ch,
-    so the per-sample work is one multiply-add for q.  Segments whose cubic
-    (or quadratic) term is negligible are solved as lower-degree equations,
-    which is exact to double precision and avoids Cardano's ill-conditioning
-    when c3 is only rounding noise.
+    ``xc`` (m, 4) float32 holds [x0, c1, c2, c3].  In double, as Blender:
+    a = (c2/c3)/3, b = c1/c3, p = b/3 - a², k = 2a³ - ab, so that per sample
+    q = (k + c0/c3)/2 and d = q² + p³.  Segments with c3 == 0 fall back to
+    Blender's quadratic (c2 != 0) or linear branch.
     """
-    c1, c2, c3 = xc[:, 1], xc[:, 2], xc[:, 3]
-    scale = np.abs(c1) + np.abs(c2) + np.abs(c3)
+    c1 = xc[:, 1].astype(np.float64)
+    c2 = xc[:, 2].astype(np.float64)
+    c3 = xc[:, 3].astype(np.float64)
     m = xc.shape[0]
     solver = np.full(m, S_CUBIC, dtype=np.int8)
-    tiny3 = np.abs(c3) <= 1e-9 * scale
-    tiny2 = np.abs(c2) <= 1e-9 * scale
-    solver[tiny3] = S_QUADRATIC
-    solver[tiny3 & tiny2] = S_LINEAR
-    with np.errstate(divide="ignore", invalid="ignore"):
-        safe3 = np.where(solver == S_CUBIC, c3, 1.0)
-        a = c2 / safe3 / 3.0
-        b = c1 / safe3
-        p = b / 3.0 - a * a
-        cq = (2.0 * a * a * a - a * b) / 2.0
-        ch = 0.5 / safe3
+    solver[c3 == 0.0] = S_QUADRATIC
+    solver[(c3 == 0.0) & (c2 == 0.0)] = S_LINEAR
     cub = solver == S_CUBIC
+    safe3 = np.where(cub, c3, 1.0)
+    a = c2 / safe3 / 3.0
+    b = c1 / safe3
+    p = b / 3.0 - a * a
+    k = 2.0 * a * a * a - a * b
     zero = np.zeros(m)
-    return (solver, np.where(cub, a, zero), np.where(cub, p, zero), np.where(cub, p * p * p, zero),
-            np.where(cub, cq, zero), np.where(cub, ch, zero))
+    return (solver, np.where(cub, a, zero), np.where(cub, safe3, zero), np.where(cub, k, zero),
+            np.where(cub, p, zero), np.where(cub, p * p * p, zero))
 
 
-def _extrapolation_slopes(fc, kx, ky, hl, hr, kind_raw):
-    """Slopes continuing the curve before the first and after the last key (0 = constant)."""
-    n = len(kx)
+def _extrapolation_slopes(extrapolation, keys, kxf, kyf, hl, hr):
+    """float32 slopes continuing the curve before the first / after the last key (0 = flat)."""
+    n = len(keys)
 
     def side(end, neighbour, handle):
-        ipo = kind_raw[end]
-        if fc.extrapolation == "constant" or ipo == "constant":
-            return 0.0
+        ipo = keys[end].interpolation
+        if extrapolation == "constant" or ipo == "constant":
+            return _F32(0.0)
         if ipo == "linear":
             if n == 1:
-                return 0.0
-            fac = kx[neighbour] - kx[end]
-            return 0.0 if fac == 0.0 else (ky[neighbour] - ky[end]) / fac
-        # bezier and every easing follow the outer handle (uncorrected)
-        fac = kx[end] - handle[0]
-        return 0.0 if fac == 0.0 else (ky[end] - handle[1]) / fac
+                return _F32(0.0)
+            fac = kxf[neighbour] - kxf[end]
+            return _F32(0.0) if fac == 0 else (kyf[neighbour] - kyf[end]) / fac
+        # bezier and every easing follow the (uncorrected) outer handle
+        fac = kxf[end] - handle[0]
+        return _F32(0.0) if fac == 0 else (kyf[end] - handle[1]) / fac
 
     return side(0, 1, hl[0]), side(n - 1, n - 2, hr[n - 1])
 
@@ -389,7 +381,7 @@ def map_cycles(pack: CurvePack, c: np.ndarray, t32: np.ndarray):
     -------
     t32 : ndarray of float32, shape (m,)
         Frames mapped into the key range where a cycle mode applies.
-    offset : ndarray of float64, shape (m,)
+    offset : ndarray of float32, shape (m,)
         Value offset of REPEAT_OFFSET cycles (0 elsewhere).
     sign : ndarray of float64, shape (m,)
         d(mapped)/d(frame): -1 on mirrored cycles, else 1.
@@ -402,7 +394,7 @@ def map_cycles(pack: CurvePack, c: np.ndarray, t32: np.ndarray):
     before = (t32 < x0f) & (mb != C_NONE)
     after = (t32 > x1f) & (ma != C_NONE) & ~before
     act = (before | after) & (dx != 0)
-    offset = np.zeros(t32.shape, dtype=np.float64)
+    offset = np.zeros(t32.shape, dtype=_F32)
     sign = np.ones(t32.shape, dtype=np.float64)
     if not act.any():
         return t32, offset, sign
@@ -413,160 +405,202 @@ def map_cycles(pack: CurvePack, c: np.ndarray, t32: np.ndarray):
     d = dx[idx]
     is_before = before[idx]
     mode = np.where(is_before, mb[idx], ma[idx])
-    side = np.where(is_before, _F32(-1.0), _F32(1.0))
     ofs = np.where(is_before, x0, x1)
-    rel = (tb - ofs).astype(np.float32)
-    cycle = (side * rel / d).astype(np.float32)
-    cyct = np.fmod(rel, d).astype(np.float32)
-    ratio = (rel / d).astype(np.float32)
-    off = np.where(is_before, np.floor(ratio), np.ceil(ratio)) * pack.cyc_dy[c[idx]]
-    offset[idx] = np.where(mode == C_OFFSET, off, 0.0)
+    rel = tb - ofs
+    # Measured on Blender 5.0.1: the cycle number behaves as if computed in double
+    # from the unrounded frame difference, while the time inside the cycle and the
+    # REPEAT_OFFSET count use float32 arithmetic.  The parity of the cycle number
+    # decides MIRROR's direction, so this matters exactly at period boundaries.
+    side = np.where(is_before, -1.0, 1.0)
+    cycle = side * (tb.astype(np.float64) - ofs.astype(np.float64)) / d.astype(np.float64)
+    cyct = np.fmod(rel, d)
+    ratio = rel / d
+    count = np.where(is_before, np.floor(ratio), np.ceil(ratio)).astype(_F32)
+    offset[idx] = np.where(mode == C_OFFSET, count * pack.cyc_dy[c[idx]], _F32(0.0))
     mirror = mode == C_MIRROR
     odd_cycle = np.trunc(cycle).astype(np.int64) % 2 != 0
-    odd_next = np.trunc(cycle + _F32(1.0)).astype(np.int64) % 2 != 0
+    odd_next = np.trunc(cycle + 1.0).astype(np.int64) % 2 != 0
     on_boundary = cyct == 0
     # exact period boundaries take the value from the side of the original range
     t_bound = np.where(is_before, x0, x1)
     t_bound = np.where(mirror & odd_cycle, np.where(is_before, x1, x0), t_bound)
     reverse = ~on_boundary & mirror & odd_next
-    t_rev = np.where(is_before, x0 - cyct, x1 - cyct).astype(np.float32)
-    t_fwd = (x0 + cyct).astype(np.float32)
-    tn = np.where(on_boundary, t_bound, np.where(reverse, t_rev, t_fwd)).astype(np.float32)
-    tn = np.where(tn < x0, (tn + d).astype(np.float32), tn)
+    t_rev = np.where(is_before, x0 - cyct, x1 - cyct)
+    tn = np.where(on_boundary, t_bound, np.where(reverse, t_rev, x0 + cyct))
+    tn = np.where(tn < x0, tn + d, tn)
     out = t32.copy()
     out[idx] = tn
     sign[idx] = np.where(reverse, -1.0, 1.0)
     return out, offset, sign
 
 
-def _solve_bezier_t(pack: CurvePack, s: np.ndarray, frame: np.ndarray) -> np.ndarray:
-    """Parameter t in [0, 1] with x(t) = frame on Bézier segments ``s``, in closed form.
+def _first_in_window(roots):
+    """Blender's choice among candidate roots: the first whose float32 lies in the window.
 
-    Cardano's formula in double, as Blender's ``solve_cubic``; the single real
-    root uses the cancellation-free pairing u·v = -p, and the three-root case
-    takes the first root inside Blender's window [-1e-10, 1.000001] in
-    Blender's order.  One Newton step on the exact polynomial then removes
-    the rounding that Cardano's formula accumulates for nearly-quadratic x(t).
+    Returns (t32, found) with t32 the chosen float32 root.
+    """
+    chosen = roots[-1].astype(_F32)
+    found = np.zeros(chosen.shape, dtype=bool)
+    for r in reversed(roots):
+        r32 = r.astype(_F32)
+        ok = (r32 >= _F32(_ROOT_LO)) & (r32 <= _F32(_ROOT_HI))
+        chosen = np.where(ok, r32, chosen)
+        found |= ok
+    return chosen, found
+
+
+def _solve_bezier_t(pack: CurvePack, s: np.ndarray, t32: np.ndarray):
+    """Parameter of the Bézier segments ``s`` where x(t) = frame, as Blender's solve_cubic.
+
+    Closed-form roots in double from float32 coefficients (Cardano /
+    trigonometric for cubics, the quadratic formula, or a division), the first
+    root whose float32 lies in [-1e-10, 1.000001] in Blender's order.
+
+    Returns
+    -------
+    t : ndarray of float32, shape (m,)
+    found : ndarray of bool, shape (m,)
+        False where Blender finds no root (it then returns 0.0).
     """
     xc = pack.xc[s]
-    c0 = xc[:, 0] - frame
-    c1 = xc[:, 1]
-    c2 = xc[:, 2]
-    c3 = xc[:, 3]
+    c0 = (xc[:, 0] - t32).astype(np.float64)
     solver = pack.solver[s]
-    t = np.empty(frame.shape, dtype=np.float64)
+    t = np.zeros(t32.shape, dtype=_F32)
+    found = np.zeros(t32.shape, dtype=bool)
 
-    lin = solver == S_LINEAR
-    if lin.any():
-        t[lin] = -c0[lin] / c1[lin]
+    cub = solver == S_CUBIC
+    if cub.all():
+        t, found = _solve_cubic_part(pack, s, c0)
+        return t, found
+    if cub.any():
+        t[cub], found[cub] = _solve_cubic_part(pack, s[cub], c0[cub])
     quad = solver == S_QUADRATIC
     if quad.any():
-        a, b, c = c2[quad], c1[quad], c0[quad]
-        disc = np.maximum(b * b - 4.0 * a * c, 0.0)
-        sq = np.sqrt(disc)
-        qq = -0.5 * (b + np.copysign(sq, b))
+        a = xc[quad, 2].astype(np.float64)
+        b = xc[quad, 1].astype(np.float64)
+        c = c0[quad]
+        disc = b * b - 4.0 * a * c
+        pos = disc > 0
+        sq = np.sqrt(np.where(pos, disc, 0.0))
+        r0 = (-b - sq) / (2.0 * a)
+        r1 = (-b + sq) / (2.0 * a)
+        tq, fq = _first_in_window([r0, np.where(pos, r1, np.nan)])
+        fq &= disc >= 0
+        t[quad], found[quad] = tq, fq
+    lin = solver == S_LINEAR
+    if lin.any():
+        b = xc[lin, 1].astype(np.float64)
+        c = c0[lin]
         with np.errstate(divide="ignore", invalid="ignore"):
-            r_small = np.where(qq != 0.0, c / np.where(qq != 0.0, qq, 1.0), 0.0)
-            r_big = np.where(a != 0.0, qq / np.where(a != 0.0, a, 1.0), r_small)
-        ok_small = (r_small >= _ROOT_LO) & (r_small <= _ROOT_HI)
-        t[quad] = np.where(ok_small, r_small, r_big)
-    cub = solver == S_CUBIC
-    if cub.any():
-        sc = s[cub]
-        q = pack.cq[sc] + c0[cub] * pack.ch[sc]
-        p = pack.cp[sc]
-        a = pack.ca[sc]
-        d = q * q + pack.cp3[sc]
-        tc = np.empty(q.shape)
-        one = d >= 0.0
-        if one.any():
-            qo, po = q[one], p[one]
-            u = np.cbrt(-qo - np.copysign(np.sqrt(d[one]), qo))
-            with np.errstate(divide="ignore", invalid="ignore"):
-                v = np.where(u != 0.0, -po / np.where(u != 0.0, u, 1.0), 0.0)
-            tc[one] = u + v - a[one]
-        three = ~one
-        if three.any():
-            q3, p3, a3 = q[three], p[three], a[three]
-            ratio = np.clip(-q3 / np.sqrt(-(p3 * p3 * p3)), -1.0, 1.0)
-            phi = np.arccos(ratio)
-            rt = np.sqrt(-p3)
-            cp = np.cos(phi / 3.0)
-            sp = np.sqrt(np.maximum(3.0 - 3.0 * cp * cp, 0.0))
-            r0 = 2.0 * rt * cp - a3
-            r1 = -rt * (cp + sp) - a3
-            r2 = -rt * (cp - sp) - a3
-            ok0 = (r0 >= _ROOT_LO) & (r0 <= _ROOT_HI)
-            ok1 = (r1 >= _ROOT_LO) & (r1 <= _ROOT_HI)
-            tc[three] = np.where(ok0, r0, np.where(ok1, r1, r2))
-        t[cub] = tc
-    np.clip(t, 0.0, 1.0, out=t)
-    # one Newton step on x(t) - frame (monotone on [0, 1]); keep it inside [0, 1]
-    fx = ((c3 * t + c2) * t + c1) * t + c0
-    dfx = (3.0 * c3 * t + 2.0 * c2) * t + c1
-    with np.errstate(divide="ignore", invalid="ignore"):
-        step = np.where(dfx > 0.0, fx / np.where(dfx > 0.0, dfx, 1.0), 0.0)
-    tn = t - step
-    good = (tn >= 0.0) & (tn <= 1.0) & (np.abs(step) < 1e-3)
-    return np.where(good, tn, t)
+            r = np.where(b != 0.0, -c / np.where(b != 0.0, b, 1.0), np.where(c == 0.0, 0.0, np.nan))
+        tl, fl = _first_in_window([r])
+        t[lin], found[lin] = tl, fl
+    return t, found
+
+
+def _solve_cubic_part(pack, s, c0):
+    a = pack.ca[s]
+    q = (pack.ck[s] + c0 / pack.cb[s]) / 2.0
+    d = q * q + pack.cp3[s]
+    one = d > 0.0
+    if one.all():  # the common case: a single real root
+        sq = np.sqrt(d)
+        r = np.cbrt(sq - q)
+        r += np.cbrt(-q - sq)
+        r -= a
+        return _first_in_window([r])
+    t = np.zeros(q.shape, dtype=_F32)
+    found = np.zeros(q.shape, dtype=bool)
+    if one.any():
+        qo = q[one]
+        sq = np.sqrt(d[one])
+        r = np.cbrt(sq - qo) + np.cbrt(-qo - sq) - a[one]
+        t[one], found[one] = _first_in_window([r])
+    zero = d == 0.0
+    if zero.any():
+        u = np.cbrt(-q[zero])
+        t[zero], found[zero] = _first_in_window([2.0 * u - a[zero], -u - a[zero]])
+    three = d < 0.0
+    if three.any():
+        q3 = q[three]
+        p3 = pack.cp[s[three]]
+        a3 = a[three]
+        phi = np.arccos(np.clip(-q3 / np.sqrt(-pack.cp3[s[three]]), -1.0, 1.0))
+        rt = np.sqrt(-p3)
+        cp = np.cos(phi / 3.0)
+        sp = np.sqrt(3.0 - 3.0 * cp * cp)
+        t[three], found[three] = _first_in_window(
+            [2.0 * rt * cp - a3, -rt * (cp + sp) - a3, -rt * (cp - sp) - a3])
+    return t, found
 
 
 def _bezier_value(pack, s, t):
+    """Blender's ``berekeny``: y(t) in float32 with its operation order."""
     yc = pack.yc[s]
-    return ((yc[:, 3] * t + yc[:, 2]) * t + yc[:, 1]) * t + yc[:, 0]
+    tt = t * t
+    return ((yc[:, 0] + t * yc[:, 1]) + tt * yc[:, 2]) + (tt * t) * yc[:, 3]
 
 
 def _bezier_slope(pack, s, t):
-    xc = pack.xc[s]
-    yc = pack.yc[s]
-    dx = (3.0 * xc[:, 3] * t + 2.0 * xc[:, 2]) * t + xc[:, 1]
-    dy = (3.0 * yc[:, 3] * t + 2.0 * yc[:, 2]) * t + yc[:, 1]
+    """dy/dx of the corrected Bézier at parameter t (double)."""
+    b = pack.bez[s].astype(np.float64)
+    t = t.astype(np.float64)
+    u = 1.0 - t
+    w0, w1, w2 = 3.0 * u * u, 6.0 * u * t, 3.0 * t * t
+    d = (w0[:, None] * (b[:, 1] - b[:, 0]) + w1[:, None] * (b[:, 2] - b[:, 1])
+         + w2[:, None] * (b[:, 3] - b[:, 2]))
     with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(dx > 0.0, dy / np.where(dx > 0.0, dx, 1.0), 0.0)
+        return np.where(d[:, 0] > 0.0, d[:, 1] / np.where(d[:, 0] > 0.0, d[:, 0], 1.0), 0.0)
 
 
-def _ease_segments(pack, s, time, kinds):
-    """Evaluate easing segments ``s`` at ``time`` into their segment (value per sample)."""
-    out = np.empty(time.shape)
-    k0 = pack.key0  # noqa: F841  (kept for symmetry; segments index keys directly)
-    begin = pack.ky[s]
-    change = pack.ky[s + 1] - begin
-    duration = pack.kx[s + 1] - pack.kx[s]
+def _ease_segments(pack, s, time, kinds, dtype=_F32):
+    """Evaluate easing segments ``s`` at ``time`` into their segment (one value per sample)."""
+    out = np.empty(time.shape, dtype=dtype)
+    y0 = pack.kyf[s].astype(dtype)
+    change = (pack.kyf[s + 1] - pack.kyf[s]).astype(dtype)
+    duration = (pack.kxf[s + 1] - pack.kxf[s]).astype(dtype)
     combo = kinds.astype(np.int64) * 4 + pack.direction[s]
     for code in np.unique(combo):
         m = combo == code
         kind, direction = divmod(int(code), 4)
         name = _easing.EASING_TYPES[kind - K_EASE0]
         ss = s[m]
-        out[m] = _easing.ease(name, direction, time[m], begin[m], change[m], duration[m],
-                              pack.back[ss], pack.amp[ss], pack.per[ss])
+        out[m] = _easing.ease(name, direction, time[m].astype(dtype), y0[m], change[m],
+                              duration[m], pack.back[ss].astype(dtype),
+                              pack.amp[ss].astype(dtype), pack.per[ss].astype(dtype))
     return out
 
 
-def find_segments(pack: CurvePack, c: np.ndarray, t: np.ndarray) -> np.ndarray:
+def find_segments(pack: CurvePack, c: np.ndarray, t32: np.ndarray) -> np.ndarray:
     """Global key index of the segment start for interior samples of several curves.
 
-    Each curve's keys are mapped into [curve, curve + 0.5] so one searchsorted
-    serves all curves; a one-step correction against the float32 key frames
-    makes the choice exact.
+    Each curve's keys are mapped into [curve, curve + 0.5] so that one
+    searchsorted serves all curves; a one-step correction against the float32
+    key frames makes the choice exact.
     """
     k0 = pack.key0[c]
     last = k0 + pack.nkeys[c] - 1
-    span = (pack.x1 - pack.x0)
+    x0 = pack.x0f.astype(np.float64)
+    span = pack.x1f.astype(np.float64) - x0
     span = np.where(span > 0, span, 1.0)
-    curve_of_key = np.repeat(np.arange(pack.n_curves), pack.nkeys)
-    g = curve_of_key + 0.5 * (pack.kxf.astype(np.float64) - pack.x0[curve_of_key]) / span[curve_of_key]
-    u = c + 0.5 * (t - pack.x0[c]) / span[c]
+    g = _global_key_positions(pack, x0, span)
+    t = t32.astype(np.float64)
+    u = c + 0.5 * (t - x0[c]) / span[c]
     s = np.searchsorted(g, u, side="right") - 1
     s = np.clip(s, k0, np.maximum(last - 1, k0))
-    kxd = pack.kxf.astype(np.float64)
-    down = (t < kxd[s]) & (s > k0)
-    s = s - down
-    up = (s + 1 < last) & (t >= kxd[np.minimum(s + 1, kxd.shape[0] - 1)])
+    kx = pack.kxf
+    s = s - ((t32 < kx[s]) & (s > k0))
+    up = (s + 1 < last) & (t32 >= kx[np.minimum(s + 1, kx.shape[0] - 1)])
     return s + up
 
 
-def evaluate_pack(pack: CurvePack, c: np.ndarray, frames: np.ndarray, seg=None,
+def _global_key_positions(pack, x0, span):
+    curve_of_key = np.repeat(np.arange(pack.n_curves), pack.nkeys)
+    rel = pack.kxf.astype(np.float64) - x0[curve_of_key]
+    return curve_of_key + 0.5 * rel / span[curve_of_key]
+
+
+def evaluate_pack(pack: CurvePack, c: np.ndarray, frames: np.ndarray,
                   derivative: bool = False, search=None) -> np.ndarray:
     """Evaluate packed curves: sample i is curve ``c[i]`` at ``frames[i]``.
 
@@ -575,95 +609,106 @@ def evaluate_pack(pack: CurvePack, c: np.ndarray, frames: np.ndarray, seg=None,
     pack : CurvePack
     c : ndarray of int, shape (m,)
     frames : ndarray, shape (m,)
-        Frames (rounded to float32 as Blender does).
+        Frames; rounded to float32 as Blender does.
     derivative : bool
         Return d value / d frame instead of the value.
     search : callable, optional
-        ``search(c, t) -> segment start index`` for interior samples;
+        ``search(c, t32) -> segment start index`` for interior samples;
         default :func:`find_segments`.
 
     Returns
     -------
     ndarray of float64, shape (m,)
     """
-    t32 = np.asarray(frames, dtype=np.float64).astype(np.float32)
+    t32 = np.asarray(frames).astype(_F32)
     if pack.any_cycles:
         t32, offset, sign = map_cycles(pack, c, t32)
     else:
         offset = sign = None
-    t = t32.astype(np.float64)
-    out = np.zeros(t.shape, dtype=np.float64)
-    nk = pack.nkeys[c]
-    has = nk > 0
+    out = np.zeros(t32.shape, dtype=np.float64 if derivative else _F32)
+    has = pack.nkeys[c] > 0
     left = has & (t32 <= pack.x0f[c])
     right = has & ~left & (t32 >= pack.x1f[c])
     if left.any():
         cl = c[left]
-        out[left] = pack.lslope[cl] if derivative else pack.y0[cl] + pack.lslope[cl] * (t[left] - pack.x0[cl])
+        slope = pack.lslope[cl]
+        out[left] = slope if derivative else pack.y0f[cl] - slope * (pack.x0f[cl] - t32[left])
     if right.any():
         cr = c[right]
-        out[right] = pack.rslope[cr] if derivative else pack.y1[cr] + pack.rslope[cr] * (t[right] - pack.x1[cr])
+        slope = pack.rslope[cr]
+        out[right] = slope if derivative else pack.y1f[cr] - slope * (pack.x1f[cr] - t32[right])
     inner = has & ~left & ~right
-    if inner.any():
+    if inner.all() and inner.size:
+        s = (search or (lambda cc, tt: find_segments(pack, cc, tt)))(c, t32)
+        out = _evaluate_inner(pack, s, t32, derivative)
+    elif inner.any():
         ii = np.nonzero(inner)[0]
-        ti = t[ii]
-        ci = c[ii]
-        s = (search or (lambda cc, tt: find_segments(pack, cc, tt)))(ci, ti)
-        out[ii] = _evaluate_inner(pack, s, ti, t32[ii], derivative)
+        ti = t32[ii]
+        s = (search or (lambda cc, tt: find_segments(pack, cc, tt)))(c[ii], ti)
+        out[ii] = _evaluate_inner(pack, s, ti, derivative)
     if offset is not None:
         if derivative:
             out *= sign
         else:
             out += offset
-    return out
+    return out.astype(np.float64)
 
 
-def _evaluate_inner(pack, s, t, t32, derivative):
-    """Interior samples: segment ``s`` (global key index), frame ``t`` strictly inside the range."""
+def _evaluate_inner(pack, s, t32, derivative):
+    """Interior samples: segment ``s`` (global key index), frame strictly inside the range."""
     kind = pack.kind[s]
-    res = np.empty(t.shape, dtype=np.float64)
+    res = np.empty(t32.shape, dtype=np.float64 if derivative else _F32)
     present = pack.kinds_present
-    if K_CONST in present or not derivative:
-        m = kind == K_CONST
-        if m.any():
-            res[m] = 0.0 if derivative else pack.ky[s[m]]
-    if K_LINEAR in present:
-        m = kind == K_LINEAR
-        if m.any():
-            sm = s[m]
-            slope = (pack.ky[sm + 1] - pack.ky[sm]) / (pack.kx[sm + 1] - pack.kx[sm])
-            res[m] = slope if derivative else pack.ky[sm] + slope * (t[m] - pack.kx[sm])
-    if K_BEZIER in present:
-        m = kind == K_BEZIER
-        if m.any():
-            sm = s[m]
-            tb = _solve_bezier_t(pack, sm, t[m])
-            res[m] = _bezier_slope(pack, sm, tb) if derivative else _bezier_value(pack, sm, tb)
-    if any(k >= K_EASE0 for k in present):
-        m = kind >= K_EASE0
-        if m.any():
-            sm = s[m]
-            time = t[m] - pack.kx[sm]
+    if len(present) == 1:
+        masks = {next(iter(present)): slice(None)}
+    else:
+        masks = {k: kind == k for k in present}
+    for k, m in masks.items():
+        sm = s[m]
+        if isinstance(m, np.ndarray) and not m.any():
+            continue
+        if k == K_CONST:
+            res[m] = 0.0 if derivative else pack.kyf[sm]
+        elif k == K_LINEAR:
+            x0, y0 = pack.kxf[sm], pack.kyf[sm]
+            change = pack.kyf[sm + 1] - y0
+            duration = pack.kxf[sm + 1] - x0
             if derivative:
-                res[m] = _ease_derivative(pack, sm, time, kind[m])
+                res[m] = change.astype(np.float64) / duration
+            else:  # Blender's BLI_easing_linear_ease in float32
+                res[m] = change * (t32[m] - x0) / duration + y0
+        elif k == K_BEZIER:
+            tb, found = _solve_bezier_t(pack, sm, t32[m])
+            if derivative:
+                res[m] = _bezier_slope(pack, sm, tb)
             else:
-                res[m] = _ease_segments(pack, sm, time, kind[m])
+                res[m] = np.where(found, _bezier_value(pack, sm, tb), _F32(0.0))
+        else:
+            time = t32[m] - pack.kxf[sm]
+            kinds = kind[m] if isinstance(m, np.ndarray) else kind
+            if derivative:
+                res[m] = _ease_derivative(pack, sm, time, kinds)
+            else:
+                res[m] = _ease_segments(pack, sm, time, kinds)
     if not derivative:
         # within 1e-4 frames of a key: that key's value (Blender's binary search threshold)
-        near_a = np.abs(t32 - pack.kxf[s]) <= _EXACT_THRESHOLD
-        near_b = np.abs(t32 - pack.kxf[s + 1]) <= _EXACT_THRESHOLD
-        res = np.where(near_a, pack.ky[s], np.where(near_b, pack.ky[s + 1], res))
+        kx = pack.kxf
+        near_a = np.abs(t32 - kx[s]) <= _EXACT_THRESHOLD
+        near_b = np.abs(t32 - kx[s + 1]) <= _EXACT_THRESHOLD
+        if near_a.any() or near_b.any():
+            res = np.where(near_a, pack.kyf[s], np.where(near_b, pack.kyf[s + 1], res))
     return res
 
 
 def _ease_derivative(pack, s, time, kinds):
-    """Central difference of the easing inside its segment (one-sided at the ends)."""
-    duration = pack.kx[s + 1] - pack.kx[s]
+    """Central difference of the easing in double inside its segment (one-sided at the ends)."""
+    duration = (pack.kxf[s + 1] - pack.kxf[s]).astype(np.float64)
+    time = time.astype(np.float64)
     h = duration * 1e-6
     lo = np.maximum(time - h, 0.0)
     hi = np.minimum(time + h, duration)
-    v_hi = _ease_segments(pack, s, hi, kinds)
-    v_lo = _ease_segments(pack, s, lo, kinds)
+    v_hi = _ease_segments(pack, s, hi, kinds, dtype=np.float64)
+    v_lo = _ease_segments(pack, s, lo, kinds, dtype=np.float64)
     return (v_hi - v_lo) / (hi - lo)
 
 
@@ -719,7 +764,8 @@ class FCurve:
             for side in ("before", "after"):
                 mode = self.cycles.get(side, "none")
                 if mode not in CYCLE_MODES:
-                    raise ValueError(f"cycles.{side}: {mode!r} is not one of {', '.join(CYCLE_MODES)}")
+                    raise ValueError(f"cycles.{side}: {mode!r} is not one of "
+                                     f"{', '.join(CYCLE_MODES)}")
 
     def _settings_signature(self):
         cyc = None if self.cycles is None else (self.cycles.get("before", "none"),
@@ -806,12 +852,12 @@ class FCurve:
         arr = np.asarray(frames, dtype=np.float64)
         flat = arr.reshape(-1)
         c = np.zeros(flat.shape[0], dtype=np.int64)
-        kxd = pack.kxf.astype(np.float64)
-        n = kxd.shape[0]
+        kx = pack.kxf
+        last_seg = max(kx.shape[0] - 2, 0)
 
-        def search(_cc, tt):
-            s = np.searchsorted(kxd, tt, side="right") - 1
-            return np.clip(s, 0, max(n - 2, 0))
+        def search(_cc, t32):
+            s = np.searchsorted(kx, t32, side="right") - 1
+            return np.clip(s, 0, last_seg)
 
         out = evaluate_pack(pack, c, flat, derivative=derivative, search=search)
         return out.reshape(arr.shape)

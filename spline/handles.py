@@ -1,31 +1,33 @@
 """Blender's F-curve handle recalculation (``BKE_fcurve_handles_recalc``).
 
-Works on plain sequences of sorted, de-duplicated keys (see
-:func:`spline.fcurve.FCurve.update` for the sort / swap / merge steps) and
-returns the recalculated handles.  Two auto-smoothing modes:
+Works on sorted, de-duplicated keys (see :meth:`spline.fcurve.FCurve.update`
+for the sort / swap / merge steps) and returns the recalculated handles.  Two
+auto-smoothing modes:
 
 ``none``
     Blender's legacy rule: auto handles point along the mean of the two secant
-    slopes, span ``l / 2.5614`` of their own interval (lengths first capped to
-    5x the other side), auto-clamped handles are flattened at extrema and kept
-    from overshooting their neighbour.
+    slopes and span ``l / 2.5614`` of their own interval (lengths first capped
+    to 5x the other side); auto-clamped handles are flattened at extrema and
+    kept from overshooting their neighbour.
 ``cont_accel``
     Auto handles span exactly 1/3 of each interval and their heights come from
     a global tridiagonal solve for continuous acceleration
-    (``bezier_handle_calc_smooth_fcurve``), with bounds for auto-clamped keys.
+    (``bezier_handle_calc_smooth_fcurve`` in Blender's ``curve.cc``), with
+    bounds for auto-clamped keys.
 
-Handle update runs key by key, first to last, exactly in Blender's order:
-time clamp, auto/auto-clamped, vector, aligned, end-key flattening; then the
-cyclic symmetric flattening and the ``cont_accel`` pass.
+The update runs key by key, first to last, in Blender's order: time clamp,
+auto / auto-clamped, vector, aligned, end-key flattening; then the cyclic
+symmetric flattening and the ``cont_accel`` pass.
 
-The work is per curve and happens once per edit, not per frame, so it is
-plain Python over the keys: for the typical handful of keys per track this is
-faster than numpy's per-call overhead.
+Blender does all of this in float32 arithmetic and the results show it
+(aligned handles next to a tiny handle, steep keys a hundredth of a frame
+apart), so the arithmetic here is float32 too, operation for operation; only
+the tridiagonal solve runs in double, as Blender's does.  The work is per
+curve and per edit, never per frame, so it is a plain loop over the keys.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -36,10 +38,16 @@ HANDLE_TYPES = {"free": FREE, "auto": AUTO, "vector": VECTOR, "aligned": ALIGNED
                 "auto_clamped": AUTO_CLAMPED}
 _AUTOS = (AUTO, AUTO_CLAMPED)
 
-# Blender's length factor of legacy auto handles.
-_LEGACY_LEN = 2.5614
-_ALIGN_EPS = 1e-5
 _F32 = np.float32
+_ZERO = _F32(0.0)
+_ONE = _F32(1.0)
+_TWO = _F32(2.0)
+_THIRD = _F32(1.0 / 3.0)
+_LEGACY_LEN = _F32(2.5614)  # Blender's length factor of legacy auto handles
+_CONT_LEN = (_F32(6.0) / _LEGACY_LEN) * _LEGACY_LEN  # makes cont_accel handles 1/3 long
+_FIVE = _F32(5.0)
+_ALIGN_EPS = _F32(1e-5)
+_FLT_MAX = _F32(np.finfo(np.float32).max)
 
 
 def time_clamp_bounds(x: float) -> tuple[float, float]:
@@ -50,13 +58,20 @@ def time_clamp_bounds(x: float) -> tuple[float, float]:
     ``nextafterf(f32(x + 0.001), +inf)``.
     """
     xf = _F32(x)
-    lo = np.nextafter(_F32(xf - _F32(0.001)), _F32(-np.inf))
-    hi = np.nextafter(_F32(xf + _F32(0.001)), _F32(np.inf))
+    lo = np.nextafter(xf - _F32(0.001), _F32(-np.inf))
+    hi = np.nextafter(xf + _F32(0.001), _F32(np.inf))
     return float(lo), float(hi)
 
 
 def _is_autoh(h1: int, h2: int) -> bool:
     return h1 in _AUTOS and h2 in _AUTOS
+
+
+def _length(kx, ky, px, py):
+    """float32 Euclidean distance, as Blender's len_v3v3."""
+    dx = kx - px
+    dy = ky - py
+    return np.sqrt(dx * dx + dy * dy)
 
 
 def recalc_handles(
@@ -70,7 +85,6 @@ def recalc_handles(
     *,
     extrapolation: str = "constant",
     cyclic: bool = False,
-    cycle_offset: bool = False,
     smoothing: str = "none",
 ) -> tuple[np.ndarray, np.ndarray]:
     """Recalculate the handles of sorted, de-duplicated keys as Blender does.
@@ -90,60 +104,60 @@ def recalc_handles(
         The curve's extrapolation (constant flattens fully-auto end keys).
     cyclic : bool
         True when the curve cycles with repeat / repeat-offset on both sides
-        (Blender's ``BKE_fcurve_is_cyclic``); only then are end keys treated
-        as having wrapped neighbours, provided both ends are fully auto.
-    cycle_offset : bool
-        Unused by the math (the wrap offset is the same for both cycle modes);
-        kept for symmetry with the curve settings.
+        (Blender's ``BKE_fcurve_is_cyclic``); end keys then see wrapped
+        neighbours, provided both ends are fully auto.
     smoothing : {"none", "cont_accel"}
         Auto-smoothing mode.
 
     Returns
     -------
-    left, right : numpy.ndarray, shape (n, 2)
-        Recalculated handles.
+    left, right : numpy.ndarray of float64, shape (n, 2)
+        Recalculated handles (float32 values, as Blender stores them).
     """
-    del cycle_offset
     n = len(x)
-    L = [[float(p[0]), float(p[1])] for p in left]
-    R = [[float(p[0]), float(p[1])] for p in right]
-    if n < 2:
-        return np.array(L, dtype=np.float64).reshape(n, 2), np.array(R, dtype=np.float64).reshape(n, 2)
-    X = [float(v) for v in x]
-    Y = [float(v) for v in y]
-    H1 = [int(v) for v in h1]
-    H2 = [int(v) for v in h2]
-    sel = [bool(v) for v in select_left] if select_left is not None else [False] * n
-    smooth = smoothing != "none"
+    L = [[_F32(p[0]), _F32(p[1])] for p in left]
+    R = [[_F32(p[0]), _F32(p[1])] for p in right]
+    if n >= 2:
+        X = [_F32(v) for v in x]
+        Y = [_F32(v) for v in y]
+        H1 = [int(v) for v in h1]
+        H2 = [int(v) for v in h2]
+        sel = [bool(v) for v in select_left] if select_left is not None else [False] * n
+        with np.errstate(all="ignore"):
+            _recalc(X, Y, L, R, H1, H2, sel, extrapolation, cyclic, smoothing != "none")
+    as_array = np.array  # float32 scalars -> exact float64 values
+    return (as_array([[float(a), float(b)] for a, b in L], dtype=np.float64).reshape(n, 2),
+            as_array([[float(a), float(b)] for a, b in R], dtype=np.float64).reshape(n, 2))
+
+
+def _recalc(X, Y, L, R, H1, H2, sel, extrapolation, cyclic, smooth):
+    n = len(X)
     cycle = bool(cyclic) and _is_autoh(H1[0], H2[0]) and _is_autoh(H1[-1], H2[-1])
     locked = [False] * n
-
+    # neighbours of the end keys when the curve wraps (cycle_offset_triple)
+    wrap_prev = (X[n - 2] + (X[0] - X[n - 1]), Y[n - 2] + (Y[0] - Y[n - 1]))
+    wrap_next = (X[1] + (X[n - 1] - X[0]), Y[1] + (Y[n - 1] - Y[0]))
     for i in range(n):
         # 1. time clamp (every handle type)
         lo, hi = time_clamp_bounds(X[i])
         if L[i][0] > lo:
-            L[i][0] = lo
+            L[i][0] = _F32(lo)
         if R[i][0] < hi:
-            R[i][0] = hi
-        # neighbours: real, wrapped through the cycle, or absent (None)
+            R[i][0] = _F32(hi)
         if i > 0:
             prev = (X[i - 1], Y[i - 1])
-        elif cycle:
-            prev = (X[n - 2] + X[0] - X[n - 1], Y[n - 2] + Y[0] - Y[n - 1])
         else:
-            prev = None
+            prev = wrap_prev if cycle else None
         if i < n - 1:
             nxt = (X[i + 1], Y[i + 1])
-        elif cycle:
-            nxt = (X[1] + X[n - 1] - X[0], Y[1] + Y[n - 1] - Y[0])
         else:
-            nxt = None
-        locked[i] = _calc_key(i, X, Y, L, R, H1, H2, sel, prev, nxt, smooth)
+            nxt = wrap_next if cycle else None
+        locked[i] = _calc_key(i, X, Y, L, R, H1, H2, sel[i], prev, nxt, smooth)
         # 6. end keys of a non-cyclic curve with constant extrapolation are flat
-        if _is_autoh(H1[i], H2[i]) and not cycle and i in (0, n - 1):
-            if extrapolation == "constant":
-                L[i][1] = R[i][1] = Y[i]
-                locked[i] = True
+        if (_is_autoh(H1[i], H2[i]) and not cycle and i in (0, n - 1)
+                and extrapolation == "constant"):
+            L[i][1] = R[i][1] = Y[i]
+            locked[i] = True
 
     if cycle and (locked[0] or locked[-1]):
         for i in (0, n - 1):
@@ -152,53 +166,46 @@ def recalc_handles(
 
     if smooth:
         _smooth_fcurve(X, Y, L, R, H1, H2, locked, cycle)
-    return np.array(L, dtype=np.float64), np.array(R, dtype=np.float64)
 
 
-def _calc_key(i, X, Y, L, R, H1, H2, sel, prev, nxt, smooth) -> bool:
-    """One key of ``calchandleNurb_intern`` for F-curves; returns the 'locked' flag."""
+def _calc_key(i, X, Y, L, R, H1, H2, select_left, prev, nxt, smooth) -> bool:
+    """One key of ``calchandleNurb_intern`` for F-curves; returns Blender's 'locked' flag."""
     h1, h2 = H1[i], H2[i]
     if h1 == FREE and h2 == FREE:
         return False
     kx, ky = X[i], Y[i]
     locked = False
-    if prev is None:
-        p1 = (2.0 * kx - nxt[0], 2.0 * ky - nxt[1])
-    else:
-        p1 = prev
-    if nxt is None:
-        p3 = (2.0 * kx - p1[0], 2.0 * ky - p1[1])
-    else:
-        p3 = nxt
+    p1 = prev if prev is not None else (_TWO * kx - nxt[0], _TWO * ky - nxt[1])
+    p3 = nxt if nxt is not None else (_TWO * kx - p1[0], _TWO * ky - p1[1])
     dax, day = kx - p1[0], ky - p1[1]
     dbx, dby = p3[0] - kx, p3[1] - ky
-    len_a = dax if dax != 0.0 else 1.0
-    len_b = dbx if dbx != 0.0 else 1.0
+    len_a = dax if dax != 0 else _ONE
+    len_b = dbx if dbx != 0 else _ONE
 
     if h1 in _AUTOS or h2 in _AUTOS:
         tx = dbx / len_b + dax / len_a
         ty = dby / len_b + day / len_a
-        length = 6.0 if smooth else tx * _LEGACY_LEN
-        if length != 0.0:
+        length = _CONT_LEN if smooth else tx * _LEGACY_LEN
+        if length != 0:
             left_violate = right_violate = False
             if not smooth:
-                if len_a > 5.0 * len_b:
-                    len_a = 5.0 * len_b
-                if len_b > 5.0 * len_a:
-                    len_b = 5.0 * len_a
+                if len_a > _FIVE * len_b:
+                    len_a = _FIVE * len_b
+                if len_b > _FIVE * len_a:
+                    len_b = _FIVE * len_a
             both = prev is not None and nxt is not None
             yd1 = p1[1] - ky
             yd2 = p3[1] - ky
-            extremum = (yd1 <= 0.0 and yd2 <= 0.0) or (yd1 >= 0.0 and yd2 >= 0.0)
+            extremum = (yd1 <= 0 and yd2 <= 0) or (yd1 >= 0 and yd2 >= 0)
             if h1 in _AUTOS:
-                f = len_a / length
-                L[i][0] = kx - tx * f
-                L[i][1] = ky - ty * f
+                f = -(len_a / length)
+                L[i][0] = kx + tx * f
+                L[i][1] = ky + ty * f
                 if h1 == AUTO_CLAMPED and both:
                     if extremum:
                         L[i][1] = ky
                         locked = True
-                    elif yd1 <= 0.0:
+                    elif yd1 <= 0:
                         if p1[1] > L[i][1]:
                             L[i][1] = p1[1]
                             left_violate = True
@@ -213,7 +220,7 @@ def _calc_key(i, X, Y, L, R, H1, H2, sel, prev, nxt, smooth) -> bool:
                     if extremum:
                         R[i][1] = ky
                         locked = True
-                    elif yd1 <= 0.0:
+                    elif yd1 <= 0:
                         if p3[1] < R[i][1]:
                             R[i][1] = p3[1]
                             right_violate = True
@@ -230,51 +237,70 @@ def _calc_key(i, X, Y, L, R, H1, H2, sel, prev, nxt, smooth) -> bool:
                     L[i][1] = ky + ((ky - R[i][1]) / h2x) * h1x
 
     if h1 == VECTOR:
-        L[i][0] = kx - dax / 3.0
-        L[i][1] = ky - day / 3.0
+        L[i][0] = kx + dax * -_THIRD
+        L[i][1] = ky + day * -_THIRD
     if h2 == VECTOR:
-        R[i][0] = kx + dbx / 3.0
-        R[i][1] = ky + dby / 3.0
+        R[i][0] = kx + dbx * _THIRD
+        R[i][1] = ky + dby * _THIRD
 
-    if FREE in (h1, h2) or ALIGNED not in (h1, h2):
-        return locked
-    la = math.hypot(kx - L[i][0], ky - L[i][1])
-    lb = math.hypot(kx - R[i][0], ky - R[i][1])
-    if la == 0.0:
-        la = 1.0
-    if lb == 0.0:
-        lb = 1.0
-    ratio = la / lb
-    if sel[i]:
-        order = ((h2, R, L, 1.0 / ratio, la), (h1, L, R, ratio, lb))
-    else:
-        order = ((h1, L, R, ratio, lb), (h2, R, L, 1.0 / ratio, la))
-    for htype, target, other, scale, other_len in order:
-        if htype == ALIGNED and other_len > _ALIGN_EPS:
-            target[i][0] = kx + scale * (kx - other[i][0])
-            target[i][1] = ky + scale * (ky - other[i][1])
+    if FREE not in (h1, h2) and ALIGNED in (h1, h2):
+        _align(kx, ky, L[i], R[i], h1, h2, select_left)
     return locked
+
+
+def _align(kx, ky, lh, rh, h1, h2, select_left):
+    """Turn aligned handles to oppose the other one, each keeping its length.
+
+    With both sides aligned, the left handle follows the right one unless the
+    left handle is selected (Blender's order of calculation).
+    """
+    la = _length(kx, ky, lh[0], lh[1])
+    lb = _length(kx, ky, rh[0], rh[1])
+    if la == 0:
+        la = _ONE
+    if lb == 0:
+        lb = _ONE
+    ratio = la / lb
+
+    def turn_left():
+        if h1 == ALIGNED and lb > _ALIGN_EPS:
+            lh[0] = kx + ratio * (kx - rh[0])
+            lh[1] = ky + ratio * (ky - rh[1])
+
+    def turn_right():
+        if h2 == ALIGNED and la > _ALIGN_EPS:
+            inv = _ONE / ratio
+            rh[0] = kx + inv * (kx - lh[0])
+            rh[1] = ky + inv * (ky - lh[1])
+
+    if select_left:
+        turn_right()
+        turn_left()
+    else:
+        turn_left()
+        turn_right()
 
 
 # --- cont_accel: continuous-acceleration smoothing --------------------------
 
 
 def _tridiagonal(a, b, c, d):
-    """Thomas algorithm in double (Blender's BLI_tridiagonal_solve)."""
+    """Thomas algorithm in double on float32 inputs, float32 results (BLI_tridiagonal_solve)."""
     n = len(b)
     c1 = [0.0] * n
     d1 = [0.0] * n
-    c_prev = c1[0] = c[0] / b[0]
-    d_prev = d1[0] = d[0] / b[0]
+    c_prev = c1[0] = float(c[0]) / float(b[0])
+    d_prev = d1[0] = float(d[0]) / float(b[0])
     for i in range(1, n):
-        den = b[i] - a[i] * c_prev
-        c_prev = c1[i] = c[i] / den
-        d_prev = d1[i] = (d[i] - a[i] * d_prev) / den
-    x = [0.0] * n
-    x[n - 1] = x_prev = d_prev
+        den = float(b[i]) - float(a[i]) * c_prev
+        c_prev = c1[i] = float(c[i]) / den
+        d_prev = d1[i] = (float(d[i]) - float(a[i]) * d_prev) / den
+    x = [_ZERO] * n
+    x_prev = d_prev
+    x[n - 1] = _F32(x_prev)
     for i in range(n - 2, -1, -1):
         x_prev = d1[i] - c1[i] * x_prev
-        x[i] = x_prev
+        x[i] = _F32(x_prev)
     return x
 
 
@@ -284,31 +310,31 @@ def _tridiagonal_cyclic(a, b, c, d):
     if n == 1:
         return [d[0] / (a[0] + b[0] + c[0])]
     if n == 2:
-        return _tridiagonal([0.0, a[1] + c[1]], b, [a[0] + c[0], 0.0], d)
+        return _tridiagonal([_ZERO, a[1] + c[1]], b, [a[0] + c[0], _ZERO], d)
     a0, cn = a[0], c[n - 1]
-    if a0 == 0.0 and cn == 0.0:
+    if a0 == 0 and cn == 0:
         return _tridiagonal(a, b, c, d)
     b2 = list(b)
-    b2[0] -= a0
-    b2[n - 1] -= cn
-    tmp = [0.0] * n
+    b2[0] = b2[0] - a0
+    b2[n - 1] = b2[n - 1] - cn
+    tmp = [_ZERO] * n
     tmp[0] = a0
     tmp[n - 1] = cn
     tmp = _tridiagonal(a, b2, c, tmp)
     x = _tridiagonal(a, b2, c, d)
-    coeff = (x[0] + x[n - 1]) / (1.0 + tmp[0] + tmp[n - 1])
+    coeff = (x[0] + x[n - 1]) / (_ONE + tmp[0] + tmp[n - 1])
     return [xi - coeff * ti for xi, ti in zip(x, tmp, strict=True)]
 
 
 def _solve_with_limits(a, b, c, d, hmin, hmax):
-    """Solve, lock handles that overshoot their bounds, release them when useful."""
+    """Solve, lock handles that overshoot their bounds, release them when that helps."""
     n = len(b)
     a0, b0, c0, d0 = list(a), list(b), list(c), list(d)
     is_locked = [False] * n
     unlocks = [0] * n
     while True:
         h = _tridiagonal_cyclic(a, b, c, d)
-        if not all(math.isfinite(v) for v in h):
+        if not np.isfinite(float(h[0])):
             return None
         all_ = locked = False
         overshoot = unlocked = False
@@ -319,10 +345,10 @@ def _solve_with_limits(a, b, c, d, hmin, hmax):
                 overshoot = True
                 target = hmax[i] if h[i] > hmax[i] else hmin[i]
                 # lock only handles that move the right way, if there are any
-                if target != 0.0 or all_:
+                if target != 0 or all_:
                     is_locked[i] = True
-                    a[i] = c[i] = 0.0
-                    b[i] = 1.0
+                    a[i] = c[i] = _ZERO
+                    b[i] = _ONE
                     d[i] = target
                     locked = True
             all_ = True
@@ -332,9 +358,8 @@ def _solve_with_limits(a, b, c, d, hmin, hmax):
             for i in range(n):
                 if not is_locked[i] or unlocks[i] >= 2:
                     continue
-                prev_h = h[(i + n - 1) % n]
-                next_h = h[(i + 1) % n]
-                state = a0[i] * prev_h + b0[i] * h[i] + c0[i] * next_h - d0[i]
+                state = (a0[i] * h[(i + n - 1) % n] + b0[i] * h[i] + c0[i] * h[(i + 1) % n]
+                         - d0[i])
                 relax = -state * b0[i]
                 if (relax > 0 and h[i] < hmax[i]) or (relax < 0 and h[i] > hmin[i]):
                     a[i], b[i], c[i], d[i] = a0[i], b0[i], c0[i], d0[i]
@@ -346,45 +371,44 @@ def _solve_with_limits(a, b, c, d, hmin, hmax):
 
 
 def _clamp_range(hmax, hmin, i, dy, active):
+    """bezier_clamp: keep an auto-clamped handle from reversing or overshooting."""
     if not active:
         return
     if dy > 0:
         hmax[i] = min(hmax[i], dy)
-        hmin[i] = 0.0
+        hmin[i] = _ZERO
     elif dy < 0:
-        hmax[i] = 0.0
+        hmax[i] = _ZERO
         hmin[i] = max(hmin[i], dy)
     else:
-        hmax[i] = hmin[i] = 0.0
+        hmax[i] = hmin[i] = _ZERO
 
 
 def _output_handle(i, right, dy, endpoint, X, Y, L, R, H1, H2):
-    """Write a solved handle height (auto/vector sides only) and fix the opposite side."""
-    own, other = (R, L) if right else (L, R)
+    """Write a solved handle height (auto / vector sides only) and fix the opposite side."""
+    own, other = (R[i], L[i]) if right else (L[i], R[i])
     hr = H2[i] if right else H1[i]
     hm = H1[i] if right else H2[i]
     if hr not in (AUTO, AUTO_CLAMPED, VECTOR):
         return
-    own[i][1] = Y[i] + dy
     kx, ky = X[i], Y[i]
+    own[1] = ky + dy
     if hm == ALIGNED:
-        hlen = math.hypot(kx - other[i][0], ky - other[i][1])
-        h2len = math.hypot(kx - own[i][0], ky - own[i][1])
-        s = hlen / h2len
-        other[i][0] = kx + (kx - own[i][0]) * s
-        other[i][1] = ky + (ky - own[i][1]) * s
+        s = _length(kx, ky, other[0], other[1]) / _length(kx, ky, own[0], own[1])
+        other[0] = kx + (kx - own[0]) * s
+        other[1] = ky + (ky - own[1]) * s
     elif endpoint and hm in (AUTO, AUTO_CLAMPED, VECTOR):
-        other[i][0] = 2.0 * kx - own[i][0]
-        other[i][1] = 2.0 * ky - own[i][1]
+        other[0] = kx + (kx - own[0])
+        other[1] = ky + (ky - own[1])
 
 
 def _handle_adj(hx, hy, dx):
-    """Scale a fixed handle that overlaps in x and return its length correction."""
-    fac = dx / (hx + dx / 3.0)
-    if fac < 1.0:
-        hx *= fac
-        hy *= fac
-    return hy, 1.0 - 3.0 * hx / dx
+    """Scale a fixed handle that overlaps in x; return its height and length correction."""
+    fac = dx / (hx + dx / _F32(3.0))
+    if fac < 1:
+        hx = hx * fac
+        hy = hy * fac
+    return hy, _ONE - _F32(3.0) * hx / dx
 
 
 def _smooth_segment(X, Y, L, R, H1, H2, locked, total, start, count, cycle):
@@ -403,17 +427,18 @@ def _smooth_segment(X, Y, L, R, H1, H2, locked, total, start, count, cycle):
     if count == 2 and not full_cycle and solve_first == solve_last:
         return
 
-    dx = [math.nan] * count
-    dy = [math.nan] * count
+    nan = _F32(np.nan)
+    dx = [nan] * count
+    dy = [nan] * count
     j = start + 1
     for i in range(1, count):
         dx[i] = X[j] - X[j - 1]
         dy[i] = Y[j] - Y[j - 1]
-        if cycle and j == total - 1:
+        if cycle and j == total - 1:  # the last key is the first one again
             j = 0
         j += 1
 
-    lr = [1.0] * count
+    lr = [_ONE] * count
     if full_cycle:
         dx[0] = dx[count - 1]
         dy[0] = dy[count - 1]
@@ -421,8 +446,8 @@ def _smooth_segment(X, Y, L, R, H1, H2, locked, total, start, count, cycle):
     for i in range(1, count - 1):
         lr[i] = dx[i + 1] / dx[i]
 
-    hmax = [math.inf] * count
-    hmin = [-math.inf] * count
+    hmax = [_FLT_MAX] * count
+    hmin = [-_FLT_MAX] * count
     clamped_cur = AUTO_CLAMPED in (H1[first], H2[first])
     j = start + 1
     for i in range(1, count):
@@ -435,23 +460,23 @@ def _smooth_segment(X, Y, L, R, H1, H2, locked, total, start, count, cycle):
         _clamp_range(hmax, hmin, i, dy[i] * lr[i], clamped_cur)
         j += 1
 
-    a = [0.0] * count
-    b = [0.0] * count
-    c = [0.0] * count
-    d = [0.0] * count
+    a = [_ZERO] * count
+    b = [_ZERO] * count
+    c = [_ZERO] * count
+    d = [_ZERO] * count
 
     def eq_continuous(i):
         a[i] = lr[i] * lr[i]
-        b[i] = 2.0 * (lr[i] + 1.0)
-        c[i] = 1.0 / lr[i + 1]
+        b[i] = _TWO * (lr[i] + _ONE)
+        c[i] = _ONE / lr[i + 1]
         d[i] = dy[i] * lr[i] * lr[i] + dy[i + 1]
 
     def lock(i, value):
-        a[i] = c[i] = 0.0
-        b[i] = 1.0
+        a[i] = c[i] = _ZERO
+        b[i] = _ONE
         d[i] = value
 
-    first_adj = last_adj = 0.0
+    first_adj = last_adj = _ZERO
     solve_count = count
     if full_cycle:
         solve_count = count - 1
@@ -460,32 +485,33 @@ def _smooth_segment(X, Y, L, R, H1, H2, locked, total, start, count, cycle):
         solve_first = solve_last = True
         eq_continuous(0)
     else:
-        if not solve_first:
+        if not solve_first:  # fixed handle: its height is known
             hy, first_adj = _handle_adj(R[first][0] - X[first], R[first][1] - Y[first], dx[1])
             lock(0, hy)
-        else:  # zero acceleration at the free end (right side)
-            a[0] = 0.0
-            b[0] = 2.0
-            c[0] = 1.0 / lr[1]
+        else:  # zero acceleration at the free end
+            a[0] = _ZERO
+            b[0] = _TWO
+            c[0] = _ONE / lr[1]
             d[0] = dy[1]
+        k = count - 1
         if not solve_last:
-            hy, last_adj = _handle_adj(X[last] - L[last][0], Y[last] - L[last][1], dx[count - 1])
-            lock(count - 1, hy)
+            hy, last_adj = _handle_adj(X[last] - L[last][0], Y[last] - L[last][1], dx[k])
+            lock(k, hy)
         else:
-            k = count - 1
             a[k] = lr[k] * lr[k]
-            b[k] = 2.0 * lr[k]
-            c[k] = 0.0
+            b[k] = _TWO * lr[k]
+            c[k] = _ZERO
             d[k] = dy[k] * lr[k] * lr[k]
 
     for i in range(1, count - 1):
         eq_continuous(i)
 
+    # user-defined neighbouring handles with x sizes other than 1/3
     if not full_cycle:
         if count > 2 or solve_last:
-            b[1] += lr[1] * first_adj
+            b[1] = b[1] + lr[1] * first_adj
         if count > 2 or solve_first:
-            b[count - 2] += last_adj
+            b[count - 2] = b[count - 2] + last_adj
 
     n = solve_count
     h = _solve_with_limits(a[:n], b[:n], c[:n], d[:n], hmin[:n], hmax[:n])

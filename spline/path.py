@@ -50,10 +50,10 @@ _GL_WEIGHTS = 0.5 * _GL_WEIGHTS
 _LENGTH_START_INTERVALS = 4
 _LENGTH_RTOL = 1e-14
 _LENGTH_MAX_DEPTH = 12
-# Closest point: coarse samples per segment, and how many of the nearest samples
-# are refined (more than one, so a near tie between two arcs is settled by Newton).
+# Closest point: pieces per segment to start the branch and bound with, and how
+# many times surviving pieces are refined and halved.
 _PICK_SAMPLES = 24
-_PICK_CANDIDATES = 3
+_PICK_LEVELS = 6
 # Flattening stops halving a piece after this many levels (2^20 pieces per segment).
 _FLATTEN_MAX_DEPTH = 20
 
@@ -64,6 +64,10 @@ _FLATTEN_MAX_DEPTH = 20
 
 
 def _point_array(value, field: str) -> np.ndarray:
+    if isinstance(value, np.ndarray):
+        if value.ndim != 2 or value.shape[1] != 2 or not np.issubdtype(value.dtype, np.number):
+            raise PathError(f"{field}: must be an (n, 2) array of numbers, got shape {value.shape}")
+        value = value.astype(float).tolist()
     if not isinstance(value, Sequence) or isinstance(value, str):
         raise PathError(f"{field}: must be a list of [x, y] points")
     out = np.empty((len(value), 2))
@@ -273,6 +277,10 @@ class Path2D:
             closed=closed,
         )
 
+    def copy(self) -> Path2D:
+        """An independent path with the same data (for undo snapshots)."""
+        return Path2D.from_dict(self.to_dict())
+
     # -- read-only views ------------------------------------------------
 
     @property
@@ -331,9 +339,8 @@ class Path2D:
             self._bez = bases.cardinal_to_bezier(windows, self._tension)
         self._coef = bases.power_coefficients(bases.BEZIER, self._bez)
         self._build_length_table()
-        u = np.arange(n * _PICK_SAMPLES + (0 if self.closed else 1)) / _PICK_SAMPLES
-        self._pick_u = u
-        self._pick_xy = self.point(u)
+        t = np.linspace(0.0, 1.0, _PICK_SAMPLES + 1)
+        self._pick_xy = self._eval(np.arange(n)[:, None], np.broadcast_to(t, (n, len(t))))
 
     def _joint_anchor(self, j: int) -> tuple[int, int, int]:
         """Indices (incoming handle, anchor, outgoing handle) of joint j (bezier)."""
@@ -444,11 +451,7 @@ class Path2D:
         return (self._speed(seg[..., None], t) @ _GL_WEIGHTS) * h[..., 0]
 
     def _build_length_table(self) -> None:
-        n = self._n_seg
-        k = _LENGTH_START_INTERVALS
-        seg = np.repeat(np.arange(n), k)
-        a = np.tile(np.arange(k) / k, n)
-        b = a + 1.0 / k
+        seg, a, b = self._initial_intervals()
         estimate = self._gl(seg, a, b)
         tol = _LENGTH_RTOL * max(float(estimate.sum()), np.finfo(float).tiny)
         kept_seg, kept_a, kept_b, kept_len = [], [], [], []
@@ -478,6 +481,33 @@ class Path2D:
         self._iv_b = np.concatenate(kept_b)[order]
         self._iv_start = self._iv_seg + self._iv_a  # global u where each interval starts
         self._cum = np.concatenate([[0.0], np.cumsum(np.concatenate(kept_len)[order])])
+
+    def _initial_intervals(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Uniform intervals per segment, also cut where the speed has an extremum.
+
+        |p'(t)| has a kink where p'(t) = 0 (a cusp, or a line that turns back),
+        which quadrature converges on only slowly; such points are minima of
+        the speed, i.e. roots of p'·p'' (a cubic), so cutting there leaves every
+        kink at an interval end.
+        """
+        uniform = np.arange(1, _LENGTH_START_INTERVALS) / _LENGTH_START_INTERVALS
+        segs, starts, ends = [], [], []
+        for i, c in enumerate(self._coef):
+            a, b, cc = c[0], c[1], c[2]
+            # p'·p'' = 18|a|² t³ + 18 a·b t² + (4|b|² + 6 a·c) t + 2 b·c
+            poly = np.array([18 * a @ a, 18 * a @ b, 4 * b @ b + 6 * a @ cc, 2 * b @ cc])
+            cuts = uniform
+            if np.any(poly != 0.0):
+                lead = np.flatnonzero(np.abs(poly) > 1e-14 * np.abs(poly).max())[0]
+                roots = np.roots(poly[lead:])
+                roots = roots[np.abs(roots.imag) <= 1e-12].real
+                roots = roots[(roots > 1e-9) & (roots < 1 - 1e-9)]
+                cuts = np.concatenate([uniform, roots])
+            edges = np.unique(np.concatenate([[0.0], cuts, [1.0]]))
+            segs.append(np.full(len(edges) - 1, i))
+            starts.append(edges[:-1])
+            ends.append(edges[1:])
+        return np.concatenate(segs), np.concatenate(starts), np.concatenate(ends)
 
     def arc_length(self, u) -> np.ndarray:
         """Arc length from u = 0 to u (clamped to [0, n_seg]).
@@ -642,9 +672,12 @@ class Path2D:
     def closest_point(self, p) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The point of the path nearest to p.
 
-        Coarse samples pick a few candidates; each is refined by safeguarded
-        Newton on (B(u) − p)·B'(u) = 0 between its neighbouring samples, and
-        the best result (never worse than the best sample) is returned.
+        Branch and bound: the path is cut into 24 pieces per segment; a piece
+        whose control-point box is farther than the best distance found so far
+        cannot hold the answer and is dropped, the others are refined by
+        safeguarded Newton on (B(t) − p)·B'(t) = 0 inside the piece and then
+        halved, a few times over. The piece holding the true nearest point is
+        never dropped, so a small loop between samples is not missed.
 
         Parameters
         ----------
@@ -660,49 +693,82 @@ class Path2D:
         q = np.asarray(p, dtype=float)
         single = q.ndim == 1
         q = np.atleast_2d(q)
-        if q.shape[-1] != 2:
+        if q.ndim != 2 or q.shape[-1] != 2:
             raise ValueError(f"closest_point: points must have shape (2,) or (m, 2), got {q.shape}")
-        d2 = ((q[:, None, :] - self._pick_xy[None, :, :]) ** 2).sum(-1)  # (m, n_samples)
-        n_cand = min(_PICK_CANDIDATES, d2.shape[1])
-        cand = np.argpartition(d2, n_cand - 1, axis=1)[:, :n_cand]  # (m, n_cand)
-        h = 1.0 / _PICK_SAMPLES
-        u_c = self._pick_u[cand]
-        lo, hi = u_c - h, u_c + h
-        if not self.closed:
-            lo, hi = np.maximum(lo, 0.0), np.minimum(hi, float(self._n_seg))
-        target = np.broadcast_to(q[:, None, :], u_c.shape + (2,))
-        u = self._refine_closest(u_c.copy(), lo.copy(), hi.copy(), target)
-        # never worse than the samples themselves or the bracket ends
-        trial = np.concatenate([u, u_c, lo, hi], axis=1)
-        dist = np.hypot(*(self.point(trial) - q[:, None, :]).transpose(2, 0, 1))
-        best = np.argmin(dist, axis=1)
-        rows = np.arange(len(q))
-        u_best = trial[rows, best]
+        m = len(q)
+        n = self._n_seg
+        # upper bound: the nearest sample (piece end points)
+        d_samples = np.hypot(*(q[:, None, None, :] - self._pick_xy[None]).transpose(3, 0, 1, 2))
+        flat = d_samples.reshape(m, -1)
+        k_best = np.argmin(flat, axis=1)
+        best = flat[np.arange(m), k_best]
+        best_seg = k_best // (_PICK_SAMPLES + 1)
+        best_t = (k_best % (_PICK_SAMPLES + 1)) / _PICK_SAMPLES
+        # every (query, piece) pair to start with
+        width = 1.0 / _PICK_SAMPLES
+        rows = np.repeat(np.arange(m), n * _PICK_SAMPLES)
+        seg = np.tile(np.repeat(np.arange(n), _PICK_SAMPLES), m)
+        t0 = np.tile(np.tile(np.arange(_PICK_SAMPLES) * width, n), m)
+        for level in range(_PICK_LEVELS):
+            ctrl = self._piece_control_points(seg, t0, width)
+            lo_box, hi_box = ctrl.min(axis=1), ctrl.max(axis=1)
+            gap = np.maximum(np.maximum(lo_box - q[rows], q[rows] - hi_box), 0.0)
+            keep = np.hypot(gap[:, 0], gap[:, 1]) <= best[rows] * (1 + 1e-12) + 1e-300
+            rows, seg, t0 = rows[keep], seg[keep], t0[keep]
+            t = self._refine_closest(seg, t0 + 0.5 * width, t0.copy(), t0 + width, q[rows])
+            dist = np.hypot(*(self._eval(seg, t) - q[rows]).T)
+            order = np.lexsort((dist, rows))
+            first = order[np.flatnonzero(np.r_[True, np.diff(rows[order]) != 0])]
+            r = rows[first]
+            better = dist[first] < best[r]
+            r = r[better]
+            best[r], best_seg[r], best_t[r] = (
+                dist[first][better],
+                seg[first][better],
+                t[first][better],
+            )
+            if level + 1 < _PICK_LEVELS:  # halve the surviving pieces
+                width *= 0.5
+                rows = np.concatenate([rows, rows])
+                seg = np.concatenate([seg, seg])
+                t0 = np.concatenate([t0, t0 + width])
+        u_best = best_seg + best_t
         if self.closed:
-            u_best = np.mod(u_best, self._n_seg)
-        pt = self.point(u_best)
-        dist_best = dist[rows, best]
+            u_best = np.mod(u_best, n)
+        pt = self._eval(best_seg, best_t)
         if single:
-            return float(u_best[0]), pt[0], float(dist_best[0])
-        return u_best, pt, dist_best
+            return float(u_best[0]), pt[0], float(best[0])
+        return u_best, pt, best
 
-    def _refine_closest(self, u, lo, hi, target) -> np.ndarray:
+    def _piece_control_points(self, seg: np.ndarray, a: np.ndarray, w: float) -> np.ndarray:
+        """Bézier control points of segment ``seg`` restricted to [a, a + w]; shape (k, 4, 2)."""
+        c = self._coef[seg]
+        s = a[:, None]
+        # Taylor coefficients of p(a + w·s) in s, then power → Bézier
+        d0 = ((c[:, 0] * s + c[:, 1]) * s + c[:, 2]) * s + c[:, 3]
+        d1 = ((3 * c[:, 0] * s + 2 * c[:, 1]) * s + c[:, 2]) * w
+        d2 = (3 * c[:, 0] * s + c[:, 1]) * w * w
+        d3 = c[:, 0] * w**3
+        return np.stack([d0, d0 + d1 / 3, d0 + (2 * d1 + d2) / 3, d0 + d1 + d2 + d3], axis=1)
+
+    def _refine_closest(self, seg, t, lo, hi, target) -> np.ndarray:
+        """Safeguarded Newton on g(t) = (B(t) − target)·B'(t) within [lo, hi] of segment seg."""
         for _ in range(40):
-            diff = self.point(u) - target
-            d1 = self.derivative(u)
-            d2 = self.derivative(u, 2)
+            diff = self._eval(seg, t) - target
+            d1 = self._eval(seg, t, 1)
+            d2 = self._eval(seg, t, 2)
             g = (diff * d1).sum(-1)
             gp = (d1 * d1).sum(-1) + (diff * d2).sum(-1)
-            # g < 0: the distance still shrinks ahead of u, the minimum lies above
-            lo = np.where(g < 0.0, u, lo)
-            hi = np.where(g > 0.0, u, hi)
-            newton = u - np.divide(g, gp, out=np.zeros_like(g), where=gp > 0)
+            # g < 0: the distance still shrinks ahead of t, the minimum lies above
+            lo = np.where(g < 0.0, t, lo)
+            hi = np.where(g > 0.0, t, hi)
+            newton = t - np.divide(g, gp, out=np.zeros_like(g), where=gp > 0)
             ok = (gp > 0) & (newton >= lo) & (newton <= hi)
-            u_next = np.where(g == 0.0, u, np.where(ok, newton, 0.5 * (lo + hi)))
-            if np.all(np.abs(u_next - u) <= 1e-15 * max(1.0, self._n_seg)):
-                return u_next
-            u = u_next
-        return u
+            t_next = np.where(g == 0.0, t, np.where(ok, newton, 0.5 * (lo + hi)))
+            if np.all(np.abs(t_next - t) <= 4.0 * np.finfo(float).eps):
+                return t_next
+            t = t_next
+        return t
 
     def control_polygon(self) -> np.ndarray:
         """Polyline through every segment's Bézier control points, shape (3·n_seg + 1, 2).
@@ -783,6 +849,32 @@ class Path2D:
         else:
             self._move_handle(index, xy)
         self._rebuild()
+
+    def split_segment(self, u: float) -> int:
+        """Insert an anchor at global parameter u without changing the shape (bezier).
+
+        The segment is split by de Casteljau; the new joint is ``aligned``
+        (the two new handles are collinear, their lengths in the ratio
+        t : 1 − t). Returns the index of the new anchor in `points`.
+        """
+        if self.kind != "bezier":
+            raise PathError(
+                f"split_segment: only bezier paths can be split, this one is {self.kind}"
+            )
+        seg, t = self._locate(np.asarray(u, dtype=float))
+        seg, t = int(seg), float(t)
+        if t <= 1e-9 or t >= 1.0 - 1e-9:
+            raise PathError(f"split_segment: u = {u} is at an anchor already")
+        left, right = bases.split_bezier(self._bez[seg : seg + 1], t)
+        start = 3 * seg
+        new = np.concatenate([left[0, 1:3], left[0, 3:4], right[0, 1:3]])  # h, h, anchor, h, h
+        pts = self._points
+        # for the closing segment of a closed path the tail is empty (it ends at point 0)
+        self._points = np.concatenate([pts[: start + 1], new, pts[start + 3 :]])
+        self._joints.insert(seg, "aligned")
+        self._n_seg += 1
+        self._rebuild()
+        return start + 3
 
     def _move_handle(self, index: int, xy: np.ndarray) -> None:
         p = self._points

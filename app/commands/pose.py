@@ -63,9 +63,30 @@ def run(args) -> int:
         report = pose_report(evaluator, args.frame, vertices=args.vertices)
     except ValueError as error:
         return _error(f"{args.file}: {error}")
-    json.dump(report, sys.stdout, indent=1)
-    sys.stdout.write("\n")
+    sys.stdout.write(format_json(report) + "\n")
     return 0
+
+
+def format_json(value, indent: int = 0) -> str:
+    """JSON with objects spread over lines and arrays of numbers kept on one line.
+
+    A 3×3 matrix then reads as three rows and a vertex list as one pair per
+    line, which is what a person grepping the output wants.
+    """
+    pad = " " * (indent + 2)
+    if isinstance(value, dict):
+        if not value:
+            return "{}"
+        items = (f"{pad}{json.dumps(k)}: {format_json(v, indent + 2)}" for k, v in value.items())
+        return "{\n" + ",\n".join(items) + "\n" + " " * indent + "}"
+    if isinstance(value, list) and any(isinstance(v, (list, dict)) for v in value):
+        items = (pad + format_json(v, indent + 2) for v in value)
+        return "[\n" + ",\n".join(items) + "\n" + " " * indent + "]"
+    if isinstance(value, float):
+        return json.dumps(value + 0.0)  # + 0.0 turns -0.0 into 0.0
+    if isinstance(value, list):
+        return "[" + ", ".join(format_json(v) for v in value) + "]"
+    return json.dumps(value)
 
 
 def pose_report(evaluator, frame: float, vertices: bool = False) -> dict:

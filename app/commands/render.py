@@ -31,7 +31,8 @@ def register(subparsers) -> None:
         description="Render FILE without a window (OpenGL on EGL) into DIR/frame_NNNN.png, "
         "one file per frame, named by frame number.",
         epilog="Render farms: give each job its own --frames range (e.g. 1-24, 25-48) and the "
-        "same --out; names depend only on the frame number and output is deterministic.",
+        "same --out; names depend only on the frame number and output is deterministic. "
+        "A range starting below zero needs '=': --frames=-12-12.",
     )
     parser.add_argument("file", metavar="FILE", help="an Inbetween document (.json)")
     parser.add_argument("--out", metavar="DIR", help="folder for frame_NNNN.png (created)")

@@ -19,6 +19,8 @@ import math
 import re
 import sys
 
+_NEGATIVE_FRAMES = re.compile(r"^-[\d.]+(?:[eE][-+]?\d+)?(?:[:,\s][-+\d.eE,:\s]*)?$")
+
 #: More samples than this is surely a typo in --frames (and would take minutes to print).
 MAX_SAMPLES = 10_000_000
 
@@ -30,8 +32,12 @@ def register(subparsers) -> None:
         description="Evaluate the tracks of FILE at the given frames and print the values. "
                     "All tracks unless --track is given; a --track naming an animatable "
                     "property without a track samples its static value.",
-        epilog="A range starting below zero needs '=': --frames=-10:10.",
+        epilog="Frames may be negative: --frames -10:48 (or --frames=-10:48).",
     )
+    if hasattr(parser, "_negative_number_matcher"):
+        # Let "--frames -10:48" and "--at -5,0" through: argparse would take
+        # anything starting with "-" that is not a plain number for an option.
+        parser._negative_number_matcher = _NEGATIVE_FRAMES
     parser.add_argument("file", metavar="FILE", help="an Inbetween document (.json)")
     parser.add_argument("--track", action="append", metavar="TARGET", default=[],
                         help="a target such as ball/location.x or lamp/neck/rotation "

@@ -280,6 +280,7 @@ class EditorApp:
         self.show_help = False
         self.show_metrics = False
         self.quit_requested = False
+        self.raise_errors = False
         self.frame_count = 0
         self._panel_modules = {
             "Graph Editor": self._optional_panel("app.editor.graph_editor"),
@@ -376,7 +377,9 @@ class EditorApp:
     def _begin_panel(self, name: str, flags: int = 0, padding: tuple | None = None) -> bool:
         if padding is not None:
             imgui.push_style_var(imgui.StyleVar_.window_padding, imgui.ImVec2(*padding))
-        opened, self.show[name] = imgui.begin(name, self.show[name], flags)
+        # No close buttons on the panels: a docked layout with holes helps nobody, and the
+        # View menu still hides and shows them.
+        opened = imgui.begin(name, None, flags)[0]
         if padding is not None:
             imgui.pop_style_var()
         pos, size = imgui.get_window_pos(), imgui.get_window_size()
@@ -385,28 +388,49 @@ class EditorApp:
 
     def _draw_panels(self) -> None:
         no_scroll = int(imgui.WindowFlags_.no_scrollbar | imgui.WindowFlags_.no_scroll_with_mouse)
+        contents = {
+            "Viewport": lambda: self.viewport.draw(self.state),
+            "Graph Editor": lambda: self._draw_panel_module("Graph Editor"),
+            "Timeline": lambda: self._draw_panel_module("Timeline"),
+            "Properties": lambda: properties.draw(self.state),
+            "Outliner": lambda: outliner.draw(self.state),
+            "History": lambda: menus.draw_history_list(self.state),
+        }
         for name in PANELS:
             if not self.show[name]:
                 continue
             if name == "Viewport":
                 visible = self._begin_panel(name, no_scroll, padding=(0, 0))
-                if visible:
-                    self.viewport.draw(self.state)
             elif name in ("Graph Editor", "Timeline"):
-                pad = (4, 4)
-                visible = self._begin_panel(name, no_scroll, padding=pad)
-                if visible:
-                    self._draw_panel_module(name)
-            elif name == "Properties":
-                if self._begin_panel(name):
-                    properties.draw(self.state)
-            elif name == "Outliner":
-                if self._begin_panel(name):
-                    outliner.draw(self.state)
-            elif name == "History":
-                if self._begin_panel(name):
-                    menus.draw_history_list(self.state)
+                visible = self._begin_panel(name, no_scroll, padding=(4, 4))
+            else:
+                visible = self._begin_panel(name)
+            if visible:
+                self._guarded(name, contents[name])
             imgui.end()
+
+    def _guarded(self, name: str, draw) -> None:
+        """Draw a panel; a bug in it costs that panel one frame, not the user's work.
+
+        The exception is reported on stderr and in the status bar, a drag in
+        progress is cancelled, and ImGui's begin/end stack is repaired.
+        ``raise_errors`` (tests) lets it propagate instead.
+        """
+        if self.raise_errors:
+            draw()
+            return
+        saved = imgui.internal.ErrorRecoveryState()
+        imgui.internal.error_recovery_store_state(saved)
+        try:
+            draw()
+        except Exception as exc:
+            import traceback
+
+            traceback.print_exc()
+            imgui.internal.error_recovery_try_to_recover_window_state(saved)
+            if self.state.dragging:
+                self.state.cancel_drag()
+            self.state.notify(f"{name}: internal error ({type(exc).__name__}: {exc})")
 
     def _draw_status_bar(self) -> None:
         vp = imgui.get_main_viewport()
@@ -551,3 +575,146 @@ class EditorApp:
         self.viewport.release()
         self.renderer.release()
         imgui.destroy_context(self.imgui_ctx)
+
+
+# ---------------------------------------------------------------------------
+# Launching (``inbetween edit``)
+# ---------------------------------------------------------------------------
+
+SETTLE_FRAMES = 6   # docking builds in frame 1, windows size themselves over the next ones
+
+
+def _initial_state(file: str | None) -> tuple[EditorState | None, str | None]:
+    """The state for FILE; (None, message) when it cannot be opened."""
+    from app.document import DocumentError, load
+
+    if file is None:
+        return EditorState(doc_commands.new_document(), None), None
+    path = Path(file)
+    if path.is_dir():
+        return None, f"{file} is a directory"
+    if not path.exists():
+        state = EditorState(doc_commands.new_document(), path)
+        state.dirty = True  # nothing on disk yet: saving is needed
+        return state, None
+    try:
+        return EditorState(load(path), path), None
+    except DocumentError as exc:
+        return None, str(exc)
+    except OSError as exc:
+        return None, f"{file}: {exc.strerror or exc}"
+
+
+def _run_script(script: str, app: EditorApp, ui) -> None:
+    """Execute a user script with the editor in scope (like Blender's --python)."""
+    source = Path(script).read_text(encoding="utf-8")
+    code = compile(source, script, "exec")
+    exec(code, {"__name__": "__main__", "__file__": script, "app": app, "state": app.state,
+                "ui": ui, "Path": Path})
+
+
+def launch(args) -> int:
+    from app.cli import error
+
+    state, problem = _initial_state(args.file)
+    if state is None:
+        return error(problem)
+    if args.frame is not None:
+        state.set_frame(args.frame)
+    if args.play:
+        state.playing = True
+    if args.python and not Path(args.python).is_file():
+        return error(f"{args.python}: no such script")
+    if args.headless:
+        return _launch_headless(args, state)
+    return _launch_window(args, state)
+
+
+def _launch_headless(args, state: EditorState) -> int:
+    from app.cli import error
+    from app.editor.headless import HeadlessRunner, UIDriver
+    from app.gl.context import GLUnavailable
+
+    size = args.size or (1280, 720)
+    try:
+        runner = HeadlessRunner(size, scale=args.scale)
+    except GLUnavailable as exc:
+        return error(str(exc))
+    app = EditorApp(runner.ctx, state, remember=False, ui_scale=1.0,
+                    autosave_seconds=args.autosave)
+    ui = UIDriver(app, runner)
+    try:
+        ui.frames(args.frames or SETTLE_FRAMES)
+        if args.python:
+            _run_script(args.python, app, ui)
+            ui.frames(2)
+        if args.screenshot:
+            try:
+                runner.screenshot(args.screenshot)
+            except OSError as exc:
+                return error(f"{args.screenshot}: cannot write: {exc.strerror or exc}")
+            print(f"wrote {args.screenshot}")
+    finally:
+        app.shutdown()
+        runner.release()
+    return 0
+
+
+def _launch_window(args, state: EditorState) -> int:
+    from app.cli import error
+    from app.editor.platform import GlfwWindow, WindowUnavailable, run_window
+
+    directory = None if args.no_config else config_dir()
+    config = EditorConfig.load(directory)
+    size = args.size or tuple(config.window.get("size", (1440, 900)))
+    pos = config.window.get("pos") if args.size is None else None
+    try:
+        window = GlfwWindow(state.title, size, pos=tuple(pos) if pos else None,
+                            maximized=bool(config.window.get("maximized")) and not args.size)
+    except WindowUnavailable as exc:
+        return error(f"{exc}; try --headless --screenshot OUT.png")
+    app = EditorApp(window.ctx, state, config_directory=directory, remember=directory is not None,
+                    ui_scale=window.content_scale, autosave_seconds=args.autosave)
+    frames_left = [args.frames or (SETTLE_FRAMES if args.screenshot else None)]
+    script_done = [args.python is None]
+
+    def frame(dt: float) -> bool:
+        if window.should_close:
+            window.cancel_close()
+            app.request_quit()
+        app.frame(dt, window.framebuffer)
+        window.set_title(state.title)
+        if not script_done[0] and app.frame_count >= SETTLE_FRAMES:
+            script_done[0] = True
+            _run_script(args.python, app, None)
+        if frames_left[0] is not None:
+            frames_left[0] -= 1
+            if frames_left[0] <= 0:
+                if args.screenshot:
+                    _save_window_screenshot(window, args.screenshot)
+                return False
+        return not app.quit_requested
+
+    def idle() -> bool:
+        return not (state.playing or state.dragging or app.dialogs.render_job is not None
+                    and not app.dialogs.render_job.finished) and frames_left[0] is None
+
+    try:
+        run_window(window, frame, idle)
+    finally:
+        app.remember(window.geometry())
+        app.autosave.discard() if not state.dirty else None
+        app.shutdown()
+        window.close()
+    return 0
+
+
+def _save_window_screenshot(window, path: str) -> None:
+    from PIL import Image
+
+    fbo = window.framebuffer
+    w, h = fbo.size
+    data = fbo.read(components=3, alignment=1)
+    _ = window.ctx.error  # reading the default framebuffer may leave a GL error pending
+    Image.frombytes("RGB", (w, h), data).transpose(Image.FLIP_TOP_BOTTOM).save(path)
+    print(f"wrote {path}")

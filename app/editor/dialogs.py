@@ -43,9 +43,7 @@ def _buttons(*labels: str, record=None) -> str | None:
 
 
 class Dialog:
-    """One modal: ``draw`` returns True when it is finished."""
-
-    title = "Dialog"
+    """One modal: ``draw`` returns True when it is finished; subclasses set ``title``."""
 
     def draw(self, dialogs: Dialogs) -> bool:  # pragma: no cover - interface
         raise NotImplementedError

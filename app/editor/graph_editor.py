@@ -34,8 +34,10 @@ HANDLE_RADIUS = 3.2
 PICK_RADIUS = 8.0
 DRAG_THRESHOLD = 3.0
 SAMPLE_PX = 2.0  # one curve sample every 2 pixels
-# Above this many keys in view, only selected keys show handles (else it is a hedge).
-ALL_HANDLES_LIMIT = 120
+# With no active channel, all handles are drawn up to this many keys in view.
+ALL_HANDLES_LIMIT = 40
+# The active channel shows every handle up to this many keys in view (then: selected only).
+ACTIVE_HANDLES_LIMIT = 150
 SNAP_REACH_PX = 6.0
 
 CANVAS_BG = rgba(0.225, 0.225, 0.23)
@@ -59,6 +61,8 @@ HANDLE_COLORS = {
     "auto": (rgba(0.65, 0.65, 0.15), rgba(0.95, 1.0, 0.30)),
     "auto_clamped": (rgba(0.70, 0.35, 0.28), rgba(0.96, 0.70, 0.58)),
 }
+
+HANDLE_TYPE_ORDER = tuple(HANDLE_COLORS)
 
 # Axis colours as in Blender (X red, Y green, rotation blue...), shifted per object.
 _PROPERTY_HUES = {
@@ -131,6 +135,7 @@ class _TrackData:
     values: np.ndarray
     handles: np.ndarray  # (n, 2, 2)
     shown: np.ndarray  # (n, 2) bool
+    types: np.ndarray  # (n, 2) index into HANDLE_TYPE_ORDER
     revision: int
     samples: dict = field(default_factory=dict)  # view signature -> polylines
 
@@ -158,6 +163,10 @@ class GraphEditorUI:
     speed: bool = False
     snap: bool = True
     framed: bool = False
+    # Until the user pans, zooms or frames the selection, the view keeps showing
+    # everything, also when the panel is resized (the first frames lay out docks).
+    user_view: bool = False
+    fit_size: tuple[float, float] = (0.0, 0.0)
     box_armed: bool = False  # B pressed: the next left drag draws a box
     press: _Press | None = None
     drag: ke.KeyDrag | None = None
@@ -227,7 +236,10 @@ def _track_data(ui: GraphEditorUI, state: Any, t: int) -> _TrackData:
         return d
     frames, values = ke.key_frames(fc), ke.key_values(fc)
     handles = np.asarray(fc.handles(), dtype=float).reshape(len(frames), 2, 2)
-    d = _TrackData(fc, frames, values, handles, ke.handle_shown(fc), state.revision)
+    code = {name: i for i, name in enumerate(HANDLE_TYPE_ORDER)}
+    types = np.array([(code.get(k.handle_left_type, 0), code.get(k.handle_right_type, 0))
+                      for k in fc.keys], dtype=np.int8).reshape(len(frames), 2)
+    d = _TrackData(fc, frames, values, handles, ke.handle_shown(fc), types, state.revision)
     ui.data[t] = d
     return d
 
@@ -308,7 +320,8 @@ def _tip(text: str) -> None:
         imgui.set_tooltip(text)
 
 
-def _presets() -> tuple[list[str], Any]:
+def _presets() -> tuple[list[Any], Any]:
+    """(presets in picker order, apply function); empty when the library is missing."""
     try:
         from spline import presets
     except ImportError:
@@ -316,15 +329,31 @@ def _presets() -> tuple[list[str], Any]:
     return list(presets.list_presets()), presets.apply_preset
 
 
+def _preset_items(on_pick) -> None:
+    """Preset entries under their group headings; ``on_pick(name)`` on a click."""
+    items, _ = _presets()
+    if not items:
+        imgui.text_disabled("No presets available")
+    group = None
+    for p in items:
+        g = getattr(p, "group", "")
+        if g != group:
+            imgui.separator_text(g)
+            group = g
+        name = getattr(p, "name", str(p))
+        if imgui.selectable(f"{getattr(p, 'label', name)}##{name}", False)[0]:
+            on_pick(name)
+        if imgui.is_item_hovered() and getattr(p, "description", ""):
+            imgui.set_tooltip(p.description)
+
+
 def _preset_picker(state: Any, ui: GraphEditorUI) -> None:
-    names, apply = _presets()
+    items, _ = _presets()
     imgui.set_next_item_width(150)
-    enabled = bool(names) and bool(state.selection.keys)
+    enabled = bool(items) and bool(state.selection.keys)
     imgui.begin_disabled(not enabled)
     if imgui.begin_combo("##preset", "Easing preset", imgui.ComboFlags_.height_large):
-        for name in names:
-            if imgui.selectable(name, False)[0]:
-                apply_preset(state, name)
+        _preset_items(lambda name: apply_preset(state, name))
         imgui.end_combo()
     imgui.end_disabled()
     state.record_item("graph:preset")
@@ -440,7 +469,7 @@ def _draw_eye(dl: Any, cx: float, cy: float, on: bool, col: int) -> None:
     pts = []
     for a in np.linspace(0, 2 * np.pi, 17)[:-1]:
         pts.append((cx + 6.0 * np.cos(a), cy + 3.6 * np.sin(a)))
-    dl.add_polyline(pts, col, imgui.ImDrawFlags_.closed, 1.2)
+    dl.add_polyline(pts, col, 1.2, imgui.ImDrawFlags_.closed)
     if on:
         dl.add_circle_filled((cx, cy), 2.0, col, 10)
     else:
@@ -452,7 +481,7 @@ def _draw_lock(dl: Any, cx: float, cy: float, on: bool, col: int) -> None:
     dl.path_clear()
     shift = 0.0 if on else 3.0
     dl.path_arc_to((cx + shift, cy - 1), 3.2, np.pi, 2 * np.pi, 10)
-    dl.path_stroke(col, 0, 1.4)
+    dl.path_stroke(col, 1.4, 0)
 
 
 # -- canvas -----------------------------------------------------------------------------
@@ -469,9 +498,10 @@ def _canvas(state: Any, ui: GraphEditorUI, drawn: list[int], width: float, heigh
     state.record_rect("graph:ruler", x0, y0, x1, y0 + RULER_HEIGHT)
     view = ui.view
     view.set_rect(x0, y0 + RULER_HEIGHT, width, height - RULER_HEIGHT)
-    if not ui.framed:
+    if not ui.framed or (not ui.user_view and ui.fit_size != (width, height)):
         _frame(state, ui, drawn, selected=False)
         ui.framed = True
+        ui.fit_size = (width, height)
     _update_mappings(ui, state, drawn)
     _interact(state, ui, drawn, hovered)
     _draw_canvas(state, ui, drawn, x0, y0, x1, y1)
@@ -483,6 +513,7 @@ def _frame(state: Any, ui: GraphEditorUI, tracks: list[int], selected: bool) -> 
     view = ui.view
     curves = _curves(state)
     keys = None
+    ui.user_view = selected
     if selected:
         keys = {(t, k) for t, k in state.selection.keys if t in tracks}
         keys |= {(t, k) for t, k, _ in state.selection.handles if t in tracks}
@@ -556,33 +587,43 @@ def _handle_pixels(state: Any, ui: GraphEditorUI, t: int) -> tuple[np.ndarray, n
 
 
 def _handles_drawn(state: Any, ui: GraphEditorUI, drawn: list[int]) -> dict[int, np.ndarray]:
-    """Per track, which handles are on screen: (n, 2) bool."""
+    """Per track, which handles are drawn (and pickable): (n, 2) bool.
+
+    Handles of the selected keys and of every key of the active channel; of
+    all keys when few are in view and no channel is active. Everything else
+    would bury the curves under handles.
+    """
     if ui.speed:
         return {}
     view = ui.view
-    counts = {}
+    active = state.selection.active_track
     total = 0
     for t in drawn:
         d = _track_data(ui, state, t)
-        inside = (d.frames >= view.frame_min) & (d.frames <= view.frame_max)
-        counts[t] = inside
-        total += int(inside.sum())
-    sel_keys = state.selection.keys
-    sel_handles = state.selection.handles
+        total += int(((d.frames >= view.frame_min) & (d.frames <= view.frame_max)).sum())
+    show_all = active not in drawn and total <= ALL_HANDLES_LIMIT
+    active_all = False
+    if active in drawn:
+        d = _track_data(ui, state, active)
+        in_view = int(((d.frames >= view.frame_min) & (d.frames <= view.frame_max)).sum())
+        active_all = in_view <= ACTIVE_HANDLES_LIMIT
+    chosen: dict[int, list[int]] = {}
+    for t, k in state.selection.keys:
+        chosen.setdefault(t, []).append(k)
+    for t, k, _ in state.selection.handles:
+        chosen.setdefault(t, []).append(k)
     out = {}
     for t in drawn:
         d = _track_data(ui, state, t)
-        mask = d.shown.copy()
-        if total > ALL_HANDLES_LIMIT:
-            chosen = np.zeros(len(d.frames), dtype=bool)
-            for tt, k in sel_keys:
-                if tt == t and k < len(chosen):
-                    chosen[k] = True
-            for tt, k, _ in sel_handles:
-                if tt == t and k < len(chosen):
-                    chosen[k] = True
-            mask &= chosen[:, None]
-        out[t] = mask
+        if show_all or (t == active and active_all):
+            out[t] = d.shown
+            continue
+        pick_rows = np.zeros(len(d.frames), dtype=bool)
+        idx = [k for k in chosen.get(t, []) if k < len(pick_rows)]
+        if not idx:
+            continue
+        pick_rows[idx] = True
+        out[t] = d.shown & pick_rows[:, None]
     return out
 
 
@@ -687,6 +728,7 @@ def _interact(state: Any, ui: GraphEditorUI, drawn: list[int], hovered: bool) ->
         return
     if hovered and io.mouse_wheel != 0 and ui.press is None:
         factor = 1.15 ** io.mouse_wheel
+        ui.user_view = True
         if io.key_ctrl:
             view.zoom(1.0, factor, mx, my)
         else:
@@ -730,6 +772,7 @@ def _continue_press(state, ui: GraphEditorUI, drawn, mx, my, io) -> None:
     p = ui.press
     view = ui.view
     if p.kind == "pan":
+        ui.user_view = True
         view.pan_pixels(mx - p.last[0], my - p.last[1])
         p.last = (mx, my)
         if not imgui.is_mouse_down(imgui.MouseButton_.middle):
@@ -1119,13 +1162,12 @@ def _menu_interpolation(state: Any) -> None:
     current = _first_selected_key(state)
     now = current.interpolation if current is not None else None
     imgui.text_disabled("Interpolation")
-    for mode in ("constant", "linear", "bezier"):
+    for mode in ke.INTERPOLATIONS:
+        if mode == "sine":
+            imgui.separator_text("Easing (by strength)")
         if imgui.menu_item(_INTERP_LABELS[mode], "", now == mode)[0]:
             set_interpolation(state, mode)
-    imgui.separator_text("Easing (by strength)")
-    for mode in ke.INTERPOLATIONS[3:]:
-        if imgui.menu_item(_INTERP_LABELS[mode], "", now == mode)[0]:
-            set_interpolation(state, mode)
+        state.record_item(f"graph:menu:interp:{mode}")
 
 
 def _menu_easing(state: Any) -> None:
@@ -1134,6 +1176,7 @@ def _menu_easing(state: Any) -> None:
     for mode in ke.EASINGS:
         if imgui.menu_item(_EASING_LABELS[mode], "", now == mode)[0]:
             set_easing(state, mode)
+        state.record_item(f"graph:menu:easing:{mode}")
     if current is None:
         return
     imgui.separator_text("Parameters")
@@ -1155,6 +1198,7 @@ def _menu_handles(state: Any) -> None:
     for kind in ("free", "aligned", "vector", "auto", "auto_clamped"):
         if imgui.menu_item(_HANDLE_LABELS[kind], "", False)[0]:
             set_handle_type(state, kind)
+        state.record_item(f"graph:menu:handle:{kind}")
 
 
 def _menu_extrapolation(state: Any, drawn: list[int]) -> None:
@@ -1185,12 +1229,7 @@ def _menu_extrapolation(state: Any, drawn: list[int]) -> None:
 
 
 def _menu_presets(state: Any) -> None:
-    names, _ = _presets()
-    if not names:
-        imgui.text_disabled("No presets available")
-    for name in names:
-        if imgui.menu_item(name, "", False)[0]:
-            apply_preset(state, name)
+    _preset_items(lambda name: apply_preset(state, name))
 
 
 def _popups(state: Any, ui: GraphEditorUI, drawn: list[int]) -> None:
@@ -1273,7 +1312,7 @@ def _draw_canvas(state: Any, ui: GraphEditorUI, drawn: list[int], x0, y0, x1, y1
         a = (min(p.x, mouse.x), min(p.y, mouse.y))
         b = (max(p.x, mouse.x), max(p.y, mouse.y))
         dl.add_rect_filled(a, b, BOX_FILL)
-        dl.add_rect(a, b, BOX_LINE, 0.0, 0, 1.0)
+        dl.add_rect(a, b, BOX_LINE, 0.0, 1.0)
     _draw_hint(dl, state, ui, drawn, x0, y1)
     dl.pop_clip_rect()
 
@@ -1302,6 +1341,11 @@ def _draw_value_labels(dl, view: GraphView, x0, y0, y1) -> None:
         if y < y0 + 6 or y > y1 - 4:
             continue
         dl.add_text((x0 + 5, y - 15), AXIS_TEXT, format_tick(v, vstep))
+
+
+def curve_polylines(state: Any, track: int) -> list[tuple[list, bool]]:
+    """The polylines drawn for a track in the current view: [(points, extrapolated)]."""
+    return _samples(state, ui_for(state), track)
 
 
 def _samples(state: Any, ui: GraphEditorUI, t: int) -> list[tuple[list, bool]]:
@@ -1346,7 +1390,7 @@ def _draw_curve(dl, state: Any, ui: GraphEditorUI, t: int, active: bool) -> None
     for points, extrapolated in _samples(state, ui, t):
         alpha = strong * (0.4 if extrapolated else 1.0) * (0.6 if locked else 1.0)
         width = (2.0 if active else 1.5) if not extrapolated else 1.2
-        dl.add_polyline(points, channel_color(target, alpha), 0, width)
+        dl.add_polyline(points, channel_color(target, alpha), width, 0)
 
 
 def _visible(view: GraphView, xs: np.ndarray, ys: np.ndarray, pad: float = 8.0) -> np.ndarray:
@@ -1372,7 +1416,9 @@ def _draw_keys(dl, state: Any, ui: GraphEditorUI, t: int) -> None:
             continue
         outline = KEY_SELECTED_OUTLINE if sel_pass else KEY_OUTLINE
         fill = KEY_SELECTED if sel_pass else fill_n
-        for x, y in np.column_stack([xs[mask], ys[mask]]).tolist():
+        # Keys on the same pixel look the same: draw each pixel once (dense curves).
+        pts = np.unique(np.round(np.column_stack([xs[mask], ys[mask]])), axis=0)
+        for x, y in pts.tolist():
             dl.add_quad_filled((x - r - 1.2, y), (x, y - r - 1.2), (x + r + 1.2, y),
                                (x, y + r + 1.2), outline)
             dl.add_quad_filled((x - r, y), (x, y - r), (x + r, y), (x, y + r), fill)
@@ -1386,23 +1432,31 @@ def _draw_handles(dl, state: Any, ui: GraphEditorUI, t: int, mask: np.ndarray) -
     hx, hy = _handle_pixels(state, ui, t)
     view = ui.view
     vis = mask & (_visible(view, kx, ky, 200.0)[:, None])
-    sel_keys = {k for tt, k in state.selection.keys if tt == t}
-    sel_handles = {(k, s) for tt, k, s in state.selection.handles if tt == t}
-    for k, s in zip(*np.nonzero(vis), strict=True):
-        key = d.fc.keys[k]
-        side = ke.SIDES[s]
-        kind = getattr(key, f"handle_{side}_type")
-        colors = HANDLE_COLORS.get(kind, HANDLE_COLORS["free"])
-        hsel = (k, side) in sel_handles
-        col = colors[1] if (hsel or k in sel_keys) else colors[0]
-        a = (float(kx[k]), float(ky[k]))
-        b = (float(hx[k, s]), float(hy[k, s]))
-        dl.add_line(a, b, col, 1.2)
+    if not vis.any():
+        return
+    key_sel = np.zeros(len(kx), dtype=bool)
+    for tt, k in state.selection.keys:
+        if tt == t and k < len(key_sel):
+            key_sel[k] = True
+    handle_sel = np.zeros(vis.shape, dtype=bool)
+    for tt, k, side in state.selection.handles:
+        if tt == t and k < len(key_sel):
+            handle_sel[k, ke.side_index(side)] = True
+    bright = handle_sel | key_sel[:, None]
+    ks, ss = np.nonzero(vis)
+    rows = np.column_stack([kx[ks], ky[ks], hx[ks, ss], hy[ks, ss]]).tolist()
+    types = d.types[ks, ss].tolist()
+    lit = bright[ks, ss].tolist()
+    picked = handle_sel[ks, ss].tolist()
+    palette = [HANDLE_COLORS[name] for name in HANDLE_TYPE_ORDER]
+    for (ax, ay, bx, by), kind, on, hsel in zip(rows, types, lit, picked, strict=True):
+        col = palette[kind][1 if on else 0]
+        dl.add_line((ax, ay), (bx, by), col, 1.2)
         if hsel:
-            dl.add_circle_filled(b, HANDLE_RADIUS + 1.0, KEY_SELECTED, 12)
-            dl.add_circle(b, HANDLE_RADIUS + 1.0, KEY_SELECTED_OUTLINE, 12, 1.0)
+            dl.add_circle_filled((bx, by), HANDLE_RADIUS + 1.0, KEY_SELECTED, 12)
+            dl.add_circle((bx, by), HANDLE_RADIUS + 1.0, KEY_SELECTED_OUTLINE, 12, 1.0)
         else:
-            dl.add_circle_filled(b, HANDLE_RADIUS, col, 10)
+            dl.add_circle_filled((bx, by), HANDLE_RADIUS, col, 8)
 
 
 def _draw_hint(dl, state: Any, ui: GraphEditorUI, drawn: list[int], x0: float, y1: float

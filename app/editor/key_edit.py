@@ -699,3 +699,18 @@ def bounds(
     if not len(f) or not len(v):
         return None
     return float(f.min()), float(f.max()), float(v.min()), float(v.max())
+
+
+# -- channel selection (shared by the channel lists of both panels) -----------------------
+def selected_channels(state: Any) -> set[str]:
+    """Targets of the channels picked in a channel list (Shift+click adds).
+
+    Kept on the selection object so the Graph Editor and the Dope Sheet agree
+    on where pasted and inserted keys go.
+    """
+    sel = state.selection
+    chosen = getattr(sel, "channels", None)
+    if chosen is None:
+        chosen = set()
+        sel.channels = chosen
+    return chosen

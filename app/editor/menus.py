@@ -21,8 +21,34 @@ OVERLAY_LABELS = {
 }
 
 
+_current_menu: list[str] = []
+
+
+def _begin_menu(app: EditorApp, label: str, enabled: bool = True) -> bool:
+    """begin_menu that records the menu's rectangle as ``menu:LABEL``."""
+    opened = imgui.begin_menu(label, enabled)
+    name = "/".join([*_current_menu, label])
+    app.state.record_item(f"menu:{name}")
+    if opened:
+        _current_menu.append(label)
+    return opened
+
+
+def _end_menu() -> None:
+    _current_menu.pop()
+    imgui.end_menu()
+
+
+def _menu_item(app: EditorApp, label: str, shortcut: str = "", selected: bool = False,
+               enabled: bool = True) -> tuple[bool, bool]:
+    """menu_item that records its rectangle as ``menu:MENU/LABEL``."""
+    result = imgui.menu_item(label, shortcut, selected, enabled)
+    app.state.record_item("menu:" + "/".join([*_current_menu, label]))
+    return result
+
+
 def _item(app: EditorApp, label: str, action: str, enabled: bool = True) -> None:
-    if imgui.menu_item(label, keys_for(action), False, enabled)[0]:
+    if _menu_item(app, label, keys_for(action), False, enabled)[0]:
         app.run_action(action)
 
 
@@ -32,16 +58,14 @@ def draw_main_menu(app: EditorApp) -> None:
         return
     pos, size = imgui.get_window_pos(), imgui.get_window_size()
     state.record_rect("menubar", pos.x, pos.y, pos.x + size.x, pos.y + size.y)
-    if imgui.begin_menu("File"):
-        state.record_item("menu:File")
+    if _begin_menu(app, "File"):
         _item(app, "New", "new")
         _item(app, "Open...", "open")
-        state.record_item("menu:File/Open")
-        if imgui.begin_menu("Open Recent", bool(app.config.recent)):
+        if _begin_menu(app, "Open Recent", bool(app.config.recent)):
             for path in app.config.recent:
-                if imgui.menu_item(path, "", False)[0]:
+                if _menu_item(app, path, "", False)[0]:
                     app.dialogs.guard_discard(lambda p=path: app.open_document(_as_path(p)))
-            imgui.end_menu()
+            _end_menu()
         imgui.separator()
         _item(app, "Save", "save")
         _item(app, "Save As...", "save_as")
@@ -50,52 +74,44 @@ def draw_main_menu(app: EditorApp) -> None:
         _item(app, "Render...", "render")
         imgui.separator()
         _item(app, "Quit", "quit")
-        imgui.end_menu()
-    else:
-        state.record_item("menu:File")
-    if imgui.begin_menu("Edit"):
+        _end_menu()
+    if _begin_menu(app, "Edit"):
         undo = state.history.undo_label
         redo = state.history.redo_label
-        if imgui.menu_item(f"Undo {undo}" if undo else "Undo", keys_for("undo"), False,
+        if _menu_item(app, f"Undo {undo}" if undo else "Undo", keys_for("undo"), False,
                            state.history.can_undo)[0]:
             app.run_action("undo")
-        if imgui.menu_item(f"Redo {redo}" if redo else "Redo", keys_for("redo"), False,
+        if _menu_item(app, f"Redo {redo}" if redo else "Redo", keys_for("redo"), False,
                            state.history.can_redo)[0]:
             app.run_action("redo")
         _item(app, "Undo History", "history")
         imgui.separator()
-        changed, state.auto_key = imgui.menu_item("Auto-Key", "Shift+Alt+K", state.auto_key)
-        imgui.end_menu()
-    else:
-        state.record_item("menu:Edit")
-    if imgui.begin_menu("View"):
+        changed, state.auto_key = _menu_item(app, "Auto-Key", "Shift+Alt+K", state.auto_key)
+        _end_menu()
+    if _begin_menu(app, "View"):
         imgui.separator_text("Overlays")
         for name in OVERLAY_NAMES:
-            clicked, value = imgui.menu_item(OVERLAY_LABELS[name], "", state.overlays[name])
+            clicked, value = _menu_item(app, OVERLAY_LABELS[name], "", state.overlays[name])
             if clicked:
                 state.overlays[name] = value
         imgui.separator_text("Panels")
         for name in app.show:
-            clicked, value = imgui.menu_item(name, "", app.show[name])
+            clicked, value = _menu_item(app, name, "", app.show[name])
             if clicked:
                 app.show[name] = value
         imgui.separator()
-        if imgui.menu_item("Frame All", "Home", False)[0]:
+        if _menu_item(app, "Frame All", "Home", False)[0]:
             app.viewport.frame_all_next = True
-        if imgui.menu_item("Reset Layout", "", False)[0]:
+        if _menu_item(app, "Reset Layout", "", False)[0]:
             app.reset_layout()
             for name in app.show:
                 app.show[name] = True
-        clicked, app.show_metrics = imgui.menu_item("UI Metrics", "", app.show_metrics)
-        imgui.end_menu()
-    else:
-        state.record_item("menu:View")
-    if imgui.begin_menu("Help"):
-        if imgui.menu_item("Keyboard Shortcuts", keys_for("help"), app.show_help)[0]:
+        clicked, app.show_metrics = _menu_item(app, "UI Metrics", "", app.show_metrics)
+        _end_menu()
+    if _begin_menu(app, "Help"):
+        if _menu_item(app, "Keyboard Shortcuts", keys_for("help"), app.show_help)[0]:
             app.show_help = not app.show_help
-        imgui.end_menu()
-    else:
-        state.record_item("menu:Help")
+        _end_menu()
     _draw_transport(app)
     imgui.end_main_menu_bar()
 

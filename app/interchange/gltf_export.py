@@ -52,7 +52,7 @@ THIRD_TOLERANCE = 1e-9
 FLOAT32_ULPS = 8 * float(np.finfo(np.float32).eps)
 # Fitting aims at this fraction of the tolerance: the rest covers float32
 # rounding of times, values and tangents and the motion between check samples.
-FIT_SAFETY = 0.5
+FIT_SAFETY = 0.8
 # Rotations are never held to less than this (degrees): float32 quaternions
 # resolve angles to ~1e-5 degrees.
 MIN_ANGLE_TOLERANCE = 1e-4
@@ -61,6 +61,9 @@ MIN_ANGLE_TOLERANCE = 1e-4
 MAX_SLERP_DEGREES = 120.0
 # Samples per frame used to measure a channel's value range.
 RANGE_SAMPLES_PER_FRAME = 8
+
+# World matrices of this many recent sample sets are kept (see _Exporter.world_many).
+WORLD_CACHE_SIZE = 16
 
 GENERATOR = "Inbetween"
 
@@ -465,6 +468,93 @@ def _image_payload(path: Path) -> tuple[bytes, str]:
 # ----------------------------------------------------------------------------
 
 
+# ----------------------------------------------------------------------------
+# Continuous angles from matrices
+# ----------------------------------------------------------------------------
+
+# Samples per frame of the dense references that pick an angle's branch.
+REFERENCE_SAMPLES_PER_FRAME = 16
+
+
+@dataclass
+class BranchReference:
+    """A densely sampled, unwrapped angle that picks the branch (mod ``period``) of
+    angles computed at any frames, so a channel's angle function is continuous
+    however the resampler calls it (quaternions of θ and θ + 360° differ in sign)."""
+
+    frames: np.ndarray
+    angles: np.ndarray
+    period: float
+
+    @classmethod
+    def build(cls, raw: Callable[[np.ndarray], np.ndarray], start: float, end: float,
+              period: float, valid: Callable[[np.ndarray], np.ndarray] | None = None):
+        n = int(np.ceil((end - start + 2) * REFERENCE_SAMPLES_PER_FRAME)) + 1
+        frames = np.linspace(start - 1.0, end + 1.0, n)
+        angles = np.asarray(raw(frames), dtype=np.float64)
+        if valid is not None:
+            # Where the angle means nothing (an isotropic stretch), hold the last good one.
+            ok = np.asarray(valid(frames), dtype=bool)
+            if ok.any():
+                idx = np.where(ok, np.arange(n), 0)
+                idx = np.maximum.accumulate(idx)
+                idx[: int(np.argmax(ok))] = int(np.argmax(ok))
+                angles = angles[idx]
+        return cls(frames, np.unwrap(angles, period=period), period)
+
+    def reference(self, frames: np.ndarray) -> np.ndarray:
+        return np.interp(frames, self.frames, self.angles)
+
+    def align(self, frames: np.ndarray, raw: np.ndarray) -> np.ndarray:
+        ref = self.reference(frames)
+        return raw + self.period * np.round((ref - raw) / self.period)
+
+
+class StretchSplit:
+    """Local matrices with auto stretch (a general 2×2, shear included) as two TRS nodes.
+
+    ``M = R(ω) · K`` (polar decomposition, det > 0) and ``K = R(γ) · diag(k_γ, k_⊥)
+    · R(−γ)``; the outer node gets rotation ω + γ and scale (k_γ, k_⊥), the inner
+    one rotation −γ. γ is continued through isotropic moments (Rellich's
+    choice: eigenvalues keep their eigenvectors rather than their order).
+    """
+
+    def __init__(self, local: Callable[[np.ndarray], np.ndarray], start: float, end: float):
+        self.local = local
+        self.omega_ref = BranchReference.build(lambda f: self._parts(f)[0], start, end, 360.0)
+        self.gamma_ref = BranchReference.build(lambda f: self._parts(f)[1], start, end, 90.0,
+                                               valid=lambda f: self._parts(f)[4])
+
+    def _parts(self, frames: np.ndarray):
+        m = self.local(frames)[:, :2, :2]
+        a, b, c, d = m[:, 0, 0], m[:, 0, 1], m[:, 1, 0], m[:, 1, 1]
+        omega = np.arctan2(c - b, a + d)
+        co, so = np.cos(omega), np.sin(omega)
+        # K = R(−ω) · M, symmetric positive definite for det M > 0.
+        p = co * a + so * c
+        r = 0.5 * ((co * b + so * d) + (-so * a + co * c))
+        q = -so * b + co * d
+        gamma = 0.5 * np.arctan2(2 * r, p - q)
+        mean, radius = 0.5 * (p + q), np.hypot(0.5 * (p - q), r)
+        anisotropic = radius > 1e-9 * np.maximum(np.abs(mean), 1e-300)
+        return np.degrees(omega), np.degrees(gamma), mean + radius, mean - radius, anisotropic
+
+    def __call__(self, frames: np.ndarray):
+        """(outer rotation °, outer scale (n, 3), inner rotation °) at ``frames``."""
+        omega, gamma_raw, k_big, k_small, ok = self._parts(frames)
+        omega = self.omega_ref.align(frames, omega)
+        ref = self.gamma_ref.reference(frames)
+        # γ is defined mod 90° once the eigenvalues may swap: an odd number of
+        # quarter turns from the larger eigenvector puts the smaller one along γ.
+        quarter = np.round((ref - gamma_raw) / 90.0)
+        gamma = np.where(ok, gamma_raw + 90.0 * quarter, ref)
+        odd = (np.abs(quarter) % 2 == 1) & ok
+        along = np.where(odd, k_small, k_big)
+        across = np.where(odd, k_big, k_small)
+        scale = np.column_stack([along, across, np.ones(len(frames))])
+        return omega + gamma, scale, -gamma
+
+
 class ExportError(ValueError):
     """The document cannot be exported (e.g. a missing texture)."""
 
@@ -491,6 +581,8 @@ class _Exporter:
         self.channels: list[Channel] = []
         self.reports: list[ChannelReport] = []
         self.used_unlit = False
+        self.references: dict[tuple[str, str], BranchReference] = {}
+        self.world_cache: dict[bytes, dict[str, np.ndarray]] = {}
 
     # -- values ----------------------------------------------------------------
 
@@ -539,6 +631,8 @@ class _Exporter:
                 self.bone_nodes(obj, node)
 
     def add_object_node(self, obj, parent: int | None) -> int:
+        if obj.auto_stretch > 0:
+            return self.add_stretched_nodes(obj, parent)
         name = obj.name
         p = obj.props
         x, y = self.object_translation(obj, np.array([self.start]))[0, :2]
@@ -583,6 +677,39 @@ class _Exporter:
             ))
         return node
 
+    def add_stretched_nodes(self, obj, parent: int | None) -> int:
+        """Auto stretch deforms along the world velocity, which no single TRS node can
+        hold under rotation or non-uniform scale: an outer node (translation,
+        rotation, scale) and an inner one (rotation) reproduce the local matrix."""
+        name, base = obj.name, f"{obj.name}/"
+        split = StretchSplit(lambda f, o=obj: self.local_matrices(o, f), self.start, self.end)
+        f0 = np.array([self.start])
+        outer_rot, outer_scale, inner_rot = split(f0)
+        x, y = self.object_translation(obj, f0)[0, :2]
+        outer = self.add_node(name, parent, ((x, y), float(outer_rot[0]), tuple(outer_scale[0])),
+                              {"inbetween": {"object": name, "kind": obj.kind}})
+        inner = self.add_node(f"{name}.stretch", outer, ((0.0, 0.0), float(inner_rot[0]), (1, 1)),
+                              {"inbetween": {"stretch_of": name}})
+        p = obj.props
+        follow = obj.follow_path is not None
+        comps = None if follow else [
+            self.component(base + "location.x", p["location.x"]),
+            self.component(base + "location.y", p["location.y"]),
+            Component(None, 1.0, 0.0),
+        ]
+        curves = self.curves_of(base, tuple(p for p in obj.props))
+        self.channels.append(Channel(outer, name, "translation",
+                                     lambda f, o=obj: self.object_translation(o, f), comps,
+                                     curves))
+        if self.evaluator.is_moving(name):
+            self.channels += [
+                Channel(outer, name, "rotation", lambda f: split(f)[0], None, curves),
+                Channel(outer, name, "scale", lambda f: split(f)[1], None, curves),
+                Channel(inner, f"{name}.stretch", "rotation", lambda f: split(f)[2], None,
+                        curves),
+            ]
+        return inner
+
     def curves_of(self, base: str, props: tuple[str, ...]) -> list:
         return [self.curves[base + p] for p in props if base + p in self.curves]
 
@@ -590,9 +717,20 @@ class _Exporter:
         q = np.asarray(q, dtype=np.float64)
         return np.where(np.abs(q) < self.min_squash, np.copysign(self.min_squash, q), q)
 
+    def world_many(self, frames: np.ndarray) -> dict[str, np.ndarray]:
+        """World matrices of every object at ``frames``, remembering the last few calls:
+        the channels of one node are fitted on the same sample times."""
+        key = np.asarray(frames, dtype=np.float64).tobytes()
+        cache = self.world_cache
+        if key not in cache:
+            if len(cache) >= WORLD_CACHE_SIZE:
+                cache.pop(next(iter(cache)))
+            cache[key] = self.evaluator.world_many(np.asarray(frames, dtype=np.float64))
+        return cache[key]
+
     def local_matrices(self, obj, frames: np.ndarray) -> np.ndarray:
         """(n, 3, 3) object matrices relative to the parent (follow-path objects)."""
-        worlds = self.evaluator.world_many(frames)
+        worlds = self.world_many(frames)
         own = worlds[obj.name]
         if not obj.parent:
             return own
@@ -611,14 +749,22 @@ class _Exporter:
         base, p = f"{obj.name}/", obj.props
         angle = self.values(base + "rotation", p["rotation"], frames)
         if obj.follow_path is not None and obj.follow_path.orient:
-            # The tangent's angle is what the local matrix adds to the rotation value.
-            scale = self.object_scale(obj, frames)
-            lin = self.local_matrices(obj, frames)[:, :2, :2] / scale[:, None, :2]
-            total = np.degrees(np.unwrap(np.arctan2(lin[:, 1, 0], lin[:, 0, 0])))
-            offset = total - angle
-            offset -= 360.0 * np.round(offset[0] / 360.0)
-            angle = angle + offset
+            angle = angle + self.tangent_angle(obj, frames)
         return angle
+
+    def tangent_angle(self, obj, frames: np.ndarray) -> np.ndarray:
+        """What orienting along the path adds to the rotation, continuous over time."""
+        def raw(f):
+            scale = self.object_scale(obj, f)
+            lin = self.local_matrices(obj, f)[:, :2, :2] / scale[:, None, :2]
+            own = self.values(f"{obj.name}/rotation", obj.props["rotation"], f)
+            return np.degrees(np.arctan2(lin[:, 1, 0], lin[:, 0, 0])) - own
+
+        ref = self.references.get(("tangent", obj.name))
+        if ref is None:
+            ref = self.references[("tangent", obj.name)] = BranchReference.build(
+                raw, self.start, self.end, 360.0)
+        return ref.align(frames, raw(frames))
 
     def object_scale(self, obj, frames: np.ndarray) -> np.ndarray:
         base, p = f"{obj.name}/", obj.props
@@ -866,6 +1012,9 @@ class _Exporter:
             self.b.gltf["extensionsUsed"] = ["KHR_materials_unlit"]
         self.b.gltf["scenes"] = [{"name": "scene", "nodes": self.roots}]
         self.b.gltf["scene"] = 0
+        # Lets an import restore the timing: time 0 s is frame_start.
+        self.b.gltf["asset"]["extras"] = {"inbetween": {
+            "fps": self.fps, "frame_start": self.start, "frame_end": self.end}}
         return self.b
 
 

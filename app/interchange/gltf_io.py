@@ -210,8 +210,8 @@ def read_gltf(path: str | Path) -> GltfAsset:
         For unreadable files, bad JSON, a bad GLB header or chunk, a missing or
         short buffer, or a glTF version other than 2.x.
     """
+    source = str(path)  # messages name the file as the user gave it
     path = Path(path)
-    source = path.name
     try:
         data = path.read_bytes()
     except OSError as exc:

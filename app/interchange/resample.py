@@ -32,10 +32,21 @@ from dataclasses import dataclass
 
 import numpy as np
 
-# Step for the one-sided derivative estimates, in frames. Second-order
-# one-sided differences err by ~h²·f''' (negligible at 1e-4 of a frame) and by
-# ~eps·|f|/h from rounding (~1e-12 of the value), both far below any tolerance.
-DERIVATIVE_STEP = 1e-4
+# Step for the one-sided derivative estimates, in frames. Curves are evaluated
+# at float32-rounded frames (as Blender does), so h must dwarf the float32
+# spacing of frame numbers (~4e-6 at frame 50), and it must exceed the 1e-4
+# frame window in which a curve snaps to its key's value. A power of two keeps
+# t ± h exactly representable when t is on the key grid. The second-order
+# one-sided difference then errs by ~h²·|f'''|/3; a poorer tangent only costs
+# keys, never accuracy, since every segment is checked against f itself.
+DERIVATIVE_STEP = 1.0 / 64.0
+
+# Lawson's algorithm (iteratively reweighted least squares) moves a
+# least-squares fit towards the minimax one; a few rounds recover most of the
+# gain, and segments whose least-squares error is far above the tolerance are
+# not worth reweighting.
+LAWSON_ITERATIONS = 6
+LAWSON_HOPELESS = 2.0
 
 ErrorFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
@@ -112,12 +123,22 @@ def _call(f: Callable[[np.ndarray], np.ndarray], frames: np.ndarray) -> np.ndarr
     return out.reshape(len(frames), -1)
 
 
-class _Fitter:
-    """State of one fit: candidate times, check samples, values and tangents."""
+@dataclass
+class _Segment:
+    t0: float
+    t1: float
+    v0: np.ndarray  # (d,)
+    v1: np.ndarray
+    b0: np.ndarray  # out-tangent at t0 (per frame)
+    a1: np.ndarray  # in-tangent at t1
 
-    def __init__(self, f, start, end, tolerance, error, breakpoints, grid, checks, cubic,
+
+class _Fitter:
+    """State of one fit: candidate times, check samples and their values."""
+
+    def __init__(self, f, start, end, tolerance, error, breakpoints, grid, checks, mode,
                  min_width):
-        self.f, self.tol, self.error, self.cubic = f, tolerance, error, cubic
+        self.f, self.tol, self.error, self.mode = f, tolerance, error, mode
         self.min_width, self.checks = min_width, checks
         n_steps = max(1, int(np.ceil((end - start) / grid - 1e-9)))
         cand = np.linspace(start, end, n_steps + 1)
@@ -129,7 +150,7 @@ class _Fitter:
         keep = np.concatenate([[True], np.diff(cand) > 1e-6])
         keep[-1] = True
         cand = cand[keep]
-        if len(cand) > 1 and cand[-2] >= cand[-1] - 1e-6:
+        if len(cand) > 2 and cand[-2] >= cand[-1] - 1e-6:
             cand = np.delete(cand, -2)
         self.cand = cand
         frac = np.arange(checks) / checks
@@ -138,103 +159,132 @@ class _Fitter:
         self.times = np.concatenate([checks_t, cand[-1:]])
         self.index = np.arange(len(cand)) * checks  # position of each candidate in times
         self.values = _call(f, self.times)
-        if cubic:
+        if mode == "derivative":
             self.d_in, self.d_out = one_sided_derivatives(f, cand)
 
-    # -- segment tests -------------------------------------------------------
+    # -- one segment ---------------------------------------------------------
 
-    def _interp(self, t0, t1, v0, v1, b0, a1, t):
-        m = len(t)
-        rep = lambda a: np.broadcast_to(a, (m,) + np.shape(a))  # noqa: E731
-        if self.cubic:
-            return hermite(rep(t0), rep(t1), rep(v0), rep(v1), rep(b0), rep(a1), t)
-        s = ((t - t0) / (t1 - t0))[:, None]
-        return (1 - s) * v0 + s * v1
+    def segment(self, t, true, d0=None, d1=None) -> _Segment | None:
+        """The segment from ``t[0]`` to ``t[-1]`` through the end samples, or None if it
+        misses a sample of ``true`` (m, d) by more than the tolerance."""
+        t0, t1 = float(t[0]), float(t[-1])
+        v0, v1 = true[0], true[-1]
+        td = t1 - t0
+        s = ((t - t0) / td)[:, None]
+        if self.mode == "linear":
+            approx = (1 - s) * v0 + s * v1
+            b0 = a1 = (v1 - v0) / td
+        else:
+            s2, s3 = s * s, s * s * s
+            base = (2 * s3 - 3 * s2 + 1) * v0 + (-2 * s3 + 3 * s2) * v1
+            h10, h11 = td * (s3 - 2 * s2 + s), td * (s3 - s2)
+            if self.mode == "fit":
+                return self._fitted(true, base, h10, h11, t0, t1, v0, v1)
+            b0, a1 = d0, d1
+            approx = base + h10 * b0 + h11 * a1
+        if np.all(self.error(true, approx) <= self.tol):
+            return _Segment(t0, t1, v0, v1, np.asarray(b0), np.asarray(a1))
+        return None
 
-    def grid_segment_ok(self, i: int, j: int) -> bool:
+    def _fitted(self, true, base, h10, h11, t0, t1, v0, v1) -> _Segment | None:
+        """Tangents fitted to the samples: least squares, then Lawson's reweighting
+        towards the minimax fit (the tolerance is a maximum, not a mean)."""
+        a = np.hstack([h10, h11])
+        residual = true - base
+        weights = np.ones(len(true))
+        for _ in range(LAWSON_ITERATIONS + 1):
+            aw = a * weights[:, None]
+            gram = aw.T @ a
+            if abs(np.linalg.det(gram)) <= 1e-300:  # too few samples: a straight segment
+                b0 = a1 = (v1 - v0) / (t1 - t0)
+                coef = np.stack([b0, a1])
+            else:
+                coef = np.linalg.solve(gram, aw.T @ residual)
+            err = self.error(true, base + a @ coef)
+            worst = float(np.max(err))
+            if worst <= self.tol:
+                return _Segment(t0, t1, v0, v1, coef[0], coef[1])
+            if worst > LAWSON_HOPELESS * self.tol:
+                return None  # far off: reweighting will not bring it within tolerance
+            weights = weights * err
+            total = weights.sum()
+            if not total > 0:
+                return None
+            weights /= total
+        return None
+
+    def grid_segment(self, i: int, j: int) -> _Segment | None:
         lo, hi = self.index[i], self.index[j]
-        t = self.times[lo : hi + 1]
-        true = self.values[lo : hi + 1]
-        approx = self._interp(
-            self.cand[i], self.cand[j], self.values[lo], self.values[hi],
-            self.d_out[i] if self.cubic else None, self.d_in[j] if self.cubic else None, t,
-        )
-        return bool(np.all(self.error(true, approx) <= self.tol))
+        if self.mode == "derivative":
+            return self.segment(self.times[lo : hi + 1], self.values[lo : hi + 1],
+                                self.d_out[i], self.d_in[j])
+        return self.segment(self.times[lo : hi + 1], self.values[lo : hi + 1])
 
     # -- bisection of a grid step that cannot be met --------------------------
 
-    def _point(self, t: float):
-        value = _call(self.f, np.array([t]))[0]
-        if not self.cubic:
-            return t, value, None, None
-        d_in, d_out = one_sided_derivatives(self.f, np.array([t]))
-        return t, value, d_in[0], d_out[0]
+    def free_segment(self, t0: float, t1: float) -> _Segment | None:
+        t = np.linspace(t0, t1, self.checks + 1)
+        true = _call(self.f, t)
+        if self.mode == "derivative":
+            d_in, d_out = one_sided_derivatives(self.f, np.array([t0, t1]))
+            return self.segment(t, true, d_out[0], d_in[1])
+        return self.segment(t, true)
 
-    def _free_segment_ok(self, p0, p1) -> bool:
-        t = np.linspace(p0[0], p1[0], self.checks + 1)
-        approx = self._interp(p0[0], p1[0], p0[1], p1[1], p0[3], p1[2], t)
-        return bool(np.all(self.error(_call(self.f, t), approx) <= self.tol))
-
-    def bisect(self, p0, p1) -> list:
-        """Interior keys needed between points ``p0`` and ``p1`` (tuples t, v, d_in, d_out)."""
-        if p1[0] - p0[0] <= self.min_width or self._free_segment_ok(p0, p1):
-            return []
-        mid = self._point(0.5 * (p0[0] + p1[0]))
-        return self.bisect(p0, mid) + [mid] + self.bisect(mid, p1)
+    def bisect(self, t0: float, t1: float) -> list[_Segment]:
+        """Segments covering ``[t0, t1]``, halving until each fits or is ``min_width`` wide."""
+        seg = self.free_segment(t0, t1)
+        if seg is not None:
+            return [seg]
+        if t1 - t0 <= self.min_width:
+            # A jump (or a kink off the grid) cannot be met by any cubic: keep the
+            # shortest segment through the true end values.
+            self.tol_backup, self.tol = self.tol, np.inf
+            seg = self.free_segment(t0, t1)
+            self.tol = self.tol_backup
+            return [seg]
+        mid = 0.5 * (t0 + t1)
+        return self.bisect(t0, mid) + self.bisect(mid, t1)
 
     # -- the greedy sweep ----------------------------------------------------
 
-    def run(self) -> Keys:
+    def run(self) -> list[_Segment]:
         last = len(self.cand) - 1
-        points = [self._grid_point(0)]
+        segments: list[_Segment] = []
         i = 0
         while i < last:
-            if not self.grid_segment_ok(i, i + 1):
-                nxt = self._grid_point(i + 1)
-                points += self.bisect(points[-1], nxt) + [nxt]
+            first = self.grid_segment(i, i + 1)
+            if first is None:
+                segments += self.bisect(self.cand[i], self.cand[i + 1])
                 i += 1
                 continue
-            good, step = i + 1, 1
-            bad = None
-            while True:  # exponential search for a failing reach
+            good, good_seg, step, bad = i + 1, first, 1, None
+            while good < last:  # exponential search for a failing reach
                 step *= 2
                 j = min(i + step, last)
-                if self.grid_segment_ok(i, j):
-                    good = j
-                    if j == last:
-                        break
-                else:
+                seg = self.grid_segment(i, j)
+                if seg is None:
                     bad = j
                     break
+                good, good_seg = j, seg
             if bad is not None:
                 while bad - good > 1:  # binary search between the last success and failure
                     mid = (good + bad) // 2
-                    if self.grid_segment_ok(i, mid):
-                        good = mid
-                    else:
+                    seg = self.grid_segment(i, mid)
+                    if seg is None:
                         bad = mid
-            points.append(self._grid_point(good))
+                    else:
+                        good, good_seg = mid, seg
+            segments.append(good_seg)
             i = good
-        return _keys_from_points(points, self.cubic)
-
-    def _grid_point(self, i: int):
-        value = self.values[self.index[i]]
-        if not self.cubic:
-            return self.cand[i], value, None, None
-        return self.cand[i], value, self.d_in[i], self.d_out[i]
+        return segments
 
 
-def _keys_from_points(points: list, cubic: bool) -> Keys:
-    frames = np.array([p[0] for p in points], dtype=np.float64)
-    values = np.array([p[1] for p in points], dtype=np.float64)
-    if cubic:
-        d_in = np.array([p[2] for p in points])
-        d_out = np.array([p[3] for p in points])
-    else:
-        slopes = np.diff(values, axis=0) / np.diff(frames)[:, None]
-        d_in = np.vstack([slopes[:1], slopes]) if len(points) > 1 else np.zeros_like(values)
-        d_out = np.vstack([slopes, slopes[-1:]]) if len(points) > 1 else np.zeros_like(values)
-    return Keys(frames, values, d_in, d_out)
+def _keys_from_segments(segments: list[_Segment]) -> Keys:
+    frames = np.array([s.t0 for s in segments] + [segments[-1].t1])
+    values = np.array([s.v0 for s in segments] + [segments[-1].v1])
+    out_t = np.array([s.b0 for s in segments] + [segments[-1].a1])
+    in_t = np.array([segments[0].b0] + [s.a1 for s in segments])
+    return Keys(frames, values, in_t, out_t)
 
 
 def fit_keys(
@@ -246,8 +296,8 @@ def fit_keys(
     error: ErrorFn = max_abs_error,
     breakpoints: np.ndarray | None = None,
     grid: float = 0.25,
-    checks: int = 4,
-    cubic: bool = True,
+    checks: int = 8,
+    tangents: str = "fit",
     min_width: float = 1.0 / 256.0,
 ) -> Keys:
     """Fewest keys (greedy) reproducing ``f`` on ``[start, end]`` within ``tolerance``.
@@ -270,9 +320,13 @@ def fit_keys(
         Spacing of candidate key times, in frames.
     checks : int
         Check samples per grid step (the error is tested at each).
-    cubic : bool
-        Hermite keys with one-sided derivative tangents (glTF CUBICSPLINE) if
-        true, linear keys otherwise.
+    tangents : {"fit", "derivative", "linear"}
+        ``"fit"``: cubic Hermite segments (glTF CUBICSPLINE) whose two end
+        tangents are least-squares fitted to the samples of that segment, so
+        in- and out-tangents of a key may differ slightly (by tolerance-sized
+        amounts) and reach is longest. ``"derivative"``: tangents are the
+        curve's one-sided derivatives (C1 wherever ``f`` is). ``"linear"``:
+        straight segments (glTF LINEAR).
     min_width : float
         Bisection stops at segments this short (a jump cannot be met at all).
 
@@ -282,9 +336,11 @@ def fit_keys(
     """
     if not end > start:
         raise ValueError("fit_keys needs start < end")
+    if tangents not in ("fit", "derivative", "linear"):
+        raise ValueError(f"tangents must be fit, derivative or linear (got {tangents!r})")
     fitter = _Fitter(f, float(start), float(end), float(tolerance), error, breakpoints,
-                     float(grid), int(checks), cubic, float(min_width))
-    return fitter.run()
+                     float(grid), int(checks), tangents, float(min_width))
+    return _keys_from_segments(fitter.run())
 
 
 def evaluate_keys(keys: Keys, frames: np.ndarray, *, cubic: bool = True) -> np.ndarray:

@@ -2,9 +2,10 @@
 
 Static geometry (motion paths, spacing ticks) lives in a :class:`LineBatch`
 uploaded once; per frame only the view uniforms change. Many polylines share one
-vertex buffer and one draw: ``GL_LINE_STRIP`` with 32-bit indices and primitive
-restart between strips. For one-off drawing (the editor's selection highlights),
-:class:`LineDrawer` reuses one growing buffer::
+vertex buffer and one draw: ``GL_LINE_STRIP_ADJACENCY`` with 32-bit indices and
+primitive restart between strips (the neighbours let the shader draw each join
+once). For one-off drawing (the editor's selection highlights), :class:`LineDrawer`
+reuses one growing buffer::
 
     renderer.lines.draw([points_a, points_b], color=(1, 0.6, 0.1, 1), width=3)
     renderer.lines.draw([[(10, 10), (200, 10)]], color=(1, 1, 1, 1), width=1, space="pixels")
@@ -39,7 +40,10 @@ def pack_polylines(polylines: Sequence, colors) -> tuple[np.ndarray, np.ndarray]
     Returns
     -------
     vertices : (N, 6) float32 array, ``x, y, r, g, b, a``
-    indices : (N + n_lines - 1,) uint32 array, ``RESTART_INDEX`` between strips
+    indices : (N + 3 n_lines - 1,) uint32 array for ``GL_LINE_STRIP_ADJACENCY``: each
+        strip's indices framed by its neighbours (its own end points for an open
+        strip, the wrapped-around points for a closed one whose last point repeats the
+        first), ``RESTART_INDEX`` between strips.
     """
     colors = np.asarray(colors, dtype=np.float32)
     if colors.ndim == 1:
@@ -59,8 +63,17 @@ def pack_polylines(polylines: Sequence, colors) -> tuple[np.ndarray, np.ndarray]
     vertices = np.empty((lengths.sum(), 6), np.float32)
     vertices[:, :2] = np.concatenate(strips)
     vertices[:, 2:] = np.repeat(np.asarray(kept_colors, np.float32), lengths, axis=0)
-    ends = np.cumsum(lengths)[:-1]
-    indices = np.insert(np.arange(lengths.sum(), dtype=np.uint32), ends, RESTART_INDEX)
+    pieces = []
+    offset = 0
+    for strip in strips:
+        n = len(strip)
+        own = np.arange(offset, offset + n, dtype=np.uint32)
+        closed = n > 3 and np.array_equal(strip[0], strip[-1])
+        before = own[-2] if closed else own[0]
+        after = own[1] if closed else own[-1]
+        pieces.append(np.concatenate([[before], own, [after, RESTART_INDEX]]))
+        offset += n
+    indices = np.concatenate(pieces)[:-1]  # no restart after the last strip
     return vertices, indices.astype(np.uint32)
 
 
@@ -106,7 +119,7 @@ class LineBatch:
             u_viewport=(float(viewport[0]), float(viewport[1])),
             u_width=float(width),
         )
-        self._vao.render(moderngl.LINE_STRIP, vertices=self.count)
+        self._vao.render(moderngl.LINE_STRIP_ADJACENCY, vertices=self.count)
 
     def release(self) -> None:
         if self._vao is not None:

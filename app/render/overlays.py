@@ -148,6 +148,7 @@ class Overlays:
                 part.release()
         self._batches.clear()
         self._trails = {}
+        self._doc_camera = Camera.from_document(self.doc, (1280, 720))
 
     # -- static batches ------------------------------------------------------
 
@@ -192,10 +193,8 @@ class Overlays:
             if moving and end > start:
                 per_frame = self.scene.evaluate_many(frames)
                 per_sample = self.scene.evaluate_many(fine)
-                for name in moving:
+                for name in self._charted(moving, per_frame):
                     positions = per_frame[name]
-                    if np.ptp(positions, axis=0).max() < 1e-9:
-                        continue  # turns or squashes in place: no spacing to chart
                     trails.append(per_sample[name])
                     keyed = np.isin(frames, sorted(_key_frames(self.doc, name)))
                     marks = tick_marks(positions, TICK_HALF * height)
@@ -209,6 +208,27 @@ class Overlays:
                 LineBatch(self.ctx, key_ticks, KEY_TICK_COLOR),
             )
         return self._batches["ticks"]
+
+    def _charted(self, moving: list[str], per_frame: dict[str, np.ndarray]) -> list[str]:
+        """Objects whose spacing is charted: they travel, and no ancestor of theirs does.
+
+        An object turning or squashing in place has no spacing; a child riding a
+        travelling parent (a ball on its rig, a highlight on the ball) would only
+        repeat the parent's chart.
+        """
+        parents = {str(field(o, "name")): field(o, "parent", None)
+                   for o in field(self.doc, "objects", []) or []}
+        travels = {n for n in moving if np.ptp(per_frame[n], axis=0).max() > 1e-9}
+        charted = []
+        for name in moving:
+            if name not in travels:
+                continue
+            parent = parents.get(name)
+            while parent and parent not in travels:
+                parent = parents.get(parent)
+            if not parent:
+                charted.append(name)
+        return charted
 
     def _doc_paths(self):
         return list(field(self.doc, "paths", []) or [])

@@ -34,6 +34,7 @@ from app.render.markers import MarkerDrawer
 from app.render.model import field
 from app.render.overlays import Overlays
 from app.render.scene_layer import SceneLayer
+from app.scene import SceneEvaluator
 
 DEFAULT_BACKGROUND = (0.12, 0.12, 0.14)
 ONION_BEFORE = (0.95, 0.35, 0.35)   # past frames lean red, future frames green
@@ -57,8 +58,6 @@ class Renderer:
 
     def __init__(self, ctx: moderngl.Context, doc, base_dir: str | Path | None = None,
                  samples: int = 4):
-        from app.scene import SceneEvaluator
-
         self.ctx = ctx
         self.doc = doc
         self.base_dir = Path(base_dir) if base_dir is not None else None
@@ -74,11 +73,16 @@ class Renderer:
         self._overlays = Overlays(ctx, doc, self.scene, self.lines, self.markers)
         self._msaa: tuple[tuple[int, int], moderngl.Framebuffer] | None = None
         self._onion_names: set[str] | None = None
+        self._revision = getattr(doc, "revision", None)
 
     # -- document changes ----------------------------------------------------
 
     def invalidate(self) -> None:
-        """The document changed (objects, geometry): rebuild everything on the next frame."""
+        """The document changed (objects, geometry): rebuild everything on the next frame.
+
+        A document with a ``revision`` attribute is watched: a new value invalidates
+        automatically at the next :meth:`render`.
+        """
         if self._layer is not None:
             self._layer.release()
             self._layer = None
@@ -102,6 +106,9 @@ class Renderer:
     ) -> None:
         """Draw the document at ``frame`` into ``framebuffer`` (viewport ``(0, 0, *size)``).
 
+        The image fills the lower-left ``size`` pixels of the framebuffer (all of it for
+        a framebuffer of that size, the usual case: an offscreen texture or a render).
+
         ``overlays`` is any of ``app.render.OVERLAY_NAMES``; ``camera``
         defaults to the document's camera at ``size``.
         """
@@ -110,6 +117,10 @@ class Renderer:
         if unknown:
             raise ValueError(f"unknown overlay(s) {', '.join(sorted(unknown))}; "
                              f"choose from {', '.join(OVERLAY_NAMES)}")
+        revision = getattr(self.doc, "revision", None)
+        if revision != self._revision:
+            self._revision = revision
+            self.invalidate()
         size = (int(size[0]), int(size[1]))
         camera = camera or Camera.from_document(self.doc, size)
         self.camera = camera

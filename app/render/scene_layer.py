@@ -38,6 +38,7 @@ class DrawItem:
     program: moderngl.Program
     vao: moderngl.VertexArray
     color: tuple[float, float, float]
+    buffers: tuple[moderngl.Buffer, ...] = ()
     texture: moderngl.Texture | None = None
     bones: moderngl.Buffer | None = None
     armature: str | None = None
@@ -99,7 +100,7 @@ class SceneLayer:
         vao = self.ctx.vertex_array(
             program, [(vbo, "2f", "in_pos")], index_buffer=ibo, index_element_size=4
         )
-        return DrawItem(name, "flat", program, vao, color)
+        return DrawItem(name, "flat", program, vao, color, buffers=(vbo, ibo))
 
     def _build_mesh(self, obj, name, color, bone_counts) -> DrawItem:
         vertices = np.asarray(field(obj, "vertices", []), dtype=np.float32).reshape(-1, 2)
@@ -151,7 +152,7 @@ class SceneLayer:
             index_buffer=ibo,
             index_element_size=4,
         )
-        item = DrawItem(name, kind, program, vao, color, texture=texture)
+        item = DrawItem(name, kind, program, vao, color, buffers=(vbo, ibo), texture=texture)
         if skin:
             item.armature = str(field(skin, "armature"))
             item.bones = self.ctx.buffer(reserve=32 * defines["MAX_BONES"], dynamic=True)
@@ -237,6 +238,8 @@ class SceneLayer:
     def release(self) -> None:
         for item in self.items:
             item.vao.release()
+            for buffer in item.buffers:
+                buffer.release()
             if item.bones is not None:
                 item.bones.release()
         for texture in self._textures.values():

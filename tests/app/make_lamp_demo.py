@@ -24,8 +24,8 @@ FLOOR = -3.0
 ARMATURE = "lamp_rig"
 # name, parent, head (in the parent bone's frame), length, rest rotation (relative)
 BONES = [
-    ("base", None, (-0.9, 0.2), 1.8, 0.0),
-    ("lower_arm", "base", (0.9, 0.22), 1.9, 100.0),
+    ("base", None, (-0.9, 0.0), 1.8, 0.0),
+    ("lower_arm", "base", (0.9, 0.42), 1.9, 100.0),
     ("upper_arm", "lower_arm", (1.9, 0.0), 1.8, -65.0),
     ("head", "upper_arm", (1.8, 0.0), 1.0, -85.0),
 ]
@@ -46,14 +46,24 @@ def _points(array) -> list[list[float]]:
 # --------------------------------------------------------------------------
 
 
-def _rest_matrices() -> dict[str, np.ndarray]:
-    from app.scene import trs_matrices
+def _rig() -> tuple[dict, dict[str, np.ndarray], np.ndarray]:
+    """The armature object, each bone's rest matrix and the bones' rest segments."""
+    from app.document import Document
+    from app.scene import SceneEvaluator
 
-    rest: dict[str, np.ndarray] = {}
-    for name, parent, head, _, rotation in BONES:
-        local = trs_matrices(head[0], head[1], rotation, 1.0, 1.0)
-        rest[name] = local if parent is None else rest[parent] @ local
-    return rest
+    armature = {
+        "name": ARMATURE, "kind": "armature", "location.x": -4.2, "location.y": FLOOR,
+        "bones": [
+            {"name": name, "parent": parent, "head": list(head), "length": length,
+             "rest_rotation": rotation}
+            for name, parent, head, length, rotation in BONES
+        ],
+    }
+    rig_only = Document.from_dict({"format": "inbetween", "version": 1, "objects": [armature]})
+    evaluator = SceneEvaluator(rig_only)
+    rest = dict(zip(evaluator.bone_names(ARMATURE), evaluator.rest_matrices(ARMATURE),
+                    strict=True))
+    return armature, rest, evaluator.rest_segments(ARMATURE)
 
 
 def _to_armature(matrix: np.ndarray, points) -> np.ndarray:
@@ -133,15 +143,8 @@ class _MeshBuilder:
         }
 
 
-def build_meshes() -> list[dict]:
-    rest = _rest_matrices()
+def build_meshes(rest: dict[str, np.ndarray], segments: np.ndarray) -> list[dict]:
     index = {name: i for i, (name, *_rest) in enumerate(BONES)}
-    segments = np.array(
-        [
-            [rest[name][:2, 2], _to_armature(rest[name], [[length, 0.0]])[0]]
-            for name, _, _, length, _ in BONES
-        ]
-    )
 
     base = _MeshBuilder()
     outline = np.array(
@@ -206,18 +209,19 @@ def _track(target, *keys):
     return {"target": target, "keys": list(keys)}
 
 
-def _jump_keys(takeoff: float, landing: float, height: float) -> list[dict]:
+def _jump_keys(takeoff: float, landing: float, ground: float, height: float) -> list[dict]:
     """Parabolic hop: free handles at a third of each half (constant gravity)."""
     apex = (takeoff + landing) / 2
     half = apex - takeoff
-    up = 2 * height / 3
+    top = ground + height
+    up = ground + 2 * height / 3
     return [
-        _key(1, 0.0),
-        _key(takeoff, 0.0, handle_left_type="vector", handle_right_type="free",
+        _key(1, ground),
+        _key(takeoff, ground, handle_left_type="vector", handle_right_type="free",
              handle_right=[takeoff + half / 3, up]),
-        _key(apex, height, handle_left_type="free", handle_right_type="free",
-             handle_left=[apex - half / 3, height], handle_right=[apex + half / 3, height]),
-        _key(landing, 0.0, handle_left_type="free", handle_right_type="vector",
+        _key(apex, top, handle_left_type="free", handle_right_type="free",
+             handle_left=[apex - half / 3, top], handle_right=[apex + half / 3, top]),
+        _key(landing, ground, handle_left_type="free", handle_right_type="vector",
              handle_left=[landing - half / 3, up]),
     ]
 
@@ -225,35 +229,37 @@ def _jump_keys(takeoff: float, landing: float, height: float) -> list[dict]:
 def build_tracks() -> list[dict]:
     takeoff, landing = 23, 39
     x_start, x_end = -4.2, 0.6
-    # Horizontal travel is linear while airborne: keys at takeoff and landing
-    # with vector handles aimed along the flight, eased before and after.
-    speed = (x_end - x_start) / (landing - takeoff)
+    # The base stays planted until take-off, travels at a constant speed in the
+    # air (free handles aimed along the flight), skids a little on landing.
+    skid = 0.2
+    # all four control points of the flight segment on one line: exactly linear
+    speed = (x_end - skid - x_start) / (landing - takeoff)
+    travel = [
+        _key(takeoff, x_start, handle_left_type="free", handle_right_type="free",
+             handle_left=[takeoff - 2, x_start], handle_right=[takeoff + 3, x_start + 3 * speed]),
+        _key(landing, x_end - skid, handle_left_type="free", handle_right_type="free",
+             handle_left=[landing - 3, x_end - skid - 3 * speed],
+             handle_right=[landing + 1.5, x_end - skid + 0.75 * speed]),
+        _key(landing + 6, x_end),
+    ]
     return [
-        _track(f"{ARMATURE}/location.x",
-               _key(17, x_start),
-               _key(takeoff, x_start + 0.35, handle_left_type="auto_clamped",
-                    handle_right_type="free",
-                    handle_right=[takeoff + 3, x_start + 0.35 + 3 * speed]),
-               _key(landing, x_end - 0.15, handle_left_type="free",
-                    handle_right_type="free",
-                    handle_left=[landing - 3, x_end - 0.15 - 3 * speed],
-                    handle_right=[landing + 1.5, x_end - 0.15 + 1.5 * speed * 0.5]),
-               _key(47, x_end)),
-        _track(f"{ARMATURE}/location.y", *_jump_keys(takeoff, landing, 2.3)),
-        # Whole-body tilt: rocks back on take-off, noses down to land.
+        _track(f"{ARMATURE}/location.x", *travel),
+        _track(f"{ARMATURE}/location.y", *_jump_keys(takeoff, landing, FLOOR, 2.3)),
+        # Whole-body tilt, in the air only (on the ground it would sink an edge
+        # into the floor): rocks back after take-off, noses down to land.
         _track(f"{ARMATURE}/rotation",
-               _key(20, 0.0), _key(takeoff, -6.0), _key(27, 8.0), _key(36, -10.0),
-               _key(landing, 0.0), _key(43, 3.0), _key(48, 0.0)),
+               _key(takeoff, 0.0), _key(27, 8.0), _key(35, -9.0), _key(landing, 0.0)),
         # Lower arm: leans back in the crouch, throws forward on the launch.
         _track(f"{ARMATURE}/lower_arm/rotation",
                _key(1, 0.0), _key(8, 0.0), _key(19, 22.0), _key(takeoff, -18.0),
-               _key(30, 4.0), _key(landing, 14.0), _key(43, 20.0), _key(50, -6.0),
-               _key(56, 2.0), _key(62, 0.0)),
-        # Upper arm folds down (crouch), opens on the launch, tucks, absorbs the landing.
+               _key(30, 14.0), _key(36, -6.0), _key(landing, 10.0), _key(43, 22.0),
+               _key(50, -6.0), _key(56, 2.0), _key(62, 0.0)),
+        # Upper arm folds down (crouch), opens on the launch, tucks in the air,
+        # reaches for the floor and absorbs the landing.
         _track(f"{ARMATURE}/upper_arm/rotation",
                _key(1, 0.0), _key(8, 2.0), _key(19, -38.0), _key(takeoff, 26.0),
-               _key(30, -12.0), _key(landing, -20.0), _key(43, -34.0), _key(50, 8.0),
-               _key(56, -3.0), _key(62, 0.0)),
+               _key(30, -34.0), _key(36, 14.0), _key(landing, -16.0), _key(43, -38.0),
+               _key(50, 8.0), _key(56, -3.0), _key(62, 0.0)),
         # Head: a look toward the jump, counter-rotates to keep its aim, drags
         # behind on the launch and overshoots on the landing, then a curious tilt.
         _track(f"{ARMATURE}/head/rotation",
@@ -265,10 +271,8 @@ def build_tracks() -> list[dict]:
         _track(f"{ARMATURE}/base/scale.y",
                _key(12, 1.0), _key(19, 0.82), _key(takeoff, 1.0), _key(landing, 1.0),
                _key(42, 0.8), _key(47, 1.0)),
-        # Shadow: follows the lamp along the floor, shrinks and fades as it rises.
-        _track("shadow/location.x",
-               _key(17, x_start + 0.1), _key(takeoff, x_start + 0.45),
-               _key(landing, x_end - 0.05), _key(47, x_end + 0.1)),
+        # Shadow: under the lamp along the floor, shrinks and fades as it rises.
+        _track("shadow/location.x", *travel),
         _track("shadow/scale.x",
                _key(takeoff, 1.0), _key((takeoff + landing) / 2, 0.72), _key(landing, 1.0)),
         _track("shadow/opacity",
@@ -278,6 +282,7 @@ def build_tracks() -> list[dict]:
 
 def build_lamp() -> dict:
     """The lamp document as plain JSON values."""
+    armature, rest, segments = _rig()
     objects = [
         {"name": "floor", "kind": "rectangle", "width": 40, "height": 3,
          "location.y": FLOOR - 1.5, "color": [0.16, 0.15, 0.2], "z": -2},
@@ -285,18 +290,13 @@ def build_lamp() -> dict:
          "location.y": FLOOR - 0.04, "color": [0.3, 0.28, 0.38], "z": -2},
         {"name": "shadow", "kind": "circle", "radius": 1.3, "location.y": FLOOR,
          "scale.y": 0.12, "color": [0.02, 0.02, 0.03], "opacity": 0.45, "z": -1},
-        {"name": ARMATURE, "kind": "armature", "location.x": -4.2, "location.y": FLOOR,
-         "bones": [
-             {"name": name, "parent": parent, "head": list(head), "length": length,
-              "rest_rotation": rotation}
-             for name, parent, head, length, rotation in BONES
-         ]},
-        *build_meshes(),
+        armature,
+        *build_meshes(rest, segments),
     ]
     return {
         "format": "inbetween", "version": 1, "fps": 24, "frame_start": 1, "frame_end": 72,
         "background": [0.09, 0.1, 0.14],
-        "camera": {"center": [-1.0, 0.2], "height": 9},
+        "camera": {"center": [-0.9, 0.4], "height": 8},
         "objects": objects, "paths": [], "tracks": build_tracks(),
     }
 

@@ -275,3 +275,79 @@ def test_motion_path_builds_the_engine_path():
     arc = doc.path("arc").to_path2d()
     assert arc.to_dict()["points"][0] == [-4.0, 0.4]
     assert Document.from_dict(doc.to_dict()).path("loop").to_path2d().closed
+
+
+# -- tracks and the engine ----------------------------------------------------------
+
+
+def test_loaded_tracks_carry_fcurves_that_pass_through_their_keys():
+    from spline.fcurve import FCurve
+
+    doc = loads(example_text())
+    data = json.loads(example_text())
+    for track, raw in zip(doc.tracks, data["tracks"], strict=True):
+        assert isinstance(track.fcurve, FCurve)
+        frames = [k["frame"] for k in raw["keys"]]
+        values = [k["value"] for k in raw["keys"]]
+        assert track.fcurve.evaluate(frames).tolist() == pytest.approx(values, abs=1e-5)
+
+
+def test_saving_after_engine_edits_is_a_fixed_point():
+    from spline.fcurve import Key
+
+    doc = loads(example_text())
+    curve = doc.track_for("ball/squash").fcurve
+    curve.keys.append(Key(frame=30.0, value=1.2))
+    curve.update()
+    text = dumps(doc)
+    assert '{"frame": 30, "value": 1.2,' in text
+    assert dumps(loads(text)) == text
+
+
+def test_engine_refusals_become_document_errors(monkeypatch):
+    import spline.fcurve
+
+    def refuse(d, where="track"):
+        raise ValueError(f"{where}.keys[0].frame: the engine says no")
+
+    monkeypatch.setattr(spline.fcurve.FCurve, "from_dict", staticmethod(refuse))
+    with pytest.raises(DocumentError) as info:
+        loads(example_text(), "e.json")
+    assert str(info.value) == "e.json: tracks[0].keys[0].frame: the engine says no"
+    assert info.value.path == "tracks[0].keys[0].frame"
+
+
+def test_computed_handles_are_not_saved_but_free_ones_are():
+    doc = loads(json.dumps({
+        "format": "inbetween", "version": 1, "objects": [{"name": "a"}],
+        "tracks": [{"target": "a/rotation", "keys": [
+            {"frame": 1, "value": 0, "handle_right_type": "free", "handle_right": [4, 2],
+             "handle_left_type": "auto", "handle_left": [0, 7]},
+            {"frame": 10, "value": 1, "handle_left_type": "vector", "handle_left": [9, 9]},
+        ]}]}))
+    keys = json.loads(dumps(doc))["tracks"][0]["keys"]
+    assert [(k["handle_left"], k["handle_right"]) for k in keys] == [(None, [4, 2]),
+                                                                   (None, None)]
+    # The engine still has every handle: the vector handle points a third of
+    # the way to the previous key (Blender's rule), whatever the file said.
+    handles = doc.tracks[0].fcurve.handles()
+    assert handles[1, 0].tolist() == pytest.approx([7.0, 2 / 3])
+
+
+def test_an_invalid_edit_is_reported_with_its_document_path():
+    doc = loads(example_text())
+    doc.track_for("star/opacity").fcurve.keys[1].value = float("nan")
+    with pytest.raises(DocumentError, match=r"tracks\[3\]\.keys\[1\]\.value: must be a finite"):
+        dumps(doc)
+    assert doc.track_for("ball/squash") == loads(example_text()).track_for("ball/squash")
+
+
+def test_saving_through_a_symlink_keeps_the_link(tmp_path):
+    real = tmp_path / "real.json"
+    link = tmp_path / "link.json"
+    save(new_document(), real)
+    link.symlink_to(real)
+    doc = new_document()
+    doc.fps = 30
+    save(doc, link)
+    assert link.is_symlink() and load(real).fps == 30

@@ -222,7 +222,7 @@ def test_follow_path_constant_speed_and_orientation():
     chords = np.linalg.norm(np.diff(fine, axis=0), axis=1)
     assert chords.std() / chords.mean() < 2e-3
     # total length by chords ≈ the path's arc length
-    assert chords.sum() == pytest.approx(doc.paths[0].to_path2d().length(), rel=1e-4)
+    assert chords.sum() == pytest.approx(doc.paths[0].to_path2d().length, rel=1e-4)
     # orientation: local x along the direction of travel, plus the static rotation
     for frame in (3, 17, 29):
         m = evaluator.evaluate(frame).world["bird"]

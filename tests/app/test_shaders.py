@@ -59,7 +59,7 @@ def _with_error_at(source: str, marker: str, bad: str) -> tuple[str, int]:
     [
         ("gl_Position = vec4((u_view * vec3(in_pos, 1.0)).xy, 0.0, 1.0);", "vertex"),
         ("vec2 n = vec2(-t.y, t.x);", "geometry"),
-        ("vec4 color = mix(gs_color_a, gs_color_b, h);", "fragment"),
+        ("vec4 color = mix(gs_color_a, gs_color_b, here.y);", "fragment"),
     ],
 )
 def test_compile_error_names_file_and_line(gl_ctx, monkeypatch, marker, stage):

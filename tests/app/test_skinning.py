@@ -110,3 +110,35 @@ def test_auto_weights_max_influences():
 def test_auto_weights_rejects_bad_parameters(kwargs):
     with pytest.raises(ValueError):
         auto_weights(np.zeros((1, 2)), np.array([[[0.0, 0.0], [1.0, 0.0]]]), **kwargs)
+
+
+def test_auto_skin_binds_a_document_mesh():
+    from app.document import Document
+    from app.scene import SceneEvaluator
+    from app.skinning import auto_skin
+
+    # a strip along two bones: the first along +x, the second turned up at x = 2
+    xs = np.linspace(0, 2, 5)
+    strip = [[x, y] for x in xs for y in (-0.1, 0.1)] + [[2.0, 1.0], [2.1, 2.0]]
+    doc = Document.from_dict({
+        "format": "inbetween", "version": 1,
+        "objects": [
+            {"name": "rig", "kind": "armature", "bones": [
+                {"name": "a", "head": [0, 0], "length": 2},
+                {"name": "b", "parent": "a", "head": [2, 0], "length": 2, "rest_rotation": 90},
+            ]},
+            {"name": "m", "kind": "mesh", "vertices": strip,
+             "triangles": [[0, 1, 2], [1, 2, 3]]},
+        ],
+    })
+    skin = auto_skin(doc, "m", "rig")
+    assert skin.armature == "rig" and len(skin.joints) == len(strip)
+    assert skin.joints[0][0] == 0 and skin.joints[-1][0] == 1  # nearest bones first
+    np.testing.assert_allclose(np.sum(skin.weights, axis=1), 1.0)
+    # the bound document evaluates: at rest every vertex stays where it is
+    doc.object("m").skin = skin
+    pose = SceneEvaluator(doc).evaluate(1)
+    rest = skin_vertices(strip, skin.joints, skin.weights, pose.skin_matrices["m"])
+    np.testing.assert_allclose(rest, strip, atol=1e-12)
+    with pytest.raises(ValueError):
+        auto_skin(doc, "rig", "rig")

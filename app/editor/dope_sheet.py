@@ -1,0 +1,722 @@
+"""The Timeline / Dope Sheet panel: transport, frame range, keys as diamonds in rows.
+
+``draw(state)`` runs inside the "Timeline" window. A toolbar (jump / step /
+play, loop, current frame, frame range, fps, ripple), then the sheet: a
+summary row, one row per object summarising its channels and one row per
+track, keys as diamonds. The ruler above scrubs the current frame. Keys are
+selected (click, Shift+click, box), moved in whole frames (drag or G, Ctrl:
+free; Ripple shifts the later keys of the same channels along), duplicated
+(Shift+D), copied and pasted (Ctrl+C / Ctrl+V, onto the picked channels at
+the current frame) and deleted (X). Every edit is undoable.
+"""
+
+from __future__ import annotations
+
+import weakref
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from imgui_bundle import imgui
+
+from app.editor import graph_editor as ge
+from app.editor import key_edit as ke
+from app.editor import playback
+from app.editor.graph_view import GraphView
+from app.editor.playback import RULER_HEIGHT, rgba
+
+NAME_WIDTH = 200.0
+ROW_HEIGHT = 20.0
+DIAMOND = 5.5
+PICK_RADIUS = 7.0
+DRAG_THRESHOLD = 3.0
+SUMMARY_ID = "__summary__"
+
+SHEET_BG = rgba(0.205, 0.205, 0.21)
+ROW_TRACK = rgba(0.225, 0.225, 0.23)
+ROW_TRACK_ALT = rgba(0.215, 0.215, 0.22)
+ROW_OBJECT = rgba(0.26, 0.27, 0.30)
+ROW_SUMMARY = rgba(0.30, 0.32, 0.36)
+ROW_ACTIVE = rgba(0.28, 0.47, 0.75, 0.30)
+NAME_TEXT = rgba(0.86, 0.86, 0.87)
+NAME_DIM = rgba(0.62, 0.62, 0.64)
+KEY_FILL = rgba(0.86, 0.86, 0.86)
+KEY_SUMMARY = rgba(0.70, 0.72, 0.76)
+KEY_SELECTED = rgba(1.0, 0.62, 0.16)
+KEY_OUTLINE = rgba(0.05, 0.05, 0.05)
+SPAN_LINE = rgba(0.55, 0.55, 0.58, 0.55)
+BOX_FILL = rgba(1.0, 1.0, 1.0, 0.06)
+BOX_LINE = rgba(1.0, 1.0, 1.0, 0.55)
+
+
+@dataclass
+class Row:
+    """One line of the sheet: a summary over tracks or a single track."""
+
+    kind: str  # "summary", "object", "track"
+    label: str
+    tracks: list[int]
+    y: float = 0.0  # top, screen pixels (set while drawing)
+
+
+@dataclass
+class _Press:
+    button: int
+    x: float
+    y: float
+    kind: str  # "select", "box", "pan", "scrub", "context"
+    hit: tuple | None = None
+    extend: bool = False
+    moved: bool = False
+    last: tuple[float, float] = (0.0, 0.0)
+
+
+@dataclass
+class DopeSheetUI:
+    view: GraphView = field(default_factory=lambda: GraphView(value_min=0.0, value_max=1.0))
+    scroll: float = 0.0
+    ripple: bool = False
+    framed: bool = False
+    user_view: bool = False  # see GraphEditorUI.user_view
+    fit_width: float = 0.0
+    box_armed: bool = False
+    press: _Press | None = None
+    drag: ke.KeyDrag | None = None
+    grab: bool = False
+    drag_origin: tuple[float, float] = (0.0, 0.0)
+    drag_applied: tuple | None = None
+    rows: list[Row] = field(default_factory=list)
+    area: tuple[float, float, float, float] = (0.0, 0.0, 1.0, 1.0)  # key area rect
+    collapsed: set[str] = field(default_factory=set)
+
+
+_UI: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def ui_for(state: Any) -> DopeSheetUI:
+    ui = _UI.get(state)
+    if ui is None:
+        ui = _UI[state] = DopeSheetUI()
+    return ui
+
+
+def view_for(state: Any) -> GraphView:
+    """The sheet's time mapping (only its frame axis is used)."""
+    return ui_for(state).view
+
+
+def build_rows(state: Any, collapsed: set[str] = frozenset()) -> list[Row]:
+    """Summary, then per object its summary row and one row per track."""
+    tracks = state.doc.tracks
+    rows = [Row("summary", "Summary", list(range(len(tracks))))]
+    groups: dict[str, list[int]] = {}
+    for i, track in enumerate(tracks):
+        groups.setdefault(ge.object_of(track.target), []).append(i)
+    for obj, members in groups.items():
+        rows.append(Row("object", obj, members))
+        if obj in collapsed:
+            continue
+        for t in members:
+            rows.append(Row("track", ge.channel_label(tracks[t].target), [t]))
+    return rows
+
+
+def row_center(state: Any, index: int) -> float:
+    """Screen y of a row's centre (for tests and tools)."""
+    ui = ui_for(state)
+    return ui.area[1] + index * ROW_HEIGHT - ui.scroll + ROW_HEIGHT / 2
+
+
+def track_row(state: Any, track: int) -> int | None:
+    for i, row in enumerate(ui_for(state).rows):
+        if row.kind == "track" and row.tracks == [track]:
+            return i
+    return None
+
+
+def key_screen_pos(state: Any, track: int, key: int) -> tuple[float, float]:
+    """Where a track's key diamond is drawn (screen pixels)."""
+    ui = ui_for(state)
+    row = track_row(state, track)
+    frame = state.fcurve(track).keys[key].frame
+    return float(ui.view.frame_to_x(frame)), row_center(state, row if row is not None else 0)
+
+
+# ---------------------------------------------------------------------------
+# The panel
+# ---------------------------------------------------------------------------
+def draw(state: Any) -> None:
+    ui = ui_for(state)
+    _toolbar(state, ui)
+    avail = imgui.get_content_region_avail()
+    width, height = max(avail.x, 120.0), max(avail.y, 40.0)
+    origin = imgui.get_cursor_screen_pos()
+    buttons = (imgui.ButtonFlags_.mouse_button_left | imgui.ButtonFlags_.mouse_button_right
+               | imgui.ButtonFlags_.mouse_button_middle)
+    imgui.invisible_button("##dope_sheet", (width, height), buttons)
+    hovered = imgui.is_item_hovered()
+    x0, y0 = origin.x, origin.y
+    x1, y1 = x0 + width, y0 + height
+    kx0 = x0 + NAME_WIDTH
+    ui.area = (kx0, y0 + RULER_HEIGHT, x1, y1)
+    state.record_rect("timeline:sheet", x0, y0, x1, y1)
+    state.record_rect("timeline:ruler", kx0, y0, x1, y0 + RULER_HEIGHT)
+    state.record_rect("timeline:keys", kx0, y0 + RULER_HEIGHT, x1, y1)
+    ui.view.set_rect(kx0, y0 + RULER_HEIGHT, x1 - kx0, height - RULER_HEIGHT)
+    if not ui.framed or (not ui.user_view and ui.fit_width != width):
+        frame_range(state)
+        ui.framed = True
+        ui.fit_width = width
+    ui.rows = build_rows(state, ui.collapsed)
+    _clamp_scroll(ui)
+    _interact(state, ui, hovered)
+    _draw(state, ui, x0, y0, x1, y1)
+    _popups(state, ui)
+
+
+def frame_range(state: Any) -> None:
+    """Home: show the scene's frame range."""
+    ui = ui_for(state)
+    doc = state.doc
+    ui.user_view = False
+    ui.view.fit(float(doc.frame_start), float(doc.frame_end), 0.0, 1.0, margin_px=24.0)
+
+
+def _toolbar(state: Any, ui: DopeSheetUI) -> None:
+    playback.transport(state)
+    imgui.same_line()
+    imgui.text_disabled("|")
+    imgui.same_line()
+    playback.frame_fields(state)
+    imgui.same_line()
+    imgui.text_disabled("|")
+    imgui.same_line()
+    _, ui.ripple = imgui.checkbox("Ripple", ui.ripple)
+    state.record_item("timeline:ripple")
+    if imgui.is_item_hovered(imgui.HoveredFlags_.delay_short):
+        imgui.set_tooltip("Moving keys also shifts every later key of the same channels")
+
+
+def _clamp_scroll(ui: DopeSheetUI) -> None:
+    visible = ui.area[3] - ui.area[1]
+    content = len(ui.rows) * ROW_HEIGHT
+    ui.scroll = float(min(max(ui.scroll, 0.0), max(content - visible + 4, 0.0)))
+
+
+# ---------------------------------------------------------------------------
+# Picking and selection
+# ---------------------------------------------------------------------------
+def _row_at(ui: DopeSheetUI, y: float) -> int | None:
+    i = int((y - ui.area[1] + ui.scroll) // ROW_HEIGHT)
+    return i if 0 <= i < len(ui.rows) and y >= ui.area[1] else None
+
+
+def _row_frames(state: Any, row: Row) -> np.ndarray:
+    """Frames of the diamonds of a row (unique across tracks for summaries)."""
+    if row.kind == "track":
+        return ke.key_frames(state.fcurve(row.tracks[0]))
+    parts = [ke.key_frames(state.fcurve(t)) for t in row.tracks]
+    if not parts:
+        return np.zeros(0)
+    return np.unique(np.round(np.concatenate(parts), 6))
+
+
+def keys_at(state: Any, row: Row, frame_lo: float, frame_hi: float) -> set[tuple[int, int]]:
+    """Keys of a row's tracks whose frame lies in [lo, hi] (with a hair of tolerance)."""
+    out = set()
+    for t in row.tracks:
+        fr = ke.key_frames(state.fcurve(t))
+        hit = np.flatnonzero((fr >= frame_lo - 1e-6) & (fr <= frame_hi + 1e-6))
+        out.update((t, int(k)) for k in hit)
+    return out
+
+
+def pick(state: Any, x: float, y: float) -> tuple[int, float] | None:
+    """(row index, frame) of the diamond under a pixel, or None."""
+    ui = ui_for(state)
+    r = _row_at(ui, y)
+    if r is None:
+        return None
+    frames = _row_frames(state, ui.rows[r])
+    if not len(frames):
+        return None
+    xs = ui.view.frame_to_x(frames)
+    i = int(np.argmin(np.abs(xs - x)))
+    if abs(xs[i] - x) > PICK_RADIUS:
+        return None
+    return r, float(frames[i])
+
+
+def _hit_keys(state: Any, hit: tuple[int, float]) -> set[tuple[int, int]]:
+    row = ui_for(state).rows[hit[0]]
+    return keys_at(state, row, hit[1], hit[1])
+
+
+def click_select(state: Any, hit: tuple[int, float] | None, extend: bool) -> None:
+    sel = state.selection
+    if hit is None:
+        if not extend:
+            sel.clear_keys()
+        return
+    keys = _hit_keys(state, hit)
+    if extend:
+        sel.keys = ke.toggle(sel.keys, keys)
+    else:
+        sel.keys, sel.handles = set(keys), set()
+    row = ui_for(state).rows[hit[0]]
+    if row.kind == "track":
+        sel.active_track = row.tracks[0]
+
+
+def select_box(state: Any, x_a: float, y_a: float, x_b: float, y_b: float,
+               mode: str = "set") -> None:
+    """Keys of the rows the box touches, between the frames at its left and right edges."""
+    ui = ui_for(state)
+    xa, xb = sorted((x_a, x_b))
+    ya, yb = sorted((y_a, y_b))
+    f0, f1 = float(ui.view.x_to_frame(xa)), float(ui.view.x_to_frame(xb))
+    first = _row_at(ui, max(ya, ui.area[1]))
+    last = _row_at(ui, min(yb, ui.area[3] - 1))
+    keys: set[tuple[int, int]] = set()
+    if first is not None:
+        last = last if last is not None else len(ui.rows) - 1
+        for r in range(first, last + 1):
+            keys |= keys_at(state, ui.rows[r], f0, f1)
+    sel = state.selection
+    if mode == "extend":
+        sel.keys |= keys
+    elif mode == "subtract":
+        sel.keys -= keys
+    else:
+        sel.keys, sel.handles = keys, set()
+
+
+def _hit_selected(state: Any, hit: tuple[int, float]) -> bool:
+    keys = _hit_keys(state, hit)
+    return bool(keys) and keys <= state.selection.keys
+
+
+# ---------------------------------------------------------------------------
+# Interaction
+# ---------------------------------------------------------------------------
+def _interact(state: Any, ui: DopeSheetUI, hovered: bool) -> None:
+    io = imgui.get_io()
+    mx, my = io.mouse_pos.x, io.mouse_pos.y
+    if ui.drag is not None and ui.grab:
+        _grab_frame(state, ui, mx, my)
+        return
+    if hovered and io.mouse_wheel != 0 and ui.press is None:
+        if io.key_ctrl or my < ui.area[1]:
+            ui.user_view = True
+            ui.view.zoom(1.15 ** io.mouse_wheel, 1.0, max(mx, ui.area[0]), my)
+        else:
+            ui.scroll -= io.mouse_wheel * ROW_HEIGHT * 2
+            _clamp_scroll(ui)
+    if hovered and ui.press is None:
+        _start_press(state, ui, mx, my, io)
+    if ui.press is not None:
+        _continue_press(state, ui, mx, my, io)
+    if hovered and ui.press is None and not io.want_text_input and not ge._popup_open():
+        _shortcuts(state, ui, mx, my, io)
+
+
+def _start_press(state: Any, ui: DopeSheetUI, mx: float, my: float, io) -> None:
+    in_names = mx < ui.area[0]
+    if imgui.is_mouse_clicked(imgui.MouseButton_.middle):
+        ui.press = _Press(2, mx, my, "pan", last=(mx, my))
+    elif imgui.is_mouse_clicked(imgui.MouseButton_.left):
+        if my < ui.area[1]:
+            if not in_names:
+                ui.press = _Press(0, mx, my, "scrub")
+                state.set_frame(playback.frame_under(ui.view, mx))
+            return
+        if in_names:
+            _click_name(state, ui, my, io.key_shift)
+            return
+        hit = None if ui.box_armed else pick(state, mx, my)
+        kind = "box" if ui.box_armed or hit is None else "select"
+        ui.box_armed = False
+        ui.press = _Press(0, mx, my, kind, hit, extend=io.key_shift)
+        if hit is not None and (io.key_shift or not _hit_selected(state, hit)):
+            click_select(state, hit, io.key_shift)
+    elif imgui.is_mouse_clicked(imgui.MouseButton_.right) and not in_names:
+        ui.press = _Press(1, mx, my, "context")
+
+
+def _click_name(state: Any, ui: DopeSheetUI, my: float, extend: bool) -> None:
+    r = _row_at(ui, my)
+    if r is None:
+        return
+    row = ui.rows[r]
+    if row.kind == "object":
+        # A click on an object row folds or unfolds its channels.
+        if row.label in ui.collapsed:
+            ui.collapsed.discard(row.label)
+        else:
+            ui.collapsed.add(row.label)
+    elif row.kind == "track":
+        ge.select_channel(state, row.tracks[0], extend)
+
+
+def _continue_press(state: Any, ui: DopeSheetUI, mx: float, my: float, io) -> None:
+    p = ui.press
+    if p.kind == "pan":
+        ui.user_view = True
+        ui.view.pan_pixels(mx - p.last[0], 0.0)
+        ui.scroll -= my - p.last[1]
+        _clamp_scroll(ui)
+        p.last = (mx, my)
+        if not imgui.is_mouse_down(imgui.MouseButton_.middle):
+            ui.press = None
+        return
+    if p.kind == "scrub":
+        state.set_frame(playback.frame_under(ui.view, mx))
+        if not imgui.is_mouse_down(imgui.MouseButton_.left):
+            ui.press = None
+        return
+    if p.kind == "context":
+        if imgui.is_mouse_released(imgui.MouseButton_.right):
+            ui.press = None
+            hit = pick(state, mx, my)
+            if hit is not None and not _hit_selected(state, hit):
+                click_select(state, hit, False)
+            imgui.open_popup("##dope_context")
+        return
+    if not p.moved and abs(mx - p.x) + abs(my - p.y) > DRAG_THRESHOLD:
+        p.moved = True
+        if p.kind == "select":
+            begin_move(state, (p.x, p.y))
+    if ui.drag is not None:
+        if imgui.is_mouse_clicked(imgui.MouseButton_.right) or imgui.is_key_pressed(
+            imgui.Key.escape
+        ):
+            cancel_move(state)
+            ui.press = None
+            return
+        move_to(state, mx, io.key_ctrl)
+    if not imgui.is_mouse_down(imgui.MouseButton_.left):
+        ui.press = None
+        if ui.drag is not None:
+            finish_move(state)
+        elif p.kind == "box":
+            if p.moved:
+                select_box(state, p.x, p.y, mx, my, "extend" if p.extend else "set")
+            else:
+                click_select(state, None, p.extend)
+        elif p.kind == "select" and not p.moved and not p.extend:
+            click_select(state, p.hit, False)
+
+
+def _shortcuts(state: Any, ui: DopeSheetUI, mx: float, my: float, io) -> None:
+    K = imgui.Key
+    ctrl, shift, alt = io.key_ctrl, io.key_shift, io.key_alt
+
+    def hit(key) -> bool:
+        return imgui.is_key_pressed(key, False)
+
+    if hit(K.home):
+        frame_range(state)
+    elif hit(K.a) and not ctrl:
+        if alt:
+            state.selection.clear_keys()
+        else:
+            select_all(state)
+    elif hit(K.b) and not ctrl:
+        ui.box_armed = True
+    elif hit(K.g) and not ctrl:
+        if begin_move(state, (mx, my)):
+            ui.grab = True
+    elif hit(K.d) and shift:
+        if duplicate(state, (mx, my)):
+            ui.grab = True
+    elif (hit(K.x) or hit(K.delete)) and not ctrl:
+        ge.delete_selected(state)
+    elif hit(K.c) and ctrl:
+        ge.copy_selected(state)
+    elif hit(K.v) and ctrl:
+        ge.paste(state)
+    elif hit(K.t) and not ctrl:
+        imgui.open_popup("##dope_interp")
+    elif hit(K.up_arrow) or hit(K.down_arrow):
+        jump_to_key(state, forward=hit(K.up_arrow))
+
+
+def select_all(state: Any) -> None:
+    state.selection.keys = {
+        (t, k) for t in range(len(state.doc.tracks)) for k in range(len(state.fcurve(t).keys))
+    }
+    state.selection.handles = set()
+
+
+def jump_to_key(state: Any, forward: bool) -> None:
+    """Up / Down arrow: the next / previous frame that has a key (Blender)."""
+    parts = [ke.key_frames(state.fcurve(t)) for t in range(len(state.doc.tracks))]
+    if not parts:
+        return
+    frames = np.unique(np.concatenate(parts))
+    if forward:
+        later = frames[frames > state.frame + 1e-6]
+        if len(later):
+            state.set_frame(float(later[0]))
+    else:
+        earlier = frames[frames < state.frame - 1e-6]
+        if len(earlier):
+            state.set_frame(float(earlier[-1]))
+
+
+# -- moving -------------------------------------------------------------------------------
+def _editable(state: Any) -> set[tuple[int, int]]:
+    return {(t, k) for t, k in state.selection.keys
+            if t < len(state.doc.tracks) and not state.is_locked(t)}
+
+
+def begin_move(state: Any, mouse: tuple[float, float]) -> bool:
+    """Start moving the selected keys in time (drag, G)."""
+    ui = ui_for(state)
+    keys = _editable(state)
+    if not keys:
+        return False
+    state.begin_drag("Move keys (ripple)" if ui.ripple else "Move keys")
+    curves = ge._curves(state)
+    ui.drag = ke.KeyDrag(curves, keys, ripple=ui.ripple)
+    ui.drag_origin = mouse
+    ui.drag_applied = None
+    return True
+
+
+def move_to(state: Any, mx: float, ctrl: bool = False) -> None:
+    """Place the move in progress as if the mouse were at column ``mx``."""
+    ui = ui_for(state)
+    if ui.drag is None:
+        return
+    dframe = (mx - ui.drag_origin[0]) / ui.view.px_per_frame
+    snap = not ctrl
+    applied = (dframe, snap)
+    if applied == ui.drag_applied:
+        return
+    ui.drag_applied = applied
+    tracks = ui.drag.apply(dframe, 0.0, snap=snap)
+    state.touch(tracks)
+    keys, _ = ui.drag.selection()
+    others = {r for r in state.selection.keys if r[0] not in ui.drag.tracks}
+    state.selection.keys = keys | others
+
+
+def finish_move(state: Any) -> None:
+    ui = ui_for(state)
+    if ui.drag is not None:
+        ui.drag = None
+        ui.grab = False
+        state.end_drag()
+
+
+def cancel_move(state: Any) -> None:
+    ui = ui_for(state)
+    if ui.drag is None:
+        return
+    held = ke.KeyRefs.capture(ge._curves(state), state.selection.keys)
+    state.touch(ui.drag.cancel())
+    state.selection.keys, _ = held.resolve(ge._curves(state))
+    ui.drag = None
+    ui.grab = False
+    state.cancel_drag()
+
+
+def duplicate(state: Any, mouse: tuple[float, float]) -> bool:
+    """Shift+D: copies of the selected keys, which then follow the mouse (G)."""
+    ui = ui_for(state)
+    keys = _editable(state)
+    if not keys:
+        return False
+    state.begin_drag("Duplicate keys")
+    curves = ge._curves(state)
+    new_keys, _ = ke.duplicate_keys(curves, keys).resolve(curves)
+    state.selection.keys, state.selection.handles = new_keys, set()
+    ui.drag = ke.KeyDrag(curves, new_keys, ripple=False)
+    ui.drag_origin = mouse
+    ui.drag_applied = None
+    return True
+
+
+def _grab_frame(state: Any, ui: DopeSheetUI, mx: float, my: float) -> None:
+    io = imgui.get_io()
+    if imgui.is_key_pressed(imgui.Key.escape) or imgui.is_mouse_clicked(
+        imgui.MouseButton_.right
+    ):
+        cancel_move(state)
+        return
+    move_to(state, mx, io.key_ctrl)
+    if (imgui.is_mouse_clicked(imgui.MouseButton_.left) or imgui.is_key_pressed(imgui.Key.enter)
+            or imgui.is_key_pressed(imgui.Key.keypad_enter)):
+        finish_move(state)
+
+
+# ---------------------------------------------------------------------------
+# Menus
+# ---------------------------------------------------------------------------
+def _popups(state: Any, ui: DopeSheetUI) -> None:
+    if imgui.begin_popup("##dope_interp"):
+        ge._menu_interpolation(state)
+        imgui.end_popup()
+    if imgui.begin_popup("##dope_context"):
+        has = bool(_editable(state))
+        if imgui.begin_menu("Interpolation Mode", has):
+            ge._menu_interpolation(state)
+            imgui.end_menu()
+        if imgui.begin_menu("Handle Type", has):
+            ge._menu_handles(state)
+            imgui.end_menu()
+        imgui.separator()
+        if imgui.menu_item("Copy", "Ctrl+C", False, has)[0]:
+            ge.copy_selected(state)
+        if imgui.menu_item("Paste", "Ctrl+V", False, bool(state.clipboard))[0]:
+            ge.paste(state)
+        if imgui.menu_item("Duplicate", "Shift+D", False, has)[0]:
+            mouse = imgui.get_io().mouse_pos
+            if duplicate(state, (mouse.x, mouse.y)):
+                ui.grab = True
+        if imgui.menu_item("Delete Keys", "X", False, has)[0]:
+            ge.delete_selected(state)
+        imgui.separator()
+        if imgui.menu_item("Select All", "A", False)[0]:
+            select_all(state)
+        ui.ripple = imgui.menu_item("Ripple Moves", "", ui.ripple)[1]
+        if imgui.menu_item("View Frame Range", "Home", False)[0]:
+            frame_range(state)
+        imgui.end_popup()
+
+
+# ---------------------------------------------------------------------------
+# Drawing
+# ---------------------------------------------------------------------------
+def _draw(state: Any, ui: DopeSheetUI, x0: float, y0: float, x1: float, y1: float) -> None:
+    dl = imgui.get_window_draw_list()
+    view = ui.view
+    kx0, ky0 = ui.area[0], ui.area[1]
+    dl.push_clip_rect((x0, y0), (x1, y1), True)
+    dl.add_rect_filled((x0, ky0), (x1, y1), SHEET_BG)
+    # Frame grid behind the rows.
+    step, ticks = view.frame_grid(min_px=56.0)
+    dl.push_clip_rect((kx0, ky0), (x1, y1), True)
+    for f in ticks.tolist():
+        x = float(view.frame_to_x(f))
+        dl.add_line((x, ky0), (x, y1), rgba(0.26, 0.26, 0.27), 1.0)
+    dl.pop_clip_rect()
+    sel = state.selection
+    selected_by_track: dict[int, set[int]] = {}
+    for t, k in sel.keys:
+        selected_by_track.setdefault(t, set()).add(k)
+    first = max(int(ui.scroll // ROW_HEIGHT), 0)
+    last = min(int((ui.scroll + (y1 - ky0)) // ROW_HEIGHT) + 1, len(ui.rows))
+    chosen = ke.selected_channels(state)
+    tracks = state.doc.tracks
+    for r in range(first, last):
+        row = ui.rows[r]
+        ry = ky0 + r * ROW_HEIGHT - ui.scroll
+        row.y = ry
+        bg = {"summary": ROW_SUMMARY, "object": ROW_OBJECT}.get(
+            row.kind, ROW_TRACK if r % 2 else ROW_TRACK_ALT)
+        dl.add_rect_filled((x0, ry), (x1, ry + ROW_HEIGHT), bg)
+        is_active = row.kind == "track" and (
+            sel.active_track == row.tracks[0] or tracks[row.tracks[0]].target in chosen)
+        if is_active:
+            dl.add_rect_filled((x0, ry), (kx0, ry + ROW_HEIGHT), ROW_ACTIVE)
+        _draw_name(dl, state, ui, row, x0, ry)
+        dl.push_clip_rect((kx0, ky0), (x1, y1), True)
+        _draw_row_keys(dl, state, view, row, ry + ROW_HEIGHT / 2, selected_by_track)
+        dl.pop_clip_rect()
+    dl.add_line((kx0 - 0.5, ky0), (kx0 - 0.5, y1), rgba(0.1, 0.1, 0.11), 1.0)
+    dl.push_clip_rect((kx0, ky0), (x1, y1), True)
+    playback.draw_out_of_range(dl, view, kx0, ky0, x1, y1, state)
+    dl.pop_clip_rect()
+    # Ruler and the current frame over everything.
+    dl.add_rect_filled((x0, y0), (kx0, y0 + RULER_HEIGHT), playback.RULER_BG)
+    dl.push_clip_rect((kx0, y0), (x1, y1), True)
+    playback.draw_ruler(dl, view, kx0, y0, x1, state)
+    playback.draw_frame_indicator(dl, view, y0, y1, state, kx0, x1)
+    p = ui.press
+    if p is not None and p.kind == "box" and p.moved:
+        mouse = imgui.get_io().mouse_pos
+        a = (min(p.x, mouse.x), min(p.y, mouse.y))
+        b = (max(p.x, mouse.x), max(p.y, mouse.y))
+        dl.add_rect_filled(a, b, BOX_FILL)
+        dl.add_rect(a, b, BOX_LINE, 0.0, 1.0)
+    dl.pop_clip_rect()
+    dl.pop_clip_rect()
+
+
+def _draw_name(dl, state: Any, ui: DopeSheetUI, row: Row, x0: float, ry: float) -> None:
+    ty = ry + (ROW_HEIGHT - imgui.get_text_line_height()) / 2
+    if row.kind == "summary":
+        dl.add_text((x0 + 8, ty), NAME_TEXT, "Summary")
+        return
+    if row.kind == "object":
+        cx, cy = x0 + 12, ry + ROW_HEIGHT / 2
+        if row.label in ui.collapsed:
+            dl.add_triangle_filled((cx - 3, cy - 4), (cx - 3, cy + 4), (cx + 3, cy), NAME_TEXT)
+        else:
+            dl.add_triangle_filled((cx - 4, cy - 2), (cx + 4, cy - 2), (cx, cy + 3), NAME_TEXT)
+        dl.add_text((x0 + 22, ty), NAME_TEXT, row.label)
+        return
+    t = row.tracks[0]
+    target = state.doc.tracks[t].target
+    dl.add_rect_filled((x0 + 24, ry + 5), (x0 + 28, ry + ROW_HEIGHT - 5),
+                       ge.channel_color(target), 1.0)
+    color = NAME_DIM if state.is_locked(t) else NAME_TEXT
+    label = row.label + ("  (locked)" if state.is_locked(t) else "")
+    dl.add_text((x0 + 34, ty), color, label)
+
+
+def _draw_row_keys(dl, state: Any, view: GraphView, row: Row, cy: float,
+                   selected_by_track: dict[int, set[int]]) -> None:
+    if row.kind == "track":
+        t = row.tracks[0]
+        frames = ke.key_frames(state.fcurve(t))
+        chosen = selected_by_track.get(t, set())
+        selected = np.zeros(len(frames), dtype=bool)
+        if chosen:
+            selected[[k for k in chosen if k < len(frames)]] = True
+        size, fill = DIAMOND, KEY_FILL
+    else:
+        frames_all, sel_all = [], []
+        for t in row.tracks:
+            fr = ke.key_frames(state.fcurve(t))
+            chosen = selected_by_track.get(t, set())
+            s = np.zeros(len(fr), dtype=bool)
+            if chosen:
+                s[[k for k in chosen if k < len(fr)]] = True
+            frames_all.append(fr)
+            sel_all.append(s)
+        if not frames_all:
+            return
+        fr = np.round(np.concatenate(frames_all), 6)
+        s = np.concatenate(sel_all)
+        frames, inverse = np.unique(fr, return_inverse=True)
+        # A summary diamond is selected when every key it stands for is.
+        unselected = np.bincount(inverse, weights=~s, minlength=len(frames))
+        selected = unselected == 0
+        size, fill = DIAMOND + 0.5, KEY_SUMMARY
+    if not len(frames):
+        return
+    xs = view.frame_to_x(frames)
+    if row.kind == "track" and len(xs) > 1:
+        # Held values (two equal neighbouring keys) get a bar, as in Blender.
+        vals = ke.key_values(state.fcurve(row.tracks[0]))
+        same = np.flatnonzero(np.isclose(vals[1:], vals[:-1]))
+        for i in same.tolist():
+            dl.add_rect_filled((float(xs[i]), cy - 2), (float(xs[i + 1]), cy + 2), SPAN_LINE)
+    vis = (xs >= view.x0 - 10) & (xs <= view.x0 + view.width + 10)
+    # Diamonds closer than their size overlap: one per pixel column, no outline.
+    dense = len(xs) > 1 and float(np.min(np.diff(xs))) < 2 * size
+    r = size
+    for pass_sel in (False, True):
+        mask = vis & (selected == pass_sel)
+        color = KEY_SELECTED if pass_sel else fill
+        column = xs[mask]
+        if dense:
+            column = np.unique(np.round(column))
+        for x in column.tolist():
+            if not dense:
+                dl.add_quad_filled((x - r - 1.3, cy), (x, cy - r - 1.3), (x + r + 1.3, cy),
+                                   (x, cy + r + 1.3), KEY_OUTLINE)
+            dl.add_quad_filled((x - r, cy), (x, cy - r), (x + r, cy), (x, cy + r), color)

@@ -1,0 +1,672 @@
+"""The Viewport panel: the scene drawn by the renderer, picking and direct posing.
+
+The scene is rendered into an offscreen texture shown as an ImGui image, only
+when something visible changed (frame, document revision, view, selection,
+hover, size, overlays): an idle editor costs no GPU work here. Picking is a
+world-space hit test on the shapes at the current pose (no GPU read-back).
+
+Mouse: click selects (Shift adds), left drag moves an object / rotates a bone
+around its head / moves a path point or handle; right click or Esc cancels
+the drag; middle drag pans; wheel zooms around the cursor; Home frames all.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import moderngl
+import numpy as np
+from imgui_bundle import imgui
+
+from app.editor import commands
+from app.editor.state import OVERLAY_NAMES, EditorState
+
+PICK_RADIUS_PX = 7.0         # how close (pixels) a click must be to a point or a bone
+ZOOM_STEP = 1.15             # one wheel notch
+MIN_HEIGHT, MAX_HEIGHT = 1e-3, 1e5
+SELECT_COLOR = (1.0, 0.62, 0.15, 1.0)
+ACTIVE_COLOR = (1.0, 0.82, 0.45, 1.0)
+HOVER_COLOR = (1.0, 1.0, 1.0, 0.35)
+CAMERA_FRAME_COLOR = (1.0, 1.0, 1.0, 0.18)
+CIRCLE_SEGMENTS = 64
+
+
+@dataclass
+class Hit:
+    kind: str                       # "object" | "bone" | "path_point"
+    name: str                       # object or path name
+    bone: str | None = None
+    index: int = -1                 # path point index
+
+
+@dataclass
+class _Drag:
+    hit: Hit | None                 # what is dragged (None = pan)
+    start_px: np.ndarray            # mouse position at press, canvas pixels
+    start_world: np.ndarray
+    start_values: dict[str, float] = field(default_factory=dict)
+    inverse_parent: np.ndarray | None = None
+    pivot: np.ndarray | None = None  # bone head (world)
+    started: bool = False
+    refused: bool = False
+
+
+class Viewport:
+    def __init__(self, ctx: moderngl.Context, imgui_renderer) -> None:
+        self.ctx = ctx
+        self.gui = imgui_renderer
+        self.renderer = None
+        self._renderer_doc = None
+        self._seen_revision = -1
+        self._seen_geometry = -1
+        self.size = (0, 0)            # framebuffer pixels
+        self.texture: moderngl.Texture | None = None
+        self.fbo: moderngl.Framebuffer | None = None
+        self.tex_id = 0
+        self.center: np.ndarray | None = None
+        self.height = 10.0
+        self.frame_all_next = True
+        self.origin = (0.0, 0.0)       # canvas top-left, screen (logical) coordinates
+        self.scale = 1.0               # framebuffer pixels per logical pixel
+        self.drag: _Drag | None = None
+        self.hover: Hit | None = None
+        self.renders = 0               # GPU renders done (for tests and the benchmark)
+        self._render_key = None
+        self._outline_cache: dict[str, np.ndarray] = {}
+
+    # -- coordinates ----------------------------------------------------------
+    @property
+    def camera(self):
+        from app.render.camera import Camera
+
+        center = self.center if self.center is not None else np.zeros(2)
+        return Camera((float(center[0]), float(center[1])), float(self.height),
+                      (max(self.size[0], 1), max(self.size[1], 1)))
+
+    def screen_to_pixel(self, x: float, y: float) -> np.ndarray:
+        return np.array([(x - self.origin[0]) * self.scale, (y - self.origin[1]) * self.scale])
+
+    def world_to_screen(self, p) -> np.ndarray:
+        """World point(s) → screen (logical ImGui) coordinates: for tests and scripts."""
+        px = self.camera.world_to_pixel(np.asarray(p, dtype=float))
+        return px / self.scale + np.array(self.origin)
+
+    def _fit_document_camera(self, doc) -> None:
+        cam = doc.camera
+        w, h = max(self.size[0], 1), max(self.size[1], 1)
+        cam_aspect = 16.0 / 9.0
+        height = float(cam.height)
+        # Show the whole render frame plus a margin whatever the panel's shape.
+        needed = max(height, height * cam_aspect * h / w) * 1.1
+        self.center = np.array(cam.center, dtype=float)
+        self.height = needed
+
+    def frame_all(self, state: EditorState) -> None:
+        """Fit every shape, every object's trajectory and every path (Blender's Home)."""
+        doc = state.doc
+        pts = [np.asarray(doc.camera.center, float)] if not doc.objects else []
+        frames = np.linspace(float(doc.frame_start), float(doc.frame_end), 48)
+        try:
+            for traj in state.scene.evaluate_many(frames).values():
+                pts.extend(traj)
+        except Exception:  # an odd document must not stop the view from framing
+            pass
+        for outline in self._outlines(state).values():
+            pts.extend(outline)
+        for path in doc.paths:
+            pts.extend(np.asarray(path.points, float))
+        arr = np.asarray(pts, dtype=float).reshape(-1, 2)
+        lo, hi = arr.min(axis=0), arr.max(axis=0)
+        w, h = max(self.size[0], 1), max(self.size[1], 1)
+        span = hi - lo
+        height = max(span[1], span[0] * h / w, 1e-2) * 1.15
+        self.center = (lo + hi) / 2
+        self.height = float(np.clip(height, MIN_HEIGHT, MAX_HEIGHT))
+
+    # -- GPU resources ----------------------------------------------------------
+    def _ensure_target(self, size: tuple[int, int]) -> None:
+        if self.texture is not None and self.size == size:
+            return
+        self._release_target()
+        self.size = size
+        self.texture = self.ctx.texture(size, 4)
+        self.texture.filter = (moderngl.LINEAR, moderngl.LINEAR)
+        self.fbo = self.ctx.framebuffer(color_attachments=[self.texture])
+        self.tex_id = self.gui.register_texture(self.texture)
+        self._render_key = None
+
+    def _release_target(self) -> None:
+        if self.texture is not None:
+            self.gui.unregister_texture(self.texture)
+            self.fbo.release()
+            self.texture.release()
+            self.texture = self.fbo = None
+
+    def _sync_renderer(self, state: EditorState) -> None:
+        from app.render import Renderer
+
+        if self.renderer is None or self._renderer_doc is not state.doc:
+            if self.renderer is not None:
+                self.renderer.release()
+            base = state.path.resolve().parent if state.path is not None else None
+            self.renderer = Renderer(self.ctx, state.doc, base_dir=base)
+            self._renderer_doc = state.doc
+        elif state.geometry_revision != self._seen_geometry:
+            self.renderer.invalidate()
+        elif state.revision != self._seen_revision:
+            self.renderer.invalidate_animation()
+        if state.geometry_revision != self._seen_geometry:
+            self._outline_cache.clear()
+        self._seen_revision = state.revision
+        self._seen_geometry = state.geometry_revision
+
+    # -- the panel ------------------------------------------------------------
+    def draw(self, state: EditorState) -> None:
+        self._draw_header(state)
+        avail = imgui.get_content_region_avail()
+        w, h = max(int(avail.x), 8), max(int(avail.y), 8)
+        io = imgui.get_io()
+        self.scale = float(io.display_framebuffer_scale.x) or 1.0
+        size = (max(int(w * self.scale), 8), max(int(h * self.scale), 8))
+        self._ensure_target(size)
+        self._sync_renderer(state)
+        if self.center is None:
+            self._fit_document_camera(state.doc)
+        if self.frame_all_next:
+            self.frame_all_next = False
+            self.frame_all(state)
+        cursor = imgui.get_cursor_screen_pos()
+        self.origin = (cursor.x, cursor.y)
+        imgui.invisible_button("##viewport_canvas", imgui.ImVec2(w, h),
+                               int(imgui.ButtonFlags_.mouse_button_left
+                                   | imgui.ButtonFlags_.mouse_button_right
+                                   | imgui.ButtonFlags_.mouse_button_middle))
+        state.record_item("viewport:canvas")
+        hovered = imgui.is_item_hovered()
+        self._handle_input(state, hovered)
+        self._render_if_needed(state)
+        dl = imgui.get_window_draw_list()
+        p0 = imgui.ImVec2(cursor.x, cursor.y)
+        p1 = imgui.ImVec2(cursor.x + w, cursor.y + h)
+        dl.add_image(imgui.ImTextureRef(self.tex_id), p0, p1, imgui.ImVec2(0, 1),
+                     imgui.ImVec2(1, 0))
+        if state.auto_key:
+            dl.add_rect(p0, p1, imgui.color_convert_float4_to_u32(
+                imgui.ImVec4(0.9, 0.25, 0.2, 0.9)), 0.0, 2.0)
+        self._draw_hud(state, dl, p0, p1)
+
+    def _draw_header(self, state: EditorState) -> None:
+        imgui.push_style_var(imgui.StyleVar_.frame_padding, imgui.ImVec2(6, 2))
+        imgui.push_style_var(imgui.StyleVar_.item_spacing, imgui.ImVec2(4, 4))
+        imgui.set_cursor_pos(imgui.ImVec2(6, imgui.get_cursor_pos_y() + 4))
+        for name in OVERLAY_NAMES:
+            on = state.overlays[name]
+            if on:
+                imgui.push_style_color(imgui.Col_.button,
+                                       imgui.get_style().color_(imgui.Col_.header))
+            if imgui.small_button(f"{name.capitalize()}##ov"):
+                state.overlays[name] = not on
+            state.record_item(f"viewport:overlay:{name}")
+            if on:
+                imgui.pop_style_color()
+            imgui.same_line()
+        imgui.spacing()
+        imgui.same_line()
+        key_on = state.auto_key
+        if key_on:
+            imgui.push_style_color(imgui.Col_.button, imgui.ImVec4(0.75, 0.2, 0.18, 1.0))
+        if imgui.small_button("Auto-key"):
+            state.auto_key = not key_on
+        state.record_item("viewport:autokey")
+        if key_on:
+            imgui.pop_style_color()
+        if imgui.is_item_hovered():
+            imgui.set_tooltip("Insert keys automatically when posing (Shift+Alt+K)")
+        imgui.same_line()
+        if imgui.small_button("Frame All"):
+            self.frame_all_next = True
+        imgui.pop_style_var(2)
+        imgui.set_cursor_pos_y(imgui.get_cursor_pos_y())
+
+    def _draw_hud(self, state: EditorState, dl, p0, p1) -> None:
+        """Frame number and what is under the mouse, in the canvas corner."""
+        text = f"Frame {state.frame:g}"
+        if self.drag is not None and self.drag.refused:
+            text += "   (animated: turn on Auto-key or press I to key it)"
+        elif self.hover is not None:
+            h = self.hover
+            text += f"   {h.name}" + (f" / {h.bone}" if h.bone else "") + \
+                (f" point {h.index}" if h.kind == "path_point" else "")
+        pad = 8
+        dl.add_text(imgui.ImVec2(p0.x + pad, p1.y - imgui.get_font_size() - pad),
+                    imgui.color_convert_float4_to_u32(imgui.ImVec4(1, 1, 1, 0.7)), text)
+
+    # -- rendering ----------------------------------------------------------------
+    def _overlay_set(self, state: EditorState) -> set[str]:
+        names = {n for n, on in state.overlays.items() if on}
+        return names | {"grid"}
+
+    def _render_if_needed(self, state: EditorState) -> None:
+        sel = state.selection
+        key = (
+            id(state.doc), state.revision, state.frame, self.size, float(self.center[0]),
+            float(self.center[1]), self.height, tuple(sorted(self._overlay_set(state))),
+            tuple(sorted(sel.objects)), tuple(sorted(sel.bones)), tuple(sorted(sel.paths)),
+            None if self.hover is None else (self.hover.kind, self.hover.name, self.hover.bone,
+                                             self.hover.index),
+        )
+        if key == self._render_key:
+            return
+        self._render_key = key
+        camera = self.camera
+        self.renderer.render(state.frame, self.fbo, self.size, self._overlay_set(state),
+                             camera=camera)
+        self._draw_editor_overlays(state, camera)
+        self.renders += 1
+
+    def _draw_editor_overlays(self, state: EditorState, camera) -> None:
+        lines, markers = self.renderer.lines, self.renderer.markers
+        doc = state.doc
+        cam = doc.camera
+        half = np.array([cam.height * 16 / 9, cam.height]) * 0.5
+        c = np.asarray(cam.center, float)
+        frame_rect = np.array([c - half, [c[0] + half[0], c[1] - half[1]], c + half,
+                               [c[0] - half[0], c[1] + half[1]], c - half])
+        lines.draw([frame_rect], CAMERA_FRAME_COLOR, 1.0, camera=camera)
+        outlines = self._outlines(state)
+        sel = state.selection
+        chosen = [outlines[n] for n in sel.objects if n in outlines and not _is_armature(doc, n)]
+        if chosen:
+            lines.draw(chosen, SELECT_COLOR, 2.0, camera=camera)
+        hov = self.hover
+        if hov is not None and hov.kind == "object" and hov.name in outlines \
+                and hov.name not in sel.objects:
+            lines.draw([outlines[hov.name]], HOVER_COLOR, 1.5, camera=camera)
+        pose = state.pose
+        bones = [pose.bones[b] for b in sel.bones if b in pose.bones]
+        if bones:
+            lines.draw([_bone_outline(b.head, b.tail) for b in bones], SELECT_COLOR, 2.5,
+                       camera=camera)
+        if hov is not None and hov.kind == "bone" and (hov.name, hov.bone) in pose.bones:
+            b = pose.bones[(hov.name, hov.bone)]
+            lines.draw([_bone_outline(b.head, b.tail)], HOVER_COLOR, 2.0, camera=camera)
+        if state.overlays.get("handles") and sel.paths:
+            pts = []
+            for name, index in sel.paths:
+                try:
+                    p = self._editable_points(doc.path(name))
+                except KeyError:
+                    continue
+                if 0 <= index < len(p):
+                    pts.append(p[index])
+            if pts:
+                markers.draw(pts, "circle", 9.0, SELECT_COLOR, selected=True, camera=camera)
+
+    # -- geometry for picking and outlines ---------------------------------------
+    def _outlines(self, state: EditorState) -> dict[str, np.ndarray]:
+        """World outline polyline of every shape at the current pose (closed loops)."""
+        key = ("outlines", state.revision, state.frame)
+        if self._outline_cache.get("_key") == key:
+            return self._outline_cache["_value"]
+        pose = state.pose
+        out: dict[str, np.ndarray] = {}
+        for obj in state.doc.objects:
+            local = _local_outline(obj)
+            if local is None or obj.name not in pose.world:
+                continue
+            if obj.kind == "mesh":
+                world = _mesh_world_vertices(obj, pose)
+                if world is None:
+                    continue
+                out[obj.name] = _boundary_loop(world, obj.triangles)
+                continue
+            m = pose.world[obj.name]
+            out[obj.name] = local @ m[:2, :2].T + m[:2, 2]
+        self._outline_cache = {"_key": key, "_value": out}
+        return out
+
+    @staticmethod
+    def _editable_points(path) -> np.ndarray:
+        return np.asarray(path.to_path2d().editable_points(), dtype=float)
+
+    def pick(self, state: EditorState, px: np.ndarray) -> Hit | None:
+        """What is under canvas pixel ``px``: path points, then bones, then shapes."""
+        camera = self.camera
+        world = camera.pixel_to_world(px)
+        tol_world = PICK_RADIUS_PX * self.scale / camera.pixels_per_unit
+        doc = state.doc
+        if state.overlays.get("handles"):
+            best = None
+            for path in doc.paths:
+                try:
+                    pts = self._editable_points(path)
+                except Exception:
+                    continue
+                if len(pts) == 0:
+                    continue
+                d = np.hypot(*(pts - world).T)
+                i = int(np.argmin(d))
+                if d[i] <= tol_world and (best is None or d[i] < best[0]):
+                    best = (d[i], Hit("path_point", path.name, index=i))
+            if best is not None:
+                return best[1]
+        pose = state.pose
+        if state.overlays.get("bones") or any(o.kind == "armature" for o in doc.objects):
+            best = None
+            for (arm, bone), bp in pose.bones.items():
+                d = _segment_distance(world, np.asarray(bp.head), np.asarray(bp.tail))
+                if d <= tol_world and (best is None or d < best[0]):
+                    best = (d, Hit("bone", arm, bone))
+            if best is not None:
+                return best[1]
+        outlines = self._outlines(state)
+        for obj in reversed(doc.draw_order()):
+            if obj.name in outlines and obj.kind != "armature":
+                if obj.kind == "mesh":
+                    if _point_in_mesh(world, obj, pose):
+                        return Hit("object", obj.name)
+                elif _point_in_polygon(world, outlines[obj.name]):
+                    return Hit("object", obj.name)
+            elif obj.kind == "empty" and obj.name in pose.world:
+                if np.hypot(*(pose.world[obj.name][:2, 2] - world)) <= tol_world * 1.5:
+                    return Hit("object", obj.name)
+        return None
+
+    # -- input ----------------------------------------------------------------------
+    def _handle_input(self, state: EditorState, hovered: bool) -> None:
+        io = imgui.get_io()
+        mouse = imgui.get_mouse_pos()
+        px = self.screen_to_pixel(mouse.x, mouse.y)
+        camera = self.camera
+        if hovered and self.drag is None:
+            self.hover = self.pick(state, px)
+        elif not hovered and self.drag is None:
+            self.hover = None
+        # Zoom around the cursor: the world point under it stays put.
+        if hovered and io.mouse_wheel != 0.0:
+            anchor = camera.pixel_to_world(px)
+            factor = ZOOM_STEP ** (-io.mouse_wheel)
+            new_h = float(np.clip(self.height * factor, MIN_HEIGHT, MAX_HEIGHT))
+            self.center = anchor + (self.center - anchor) * (new_h / self.height)
+            self.height = new_h
+        if hovered and imgui.is_mouse_clicked(imgui.MouseButton_.middle):
+            self.drag = _Drag(None, px, camera.pixel_to_world(px))
+        if self.drag is not None and self.drag.hit is None:
+            if imgui.is_mouse_down(imgui.MouseButton_.middle):
+                # Pan: keep the grabbed world point under the cursor.
+                now = camera.pixel_to_world(px)
+                self.center = self.center - (now - self.drag.start_world)
+            else:
+                self.drag = None
+            return
+        if hovered and not io.want_text_input:
+            self._keyboard(state)
+        if hovered and imgui.is_mouse_clicked(imgui.MouseButton_.left):
+            self._press(state, px)
+        drag = self.drag
+        if drag is None:
+            return
+        cancel = imgui.is_mouse_clicked(imgui.MouseButton_.right) or \
+            imgui.is_key_pressed(imgui.Key.escape)
+        if cancel:
+            if drag.started:
+                state.cancel_drag()
+            self.drag = None
+            return
+        if imgui.is_mouse_down(imgui.MouseButton_.left):
+            moved = np.hypot(*(px - drag.start_px)) > io.mouse_drag_threshold * self.scale
+            if moved and not drag.started and drag.hit is not None:
+                drag.started = True
+                state.begin_drag(_drag_label(drag.hit))
+            if drag.started:
+                self._drag_to(state, drag, px)
+        else:
+            if drag.started:
+                state.end_drag()
+            self.drag = None
+
+    def _keyboard(self, state: EditorState) -> None:
+        io = imgui.get_io()
+        if imgui.is_key_pressed(imgui.Key.home, False):
+            self.frame_all(state)
+        if imgui.is_key_pressed(imgui.Key.i, False) and not io.key_ctrl:
+            targets = commands.transform_targets(state)
+            if not targets:
+                state.notify("Select an object or a bone to key it")
+            elif io.key_alt:
+                with state.edit("Delete keys"):
+                    deleted = [t for t in targets if commands.delete_key(state, t)]
+                state.notify(f"Deleted {len(deleted)} key(s)")
+            else:
+                with state.edit("Insert keys"):
+                    for t in targets:
+                        commands.insert_key(state, t)
+                state.notify(f"Inserted {len(targets)} key(s) at frame {state.frame:g}")
+        if imgui.is_key_pressed(imgui.Key.a, False) and io.key_alt:
+            state.selection.clear_scene()
+        if imgui.is_key_pressed(imgui.Key.k, False) and io.key_alt and io.key_shift:
+            state.auto_key = not state.auto_key
+
+    def _press(self, state: EditorState, px: np.ndarray) -> None:
+        hit = self.pick(state, px)
+        sel = state.selection
+        shift = imgui.get_io().key_shift
+        if hit is None:
+            if not shift:
+                sel.clear_scene()
+            return
+        if hit.kind == "object":
+            if not (shift and hit.name in sel.objects):
+                sel.select_object(hit.name, extend=shift)
+            elif shift:
+                sel.select_object(hit.name, extend=True)
+        elif hit.kind == "bone":
+            sel.select_bone(hit.name, hit.bone, extend=shift)
+        else:
+            if not shift:
+                sel.clear_scene()
+            sel.paths.add((hit.name, hit.index))
+        self._select_tracks_of(state, hit)
+        self.drag = _Drag(hit, px, self.camera.pixel_to_world(px))
+        self._prepare_drag(state, self.drag)
+
+    @staticmethod
+    def _select_tracks_of(state: EditorState, hit: Hit) -> None:
+        """Make the clicked thing's first track the active channel (Graph Editor shows it)."""
+        prefix = f"{hit.name}/{hit.bone}/" if hit.bone else f"{hit.name}/"
+        for i, track in enumerate(state.doc.tracks):
+            if track.target.startswith(prefix) and (hit.bone or track.target.count("/") == 1):
+                state.selection.active_track = i
+                return
+
+    def _prepare_drag(self, state: EditorState, drag: _Drag) -> None:
+        hit = drag.hit
+        values = state.pose.values
+        pose = state.pose
+        if hit.kind == "object":
+            obj = state.doc.object(hit.name)
+            for p in ("location.x", "location.y", "path_offset"):
+                drag.start_values[p] = float(values.get(f"{hit.name}/{p}", obj.props[p]))
+            parent = obj.parent
+            if parent is not None and parent in pose.world:
+                drag.inverse_parent = np.linalg.inv(pose.world[parent][:2, :2])
+        elif hit.kind == "bone":
+            bp = pose.bones[(hit.name, hit.bone)]
+            drag.pivot = np.asarray(bp.head, float)
+            target = f"{hit.name}/{hit.bone}/rotation"
+            drag.start_values["rotation"] = commands.current_value(state, target)
+        elif hit.kind == "path_point":
+            point = self._editable_points(state.doc.path(hit.name))[hit.index]
+            drag.start_values["x"], drag.start_values["y"] = float(point[0]), float(point[1])
+
+    def _drag_to(self, state: EditorState, drag: _Drag, px: np.ndarray) -> None:
+        hit = drag.hit
+        world = self.camera.pixel_to_world(px)
+        delta = world - drag.start_world
+        if hit.kind == "object":
+            obj = state.doc.object(hit.name)
+            if obj.follow_path is not None:
+                self._drag_along_path(state, obj, world, drag)
+                return
+            if drag.inverse_parent is not None:
+                delta = drag.inverse_parent @ delta
+            values = {f"{hit.name}/location.x": drag.start_values["location.x"] + delta[0],
+                      f"{hit.name}/location.y": drag.start_values["location.y"] + delta[1]}
+            drag.refused = not commands.set_values(state, values, f"Move {hit.name}")
+        elif hit.kind == "bone":
+            a0 = drag.start_world - drag.pivot
+            a1 = world - drag.pivot
+            if np.hypot(*a1) < 1e-9 or np.hypot(*a0) < 1e-9:
+                return
+            turn = math.degrees(math.atan2(a0[0] * a1[1] - a0[1] * a1[0], a0 @ a1))
+            target = f"{hit.name}/{hit.bone}/rotation"
+            drag.refused = not commands.set_values(
+                state, {target: drag.start_values["rotation"] + turn}, f"Rotate {hit.bone}")
+        elif hit.kind == "path_point":
+            # Relative to where it was grabbed, so a click off its centre never jumps it.
+            self._move_path_point(state, hit, drag.start_values["x"] + delta[0],
+                                  drag.start_values["y"] + delta[1])
+
+    def _drag_along_path(self, state: EditorState, obj, world, drag: _Drag) -> None:
+        """An object riding a path is dragged along it: the drag sets ``path_offset``."""
+        path = state.doc.path(obj.follow_path.path).to_path2d()
+        u, _pt, _d = path.closest_point(world)
+        total = float(path.length) if not callable(path.length) else float(path.length())
+        fraction = float(path.arc_length(u)) / total if total > 0 else 0.0
+        target = f"{obj.name}/path_offset"
+        drag.refused = not commands.set_values(state, {target: fraction}, f"Move {obj.name}")
+
+    def _move_path_point(self, state: EditorState, hit: Hit, x: float, y: float) -> None:
+        from app.document import MotionPath
+
+        with state.edit(f"Move point of {hit.name}"):
+            doc_path = state.doc.path(hit.name)
+            p2 = doc_path.to_path2d()
+            p2.move_point(hit.index, (float(x), float(y)))
+            edited = MotionPath.from_dict({**p2.to_dict(), "name": doc_path.name})
+            index = state.doc.paths.index(doc_path)
+            state.doc.paths[index] = edited
+            state.touch([])
+
+    def release(self) -> None:
+        self._release_target()
+        if self.renderer is not None:
+            self.renderer.release()
+            self.renderer = None
+
+
+# ---------------------------------------------------------------------------
+# Geometry helpers
+# ---------------------------------------------------------------------------
+
+def _is_armature(doc, name: str) -> bool:
+    try:
+        return doc.object(name).kind == "armature"
+    except KeyError:
+        return False
+
+
+def _drag_label(hit: Hit) -> str:
+    if hit.kind == "bone":
+        return f"Rotate {hit.bone}"
+    if hit.kind == "path_point":
+        return f"Move point of {hit.name}"
+    return f"Move {hit.name}"
+
+
+def _local_outline(obj) -> np.ndarray | None:
+    if obj.kind == "circle":
+        t = np.linspace(0.0, 2 * np.pi, CIRCLE_SEGMENTS + 1)
+        return np.stack([np.cos(t), np.sin(t)], axis=1) * obj.radius
+    if obj.kind == "rectangle":
+        w, h = obj.width / 2, obj.height / 2
+        return np.array([[-w, -h], [w, -h], [w, h], [-w, h], [-w, -h]])
+    if obj.kind == "polygon" and len(obj.points) >= 3:
+        pts = np.asarray(obj.points, float)
+        return np.vstack([pts, pts[:1]])
+    if obj.kind == "mesh" and obj.vertices:
+        return np.asarray(obj.vertices, float)
+    return None
+
+
+def _mesh_world_vertices(obj, pose) -> np.ndarray | None:
+    verts = np.asarray(obj.vertices, float)
+    if len(verts) == 0:
+        return None
+    homo = np.hstack([verts, np.ones((len(verts), 1))])
+    skin_m = pose.skin_matrices.get(obj.name)
+    if obj.skin is not None and skin_m is not None and len(skin_m):
+        joints = np.asarray(obj.skin.joints, int)
+        weights = np.asarray(obj.skin.weights, float)
+        # Linear blend skinning: Σ_j w_j · (M_j · v), all vertices at once.
+        moved = np.einsum("bij,vj->vbi", skin_m, homo)[:, :, :2]      # (V, n_bones, 2)
+        picked = np.take_along_axis(moved, joints[:, :, None], axis=1)  # (V, 4, 2)
+        return (picked * weights[:, :, None]).sum(axis=1)
+    m = pose.world.get(obj.name)
+    if m is None:
+        return None
+    return verts @ m[:2, :2].T + m[:2, 2]
+
+
+def _boundary_loop(world: np.ndarray, triangles) -> np.ndarray:
+    """Boundary edges of a triangle mesh as one polyline (NaN-free, edge by edge)."""
+    tris = np.asarray(triangles, int).reshape(-1, 3)
+    if len(tris) == 0:
+        return world
+    edges = np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]])
+    key = np.sort(edges, axis=1)
+    _, inverse, counts = np.unique(key, axis=0, return_inverse=True, return_counts=True)
+    boundary = edges[counts[inverse.ravel()] == 1]
+    if len(boundary) == 0:
+        return world
+    # Chain the boundary edges into a loop (walk next[] from the first vertex).
+    nxt = {int(a): int(b) for a, b in boundary}
+    start = int(boundary[0, 0])
+    order = [start]
+    cur = nxt.get(start)
+    while cur is not None and cur != start and len(order) <= len(boundary):
+        order.append(cur)
+        cur = nxt.get(cur)
+    order.append(start)
+    return world[order]
+
+
+def _point_in_polygon(p: np.ndarray, loop: np.ndarray) -> bool:
+    """Even-odd rule on a closed polyline (vectorized over edges)."""
+    a, b = loop[:-1], loop[1:]
+    crosses = (a[:, 1] > p[1]) != (b[:, 1] > p[1])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x_at = a[:, 0] + (p[1] - a[:, 1]) * (b[:, 0] - a[:, 0]) / (b[:, 1] - a[:, 1])
+    return bool(np.count_nonzero(crosses & (p[0] < x_at)) % 2)
+
+
+def _point_in_mesh(p: np.ndarray, obj, pose) -> bool:
+    verts = _mesh_world_vertices(obj, pose)
+    if verts is None:
+        return False
+    tris = np.asarray(obj.triangles, int).reshape(-1, 3)
+    a, b, c = verts[tris[:, 0]], verts[tris[:, 1]], verts[tris[:, 2]]
+
+    def cross(u, v, w):
+        return (v[:, 0] - u[:, 0]) * (w[1] - u[:, 1]) - (v[:, 1] - u[:, 1]) * (w[0] - u[:, 0])
+
+    d1, d2, d3 = cross(a, b, p), cross(b, c, p), cross(c, a, p)
+    neg = (d1 < 0) | (d2 < 0) | (d3 < 0)
+    pos = (d1 > 0) | (d2 > 0) | (d3 > 0)
+    return bool(np.any(~(neg & pos)))
+
+
+def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    ab = b - a
+    denom = float(ab @ ab)
+    t = 0.0 if denom == 0 else float(np.clip((p - a) @ ab / denom, 0.0, 1.0))
+    return float(np.hypot(*(a + t * ab - p)))
+
+
+def _bone_outline(head, tail) -> np.ndarray:
+    head, tail = np.asarray(head, float), np.asarray(tail, float)
+    axis = tail - head
+    across = np.array([-axis[1], axis[0]])
+    return np.array([head, head + 0.2 * axis + 0.1 * across, tail,
+                     head + 0.2 * axis - 0.1 * across, head])

@@ -1,0 +1,488 @@
+"""Import a glTF 2.0 file as a document: nodes → objects, TRS channels → tracks.
+
+Samplers map to keys without loss where the document can hold them:
+
+* STEP → ``constant`` keys; LINEAR → ``linear`` keys;
+* CUBICSPLINE → ``bezier`` keys with free handles at 1/3 of each segment in
+  time (exactly the same cubic: docs/interchange.md shows the algebra);
+* rotations must turn about z; the quaternion becomes an angle in degrees,
+  unwrapped so the track is continuous. LINEAR (slerp) between rotations
+  about one axis is linear in the angle along the short way, so it becomes
+  linear keys exactly. A CUBICSPLINE rotation is a normalised cubic in
+  quaternion space, not a cubic in angle, so it is resampled into 1/3-handle
+  bezier keys within the tolerance.
+
+Everything is checked on the way in; a problem raises :class:`GltfError`
+naming the file and the JSON path (``anim.gltf: animations[0].samplers[2].output: ...``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from app.interchange import DEFAULT_TOLERANCE
+from app.interchange.gltf_io import GltfAsset, GltfError, entity, read_accessor, read_gltf
+from app.interchange.resample import fit_keys
+
+# A rotation quaternion whose x or y part exceeds this (relative to its norm)
+# turns about some axis other than z: a 3-D rotation a 2-D document cannot hold.
+OFF_AXIS_LIMIT = 1e-4
+# Frames closer than this (relative) to an integer are snapped to it: float32
+# seconds carry ~6e-8 relative noise, and whole frames read better.
+FRAME_SNAP = 1e-6
+# Samples per segment used to unwrap a cubic rotation's angle.
+UNWRAP_SAMPLES = 64
+DEFAULT_FPS = 24.0
+DEFAULT_FRAME_START = 1.0
+# A cubic rotation is refitted to this share of the tolerance, so that an
+# export (which uses up to 0.8 of it) followed by an import stays within it.
+IMPORT_FIT_SHARE = 0.1
+
+
+@dataclass
+class ImportResult:
+    document: object  # app.document.Document
+    objects: int
+    tracks: int
+    resampled: list[str]  # targets whose keys were resampled (cubic rotations)
+
+
+def linear_to_srgb(c) -> list[float]:
+    """glTF colours are linear; document colours are sRGB."""
+    c = np.clip(np.asarray(c, dtype=np.float64), 0.0, 1.0)
+    return [float(v) for v in np.where(c <= 0.0031308, 12.92 * c,
+                                       1.055 * np.power(c, 1 / 2.4) - 0.055)]
+
+
+def _z_angle(q: np.ndarray, asset: GltfAsset, path: str) -> np.ndarray:
+    """Angles in degrees (wrapped) of quaternions (n, 4) that must turn about z."""
+    q = np.asarray(q, dtype=np.float64).reshape(-1, 4)
+    norm = np.linalg.norm(q, axis=1)
+    if np.any(norm < 1e-6):
+        raise asset.error(path, "contains a zero quaternion")
+    off = np.max(np.abs(q[:, :2]), axis=1) / norm
+    bad = np.nonzero(off > OFF_AXIS_LIMIT)[0]
+    if len(bad):
+        raise asset.error(path, f"element {int(bad[0])} rotates about an axis other than z "
+                                "(3-D rotations are not supported)")
+    return np.degrees(2.0 * np.arctan2(q[:, 2], q[:, 3]))
+
+
+def _wrap180(a: np.ndarray) -> np.ndarray:
+    return (np.asarray(a) + 180.0) % 360.0 - 180.0
+
+
+class _Importer:
+    def __init__(self, asset: GltfAsset, fps: float | None, tolerance: float, animation: int):
+        self.asset = asset
+        self.gltf = asset.gltf
+        self.tolerance = tolerance
+        self.animation_index = animation
+        extras = (self.gltf.get("asset", {}).get("extras") or {}).get("inbetween", {})
+        self.fps = float(fps or extras.get("fps") or DEFAULT_FPS)
+        self.frame_start = float(extras.get("frame_start", DEFAULT_FRAME_START))
+        self.frame_end_hint = extras.get("frame_end")
+        self.objects: list[dict] = []
+        self.object_of_node: dict[int, dict] = {}
+        self.tracks: list[dict] = []
+        self.resampled: list[str] = []
+        self.last_time = 0.0
+
+    # -- nodes -------------------------------------------------------------------
+
+    def scene_roots(self) -> list[int]:
+        nodes = self.gltf.get("nodes", [])
+        if not isinstance(nodes, list):
+            raise self.asset.error("nodes", "must be an array")
+        scenes = self.gltf.get("scenes")
+        if isinstance(scenes, list) and scenes:
+            index = self.gltf.get("scene", 0)
+            scene = entity(self.asset, "scenes", index, "scene")
+            roots = scene.get("nodes", [])
+            where = f"scenes[{index}].nodes"
+        else:
+            children = {c for n in nodes if isinstance(n, dict) for c in n.get("children", [])}
+            roots = [i for i in range(len(nodes)) if i not in children]
+            where = "nodes"
+        if not isinstance(roots, list):
+            raise self.asset.error(where, "must be an array")
+        for i, r in enumerate(roots):
+            entity(self.asset, "nodes", r, f"{where}[{i}]")
+        return roots
+
+    def walk(self) -> None:
+        seen: set[int] = set()
+        used_names: set[str] = set()
+        stack = [(r, None) for r in reversed(self.scene_roots())]
+        while stack:
+            index, parent = stack.pop()
+            path = f"nodes[{index}]"
+            if index in seen:
+                raise self.asset.error(path, "is reached twice (a node has one parent, no cycles)")
+            seen.add(index)
+            node = entity(self.asset, "nodes", index, path)
+            children = node.get("children", [])
+            if not isinstance(children, list):
+                raise self.asset.error(path + ".children", "must be an array")
+            for i, c in enumerate(children):
+                entity(self.asset, "nodes", c, f"{path}.children[{i}]")
+            if "camera" in node and "mesh" not in node and not children:
+                continue  # a camera is not an object of the scene
+            obj = self.node_object(index, node, parent, used_names)
+            self.objects.append(obj)
+            self.object_of_node[index] = obj
+            stack.extend((c, obj["name"]) for c in reversed(children))
+
+    def node_object(self, index: int, node: dict, parent: str | None, used: set[str]) -> dict:
+        path = f"nodes[{index}]"
+        raw = node.get("name")
+        name = (str(raw) if isinstance(raw, str) and raw.strip() else f"node{index}")
+        name = name.replace("/", ".")
+        base, n = name, 2
+        while name in used:
+            name, n = f"{base}.{n}", n + 1
+        used.add(name)
+        (x, y), angle, (sx, sy) = self.node_trs(node, path)
+        obj: dict = {"name": name, "kind": "empty", "parent": parent,
+                     "location.x": x, "location.y": y, "rotation": angle,
+                     "scale.x": sx, "scale.y": sy}
+        if "mesh" in node:
+            self.mesh_into(obj, node["mesh"], path + ".mesh")
+        return obj
+
+    def node_trs(self, node: dict, path: str):
+        if "matrix" in node:
+            m = node["matrix"]
+            if not (isinstance(m, list) and len(m) == 16 and
+                    all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in m)):
+                raise self.asset.error(path + ".matrix", "must be 16 numbers")
+            mat = np.asarray(m, dtype=np.float64).reshape(4, 4).T  # column-major
+            plane = np.abs(mat[[0, 1, 3], 2]).max() + np.abs(mat[2, [0, 1]]).max()
+            if plane > 1e-6 or np.abs(mat[3, :3]).max() > 1e-9:
+                raise self.asset.error(path + ".matrix", "is not a transform within the x-y "
+                                       "plane (3-D transforms are not supported)")
+            a = mat[:2, :2]
+            sx = float(np.hypot(a[0, 0], a[1, 0]))
+            angle = float(np.degrees(np.arctan2(a[1, 0], a[0, 0])))
+            det = float(np.linalg.det(a))
+            sy = det / sx if sx > 0 else 0.0
+            rebuilt = np.array([[np.cos(np.radians(angle)) * sx, -np.sin(np.radians(angle)) * sy],
+                                [np.sin(np.radians(angle)) * sx, np.cos(np.radians(angle)) * sy]])
+            if np.abs(rebuilt - a).max() > 1e-6 * max(1.0, np.abs(a).max()):
+                raise self.asset.error(path + ".matrix", "has a shear, which an object "
+                                       "transform cannot hold")
+            return (float(mat[0, 3]), float(mat[1, 3])), angle, (sx, sy)
+        t = self.numbers(node, "translation", 3, path, [0.0, 0.0, 0.0])
+        r = self.numbers(node, "rotation", 4, path, [0.0, 0.0, 0.0, 1.0])
+        s = self.numbers(node, "scale", 3, path, [1.0, 1.0, 1.0])
+        angle = float(_z_angle(np.array([r]), self.asset, path + ".rotation")[0])
+        return (t[0], t[1]), angle, (s[0], s[1])
+
+    def numbers(self, obj: dict, key: str, n: int, path: str, default: list) -> list[float]:
+        value = obj.get(key, default)
+        if not (isinstance(value, list) and len(value) == n and
+                all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)):
+            raise self.asset.error(f"{path}.{key}", f"must be an array of {n} numbers")
+        return [float(v) for v in value]
+
+    def mesh_into(self, obj: dict, mesh_index, path: str) -> None:
+        mesh = entity(self.asset, "meshes", mesh_index, path)
+        mpath = f"meshes[{mesh_index}]"
+        primitives = mesh.get("primitives")
+        if not isinstance(primitives, list) or not primitives:
+            raise self.asset.error(mpath + ".primitives", "must be a non-empty array")
+        vertices, triangles, color = [], [], None
+        offset = 0
+        for p, prim in enumerate(primitives):
+            ppath = f"{mpath}.primitives[{p}]"
+            if not isinstance(prim, dict):
+                raise self.asset.error(ppath, "must be an object")
+            mode = prim.get("mode", 4)
+            if mode != 4:
+                raise self.asset.error(ppath + ".mode", f"mode {mode!r} is not supported "
+                                       "(only triangle lists, mode 4)")
+            attributes = prim.get("attributes", {})
+            if not isinstance(attributes, dict) or "POSITION" not in attributes:
+                raise self.asset.error(ppath + ".attributes", "has no POSITION")
+            pos = read_accessor(self.asset, attributes["POSITION"], ppath + ".attributes.POSITION")
+            if pos.shape[1] != 3:
+                raise self.asset.error(ppath + ".attributes.POSITION", "must be VEC3")
+            if "indices" in prim:
+                idx = read_accessor(self.asset, prim["indices"], ppath + ".indices").ravel()
+                if np.any(idx != np.round(idx)) or np.any(idx < 0) or np.any(idx >= len(pos)):
+                    raise self.asset.error(ppath + ".indices",
+                                           f"an index is outside 0..{len(pos) - 1}")
+            else:
+                idx = np.arange(len(pos))
+            if len(idx) % 3:
+                raise self.asset.error(ppath, f"{len(idx)} indices are not whole triangles")
+            vertices.append(pos[:, :2])
+            triangles.append(idx.astype(np.int64).reshape(-1, 3) + offset)
+            offset += len(pos)
+            if color is None and "material" in prim:
+                material = entity(self.asset, "materials", prim["material"], ppath + ".material")
+                pbr = material.get("pbrMetallicRoughness", {})
+                factor = pbr.get("baseColorFactor", [1.0, 1.0, 1.0, 1.0]) if isinstance(
+                    pbr, dict) else [1.0, 1.0, 1.0, 1.0]
+                if isinstance(factor, list) and len(factor) == 4:
+                    color = factor
+        obj["kind"] = "mesh"
+        obj["vertices"] = np.vstack(vertices).tolist()
+        obj["triangles"] = np.vstack(triangles).tolist()
+        if color is not None:
+            obj["color"] = linear_to_srgb(color[:3])
+            obj["opacity"] = float(np.clip(color[3], 0.0, 1.0))
+
+    # -- animation ---------------------------------------------------------------
+
+    def animation(self) -> None:
+        animations = self.gltf.get("animations", [])
+        if not isinstance(animations, list):
+            raise self.asset.error("animations", "must be an array")
+        if not animations:
+            return
+        if not 0 <= self.animation_index < len(animations):
+            raise self.asset.error("animations", f"there is no animation {self.animation_index} "
+                                   f"({len(animations)} present)")
+        a = self.animation_index
+        anim = entity(self.asset, "animations", a, f"animations[{a}]")
+        apath = f"animations[{a}]"
+        samplers = anim.get("samplers")
+        channels = anim.get("channels")
+        if not isinstance(samplers, list) or not isinstance(channels, list):
+            raise self.asset.error(apath, "needs arrays 'samplers' and 'channels'")
+        seen: dict[tuple[int, str], int] = {}
+        for c, channel in enumerate(channels):
+            cpath = f"{apath}.channels[{c}]"
+            if not isinstance(channel, dict) or not isinstance(channel.get("target"), dict):
+                raise self.asset.error(cpath, "must be an object with a 'target'")
+            target = channel["target"]
+            if "node" not in target:
+                continue  # the specification: no node, the channel is ignored
+            node = target["node"]
+            entity(self.asset, "nodes", node, cpath + ".target.node")
+            prop = target.get("path")
+            if prop not in ("translation", "rotation", "scale"):
+                raise self.asset.error(cpath + ".target.path", f"{prop!r} channels are not "
+                                       "supported (translation, rotation, scale)")
+            if (node, prop) in seen:
+                raise self.asset.error(cpath, f"animates nodes[{node}].{prop} again (also "
+                                       f"channels[{seen[(node, prop)]}])")
+            seen[(node, prop)] = c
+            s = channel.get("sampler")
+            if not isinstance(s, int) or isinstance(s, bool) or not 0 <= s < len(samplers):
+                raise self.asset.error(cpath + ".sampler", f"sampler {s!r} does not exist")
+            spath = f"{apath}.samplers[{s}]"
+            times, kind, values, a_tan, b_tan = self.sampler(samplers[s], spath, prop)
+            obj = self.object_of_node.get(node)
+            if obj is None:
+                continue  # a node outside the scene (or a camera): nothing to animate
+            self.channel_tracks(obj, prop, times, kind, values, a_tan, b_tan, spath)
+
+    def sampler(self, sampler, spath: str, prop: str):
+        if not isinstance(sampler, dict):
+            raise self.asset.error(spath, "must be an object")
+        kind = sampler.get("interpolation", "LINEAR")
+        if kind not in ("STEP", "LINEAR", "CUBICSPLINE"):
+            raise self.asset.error(spath + ".interpolation", f"unknown interpolation {kind!r}")
+        if "input" not in sampler or "output" not in sampler:
+            raise self.asset.error(spath, "needs 'input' and 'output' accessors")
+        times = read_accessor(self.asset, sampler["input"], spath + ".input")
+        if times.shape[1] != 1:
+            raise self.asset.error(spath + ".input", f"accessor {sampler['input']} must be SCALAR")
+        times = times[:, 0]
+        bad = np.nonzero(np.diff(times) <= 0)[0]
+        if len(bad):
+            k = int(bad[0]) + 1
+            raise self.asset.error(spath + ".input", f"times must be strictly increasing "
+                                   f"(element {k}: {times[k]:g} after {times[k - 1]:g})")
+        out_index = sampler["output"]
+        values = read_accessor(self.asset, out_index, spath + ".output")
+        width = 4 if prop == "rotation" else 3
+        if values.shape[1] != width:
+            raise self.asset.error(spath + ".output", f"accessor {out_index} must be "
+                                   f"VEC{width} for {prop}")
+        n = len(times)
+        if kind == "CUBICSPLINE":
+            if n < 2:
+                raise self.asset.error(spath + ".input", "CUBICSPLINE needs at least 2 keys")
+            if len(values) != 3 * n:
+                raise self.asset.error(spath + ".output", f"accessor {out_index} has "
+                                       f"{len(values)} elements, expected 3 × {n} for CUBICSPLINE")
+            triples = values.reshape(n, 3, width)
+            a_tan, v, b_tan = triples[:, 0], triples[:, 1], triples[:, 2]
+        else:
+            if len(values) != n:
+                raise self.asset.error(spath + ".output", f"accessor {out_index} has "
+                                       f"{len(values)} elements, expected {n} (one per input "
+                                       f"time) for {kind}")
+            a_tan = b_tan = None
+            v = values
+        self.last_time = max(self.last_time, float(times[-1]))
+        return times, kind, v, a_tan, b_tan
+
+    def frames_of(self, times: np.ndarray) -> np.ndarray:
+        frames = self.frame_start + times * self.fps
+        whole = np.round(frames)
+        snap = np.abs(frames - whole) <= FRAME_SNAP * np.maximum(1.0, np.abs(frames))
+        return np.where(snap, whole, frames)
+
+    def channel_tracks(self, obj, prop, times, kind, values, a_tan, b_tan, spath) -> None:
+        frames = self.frames_of(times)
+        name = obj["name"]
+        if prop == "rotation":
+            self.rotation_track(obj, frames, times, kind, values, a_tan, b_tan, spath)
+            return
+        props = ("location.x", "location.y") if prop == "translation" else ("scale.x", "scale.y")
+        for j, p in enumerate(props):
+            col = values[:, j]
+            tangents = None if a_tan is None else (a_tan[:, j], b_tan[:, j])
+            flat = np.all(col == col[0]) and (
+                tangents is None or (np.all(tangents[0] == 0) and np.all(tangents[1] == 0)))
+            if flat:
+                obj[p] = float(col[0])
+                continue
+            self.tracks.append({"target": f"{name}/{p}",
+                                "keys": self.keys(frames, times, kind, col, tangents)})
+
+    def keys(self, frames, times, kind, values, tangents) -> list[dict]:
+        """Document keys for one scalar component of a sampler."""
+        if kind == "STEP":
+            return [{"frame": float(f), "value": float(v), "interpolation": "constant"}
+                    for f, v in zip(frames, values, strict=True)]
+        if kind == "LINEAR":
+            return [{"frame": float(f), "value": float(v), "interpolation": "linear"}
+                    for f, v in zip(frames, values, strict=True)]
+        a_tan, b_tan = tangents
+        return bezier_keys(frames, times, values, a_tan, b_tan)
+
+    def rotation_track(self, obj, frames, times, kind, values, a_tan, b_tan, spath) -> None:
+        wrapped = _z_angle(values, self.asset, spath + ".output")
+        # Consecutive keys turn the short way (as slerp does): unwrap to a continuous track.
+        angles = np.concatenate([[wrapped[0]], wrapped[0] + np.cumsum(_wrap180(np.diff(wrapped)))])
+        target = f"{obj['name']}/rotation"
+        if np.all(angles == angles[0]) and (kind != "CUBICSPLINE" or (
+                np.all(a_tan == 0) and np.all(b_tan == 0))):
+            obj["rotation"] = float(angles[0])
+            return
+        if kind == "STEP":
+            keys = [{"frame": float(f), "value": float(v), "interpolation": "constant"}
+                    for f, v in zip(frames, angles, strict=True)]
+        elif kind == "LINEAR":
+            keys = [{"frame": float(f), "value": float(v), "interpolation": "linear"}
+                    for f, v in zip(frames, angles, strict=True)]
+        else:
+            keys = self.cubic_rotation_keys(frames, times, values, a_tan, b_tan, angles)
+            self.resampled.append(target)
+        self.tracks.append({"target": target, "keys": keys})
+
+    def cubic_rotation_keys(self, frames, times, values, a_tan, b_tan, angles) -> list[dict]:
+        """A CUBICSPLINE rotation, resampled to angle keys within the tolerance."""
+        def quats(t_sec: np.ndarray) -> np.ndarray:
+            t = np.clip(t_sec, times[0], times[-1])
+            k = np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 2)
+            from app.interchange.resample import hermite
+
+            return hermite(times[k], times[k + 1], values[k], values[k + 1],
+                           b_tan[k], a_tan[k + 1], t)
+
+        # A dense, unwrapped reference, so any sample time gets the angle on the right turn.
+        dense_t = np.unique(np.concatenate([
+            np.linspace(times[k], times[k + 1], UNWRAP_SAMPLES + 1)
+            for k in range(len(times) - 1)]))
+        q = quats(dense_t)
+        dense = np.degrees(np.unwrap(2.0 * np.arctan2(q[:, 2], q[:, 3])))
+        dense += angles[0] - dense[0]
+
+        def angle_at(frames_in: np.ndarray) -> np.ndarray:
+            t_sec = (np.asarray(frames_in) - self.frame_start) / self.fps
+            qq = quats(t_sec)
+            raw = np.degrees(2.0 * np.arctan2(qq[:, 2], qq[:, 3]))
+            ref = np.interp(np.clip(t_sec, times[0], times[-1]), dense_t, dense)
+            return (ref + _wrap180(raw - ref))[:, None]
+
+        span = float(np.ptp(dense))
+        tol = max(self.tolerance * span, 1e-6)
+        fitted = fit_keys(angle_at, frames[0], frames[-1], IMPORT_FIT_SHARE * tol,
+                          breakpoints=frames)
+        return bezier_keys(fitted.frames, (fitted.frames - self.frame_start) / self.fps,
+                           fitted.values[:, 0], fitted.in_tangents[:, 0] * self.fps,
+                           fitted.out_tangents[:, 0] * self.fps)
+
+    # -- the document --------------------------------------------------------------
+
+    def document_dict(self) -> dict:
+        end = self.frame_start + self.last_time * self.fps
+        if isinstance(self.frame_end_hint, (int, float)) and self.frame_end_hint >= end - 1e-6:
+            frame_end = float(self.frame_end_hint)
+        else:
+            frame_end = float(np.ceil(end - 1e-6))
+        frame_end = max(frame_end, self.frame_start)
+        return {
+            "format": "inbetween", "version": 1,
+            "fps": self.fps, "frame_start": self.frame_start, "frame_end": frame_end,
+            "objects": self.objects, "tracks": self.tracks,
+        }
+
+
+def bezier_keys(frames, times, values, a_tan, b_tan) -> list[dict]:
+    """Bezier keys with free handles at 1/3 reproducing a cubic Hermite spline exactly.
+
+    ``a_tan`` / ``b_tan`` are the in/out tangents per second at ``times``: the
+    right handle of key k is ``(f_k + Δf/3, v_k + b_k·Δt/3)``, the left handle
+    of key k+1 is ``(f_{k+1} − Δf/3, v_{k+1} − a_{k+1}·Δt/3)``.
+    """
+    n = len(frames)
+    keys = []
+    for k in range(n):
+        key = {"frame": float(frames[k]), "value": float(values[k]),
+               "interpolation": "bezier",
+               "handle_left_type": "free", "handle_right_type": "free"}
+        # The outer handles of the end keys mirror the neighbouring segment's third.
+        kl = k - 1 if k > 0 else 0
+        kr = k if k < n - 1 else n - 2
+        df_l, dt_l = frames[kl + 1] - frames[kl], times[kl + 1] - times[kl]
+        df_r, dt_r = frames[kr + 1] - frames[kr], times[kr + 1] - times[kr]
+        key["handle_left"] = [float(frames[k] - df_l / 3), float(values[k] - a_tan[k] * dt_l / 3)]
+        key["handle_right"] = [float(frames[k] + df_r / 3),
+                               float(values[k] + b_tan[k] * dt_r / 3)]
+        keys.append(key)
+    return keys
+
+
+def import_gltf(
+    path: str | Path, *, fps: float | None = None, tolerance: float = DEFAULT_TOLERANCE,
+    animation: int = 0,
+) -> ImportResult:
+    """Read a ``.gltf`` / ``.glb`` file into a checked document.
+
+    Parameters
+    ----------
+    path : the glTF file
+    fps : frames per second of the new document (default: the one the file was
+        exported with, else 24); frame = frame_start + seconds · fps
+    tolerance : resampling tolerance of cubic rotations, a fraction of the angle range
+    animation : index of the animation to import
+
+    Raises
+    ------
+    GltfError
+        On malformed or unsupported input (message: file, JSON path, reason).
+    """
+    from app.document import Document
+    from app.validation import DocumentError
+
+    asset = read_gltf(path)
+    importer = _Importer(asset, fps, tolerance, animation)
+    importer.walk()
+    importer.animation()
+    data = importer.document_dict()
+    try:
+        doc = Document.from_dict(data, asset.source)
+    except DocumentError as err:
+        raise GltfError(asset.source, "", f"does not make a valid document: {err.path}: "
+                                          f"{err.reason}") from None
+    return ImportResult(doc, len(importer.objects), len(importer.tracks), importer.resampled)

@@ -1,0 +1,276 @@
+"""The Graph Editor driven like a user: simulated mouse and keys, headless on EGL."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from app.document import loads
+from app.editor import graph_editor as ge
+
+DOC = {
+    "format": "inbetween", "version": 1, "fps": 24, "frame_start": 1, "frame_end": 48,
+    "objects": [{"name": "ball", "kind": "circle", "radius": 0.5},
+                {"name": "box", "kind": "rectangle", "width": 1, "height": 1}],
+    "tracks": [
+        {"target": "ball/location.y",
+         "keys": [{"frame": 1, "value": 0}, {"frame": 12, "value": 4},
+                  {"frame": 24, "value": 0}, {"frame": 36, "value": 2}]},
+        {"target": "ball/location.x",
+         "keys": [{"frame": 1, "value": -1}, {"frame": 40, "value": 3}]},
+        {"target": "box/rotation",
+         "keys": [{"frame": 1, "value": 0}, {"frame": 30, "value": 90}]},
+    ],
+}  # fmt: skip
+
+
+@pytest.fixture
+def ui(open_editor):
+    """The editor on DOC with the ball selected, so the Graph Editor shows its curves."""
+    ui = open_editor(loads(json.dumps(DOC)), size=(1280, 900))
+    ui.state.selection.select_object("ball")
+    ui.key("home")  # frame the curves now shown (the mouse is not over the panel yet)
+    ui.move_mouse(*ui.center("graph:canvas"))
+    ui.key("home")
+    return ui
+
+
+def whole(p):
+    """ImGui floors mouse positions to whole pixels: aim at whole pixels."""
+    return (float(round(p[0])), float(round(p[1])))
+
+
+def key_px(ui, t, k):
+    return whole(ge.key_screen_pos(ui.state, t, k))
+
+
+def test_shows_only_the_selected_objects_channels(ui):
+    assert ge.shown_tracks(ui.state) == [0, 1]
+    assert "graph:channel:ball/location.y" in ui.state.ui_rects
+    assert "graph:channel:box/rotation" not in ui.state.ui_rects
+
+
+def test_drag_a_key_changes_the_document_by_the_mouse_offset(ui):
+    state = ui.state
+    view = ge.view_for(state)
+    original = state.text()
+    start = key_px(ui, 0, 1)
+    # About 3 frames later and 1.5 higher, in pixels of the current view.
+    end = whole((start[0] + 3 * view.px_per_frame, start[1] - 1.5 * view.px_per_value))
+    ui.drag(start, end)
+    key = state.fcurve(0).keys[1]
+    assert key.frame == 15.0  # snapped to a whole frame
+    assert key.value == pytest.approx(4.0 + (start[1] - end[1]) / view.px_per_value)
+    assert state.selection.keys == {(0, 1)}
+    assert state.history.undo_label == "Move keys"
+    state.undo()
+    assert state.text() == original  # byte-identical document
+
+
+def test_ctrl_while_dragging_turns_snapping_off(ui):
+    state = ui.state
+    view = ge.view_for(state)
+    start = key_px(ui, 0, 1)
+    end = whole((start[0] + 2.4 * view.px_per_frame, start[1]))
+    ui.drag(start, end, mods=("ctrl",))
+    frame = state.fcurve(0).keys[1].frame
+    assert frame == pytest.approx(12 + (end[0] - start[0]) / view.px_per_frame)
+    assert frame != round(frame)
+
+
+def test_escape_cancels_a_drag(ui):
+    state = ui.state
+    original = state.text()
+    a = key_px(ui, 0, 2)
+    ui.move_mouse(*a)
+    ui.mouse_down()
+    ui.move_mouse(a[0] + 60, a[1] - 40)
+    ui.key("escape")
+    ui.mouse_up()
+    assert state.text() == original
+    assert not state.history.can_undo
+
+
+def test_box_selection_selects_exactly_the_keys_inside(ui):
+    state = ui.state
+    view = ge.view_for(state)
+    # A data box around frames 5..30, values -0.5..4.5 of the shown curves.
+    a = whole(view.point(5.0, 4.5))
+    b = whole(view.point(30.0, -0.5))
+    ui.drag(a, b)
+    (f0, f1), (v1, v0) = view.to_data([a[0], b[0]], [a[1], b[1]])
+    expected = {
+        (t, k)
+        for t in (0, 1)
+        for k, key in enumerate(state.fcurve(t).keys)
+        if f0 <= key.frame <= f1 and v0 <= key.value <= v1
+    }
+    assert state.selection.keys == expected == {(0, 1), (0, 2)}
+    # Shift+click toggles one key out; a click on empty space deselects all.
+    ui.click(key_px(ui, 0, 1), mods=("shift",))
+    assert state.selection.keys == {(0, 2)}
+    ui.click(view.point(44.0, -0.8))
+    assert state.selection.keys == set()
+
+
+def test_b_then_drag_box_selects_even_from_a_key(ui):
+    state = ui.state
+    start = key_px(ui, 0, 1)
+    end = key_px(ui, 0, 3)
+    ui.key("b")
+    ui.drag((start[0], start[1] - 10), (end[0] + 10, end[1] + 10))
+    # Key 2 (frame 24, value 0) lies below the box's lower edge (value 2).
+    assert state.selection.keys == {(0, 1), (0, 3)}
+    assert state.fcurve(0).keys[1].frame == 12  # nothing moved
+
+
+def test_dragging_an_auto_handle_turns_the_key_aligned(ui):
+    state = ui.state
+    ui.click(key_px(ui, 0, 2))  # select the key so its handles are drawn
+    assert state.selection.keys == {(0, 2)}
+    fc = state.fcurve(0)
+    assert fc.keys[2].handle_right_type == "auto_clamped"
+    start = whole(ge.handle_screen_pos(state, 0, 2, "right"))
+    ui.drag(start, (start[0] + 10, start[1] - 25))
+    key = state.fcurve(0).keys[2]
+    assert (key.handle_left_type, key.handle_right_type) == ("aligned", "aligned")
+    assert state.selection.handles == {(0, 2, "right")}
+    h = state.fcurve(0).handles()[2]
+    right, left = h[1] - [key.frame, key.value], h[0] - [key.frame, key.value]
+    assert abs(right[0] * left[1] - right[1] * left[0]) < 1e-6  # still collinear
+    assert right[1] > 0  # dragged upwards
+
+
+def test_g_moves_the_selection_with_the_mouse(ui):
+    state = ui.state
+    view = ge.view_for(state)
+    ui.click(key_px(ui, 0, 3))
+    p = key_px(ui, 0, 3)
+    ui.move_mouse(*p)
+    ui.key("g")
+    ui.move_mouse(*whole((p[0] - 4 * view.px_per_frame, p[1])))
+    ui.click()
+    assert state.fcurve(0).keys[3].frame == 32
+    assert state.fcurve(0).keys[3].value == pytest.approx(2.0, abs=1e-3)
+
+
+def test_insert_and_delete_keys_with_shortcuts(ui):
+    state = ui.state
+    view = ge.view_for(state)
+    fc = state.fcurve(1)
+    expected = float(fc.evaluate(np.array([20.0]))[0])
+    ui.click("graph:channel:ball/location.x")  # make it the active channel
+    state.set_frame(20)
+    ui.move_mouse(*view.point(30.0, 3.5))
+    ui.key("i")
+    keys = state.fcurve(1).keys
+    assert [k.frame for k in keys] == [1, 20, 40]
+    assert keys[1].value == pytest.approx(expected)
+    assert state.selection.keys == {(1, 1)}
+    ui.key("x")
+    assert [k.frame for k in state.fcurve(1).keys] == [1, 40]
+    # Ctrl+click: a key where the mouse is, on the active channel.
+    at = whole(view.point(26.0, 1.25))
+    ui.click(at, mods=("ctrl",))
+    keys = state.fcurve(1).keys
+    assert [k.frame for k in keys] == [1, 26, 40]
+    assert keys[1].value == pytest.approx(float(view.y_to_value(at[1])))
+    assert state.history.labels == ["Insert keys", "Delete keys", "Insert key"]
+
+
+def test_t_menu_sets_interpolation(ui):
+    state = ui.state
+    ui.click(key_px(ui, 0, 1))
+    ui.key("t")
+    ui.click("graph:menu:interp:linear")
+    assert state.fcurve(0).keys[1].interpolation == "linear"
+    assert state.history.undo_label == "Interpolation linear"
+
+
+def test_speed_graph_draws_the_derivative(ui):
+    state = ui.state
+    ui.click("graph:speed")
+    ui.frames(2)
+    view = ge.view_for(state)
+    fc = state.fcurve(0)
+    for points, _ in ge.curve_polylines(state, 0):
+        xs, ys = np.asarray(points).T
+        frames, shown = view.to_data(xs, ys)
+        want = fc.derivative(frames)
+        assert np.allclose(shown, want, atol=0.5 / view.px_per_value)
+    # Keys sit on the speed curve.
+    x, y = ge.key_screen_pos(state, 0, 1)
+    assert view.y_to_value(y) == pytest.approx(float(fc.derivative(np.array([12.0]))[0]))
+
+
+def test_normalized_view_maps_each_curve_into_minus_one_one(ui):
+    state = ui.state
+    ui.click("graph:normalize")
+    ui.frames(2)
+    view = ge.view_for(state)
+    ys = [view.y_to_value(key_px(ui, 0, k)[1]) for k in range(4)]
+    lo, hi = min(ys), max(ys)
+    assert lo >= -1 - 1e-9 and hi <= 1 + 1e-9
+    # Dragging in normalized view moves the key in the curve's own units.
+    start = key_px(ui, 0, 3)
+    m = ge.display_mapping(state, 0)
+    end = whole((start[0], start[1] - 0.5 * view.px_per_value))
+    ui.drag(start, end)
+    moved = (start[1] - end[1]) / view.px_per_value  # in display units
+    assert state.fcurve(0).keys[3].value == pytest.approx(2.0 + moved / m.scale)
+
+
+def test_scrubbing_the_graph_ruler_sets_the_frame(ui):
+    state = ui.state
+    view = ge.view_for(state)
+    x0, y0, x1, y1 = ui.rect("graph:ruler")
+    x = round(float(view.frame_to_x(17.3)))
+    ui.drag((round(float(view.frame_to_x(5))), round((y0 + y1) / 2)), (x, round((y0 + y1) / 2)))
+    assert state.frame == round(float(view.x_to_frame(x))) == 17.0
+
+
+def test_home_frames_all_keys(ui):
+    state = ui.state
+    view = ge.view_for(state)
+    ui.move_mouse(*view.point(20, 1))
+    ui.scroll(3.0)
+    ui.key("home")
+    for t in (0, 1):
+        for k in range(len(state.fcurve(t).keys)):
+            x, y = key_px(ui, t, k)
+            assert view.contains(x, y)
+
+
+def test_copy_paste_onto_another_channel(ui):
+    state = ui.state
+    ui.click(key_px(ui, 0, 1))
+    ui.key("c", mods=("ctrl",))
+    ui.click("graph:channel:ball/location.x")
+    state.set_frame(30)
+    ui.move_mouse(*ge.view_for(state).point(20, 0))
+    ui.key("v", mods=("ctrl",))
+    keys = state.fcurve(1).keys
+    assert [(k.frame, k.value) for k in keys] == [(1, -1), (30, 4), (40, 3)]
+
+
+def test_hidden_channels_are_not_drawn_or_picked(ui):
+    state = ui.state
+    ui.click("graph:visible:ball/location.y")
+    assert state.channel_visible["ball/location.y"] is False
+    ui.frames(1)
+    x, y = key_px(ui, 0, 1)
+    assert ge.pick(state, x, y) is None
+
+
+def test_easing_preset_applies_to_the_selected_segment(ui):
+    state = ui.state
+    ui.click(key_px(ui, 0, 1))
+    from spline.presets import list_presets
+
+    name = list_presets()[0].name
+    assert ge.apply_preset(state, name) == 1
+    key = state.fcurve(0).keys[1]
+    assert key.handle_right_type == "free"
+    assert state.history.undo_label == f"Easing preset {name}"

@@ -5,19 +5,15 @@ Every cubic segment here is written as
     p(t) = [t³ t² t 1] · M · G,      0 ≤ t ≤ 1,
 
 where ``M`` is a 4×4 basis matrix and ``G`` the segment's geometry: four
-points (rows) of any dimension. The geometry of each basis is
+points (rows) of any dimension. Geometry rows and matrices of each basis:
 
-============== =================================== ===========================
-basis          G (rows)                            matrix
-============== =================================== ===========================
-Hermite        p0, p1, v0, v1 (end points, tangents) ``HERMITE``
-Bézier         q0, q1, q2, q3 (control points)     ``BEZIER``
-Catmull-Rom    p_{-1}, p0, p1, p2 (four knots)     ``CATMULL_ROM``
-cardinal       p_{-1}, p0, p1, p2                  ``cardinal_matrix(s)``
-Kochanek–      p_{-1}, p0, p1, p2                  ``kochanek_bartels_matrix``
-Bartels
-B-spline       four de Boor points                 ``BSPLINE``
-============== =================================== ===========================
+* Hermite: p0, p1, v0, v1 (end points, end tangents); ``HERMITE``.
+* Bézier: q0, q1, q2, q3 (control points); ``BEZIER``.
+* Catmull-Rom: p_{-1}, p0, p1, p2 (four knots, the curve runs p0 → p1);
+  ``CATMULL_ROM``.
+* cardinal: the same knots; ``cardinal_matrix(tension)``.
+* Kochanek–Bartels: the same knots; ``kochanek_bartels_matrix(t, c, b)``.
+* uniform cubic B-spline: four de Boor points; ``BSPLINE``.
 
 Shapes used throughout (numpy broadcasting rules apply):
 

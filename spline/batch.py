@@ -68,7 +68,7 @@ class TrackSet:
         ndarray of float64, shape (n_curves,)
         """
         frames = np.full(self._all.shape[0], float(frame))
-        return evaluate_pack(self._pack, self._all, frames)
+        return evaluate_pack(self._pack, self._all, frames, one_per_curve=True)
 
     def bake(self, frames) -> np.ndarray:
         """Every curve at every frame.
@@ -90,4 +90,4 @@ class TrackSet:
     def derivative_at(self, frame: float) -> np.ndarray:
         """d value / d frame of every curve at one frame, shape (n_curves,)."""
         frames = np.full(self._all.shape[0], float(frame))
-        return evaluate_pack(self._pack, self._all, frames, derivative=True)
+        return evaluate_pack(self._pack, self._all, frames, derivative=True, one_per_curve=True)

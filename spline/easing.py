@@ -68,32 +68,47 @@ def _arr(*xs):
 
 
 # --- power families -------------------------------------------------------
+# Products are formed left to right, exactly as Blender's C expressions, so that
+# the float32 evaluation rounds like Blender's.
+
+
+def _powers(u, n):
+    p = u
+    for _ in range(n - 1):
+        p = p * u
+    return p
+
+
+def _scaled(c, u, n):
+    p = c
+    for _ in range(n):
+        p = p * u
+    return p
 
 
 def _power_in(n, t, b, c, d):
-    u = t / d
-    return c * u**n + b
+    return _scaled(c, t / d, n) + b
 
 
 def _power_out(n, t, b, c, d):
     u = t / d - 1.0
     if n % 2:  # odd powers: c * (u^n + 1)
-        return c * (u**n + 1.0) + b
-    return -c * (u**n - 1.0) + b
+        return c * (_powers(u, n) + 1.0) + b
+    return -c * (_powers(u, n) - 1.0) + b
 
 
 def _power_in_out(n, t, b, c, d):
     u = t / (d / 2.0)
-    first = c / 2.0 * u**n + b
+    first = _scaled(c / 2.0, u, n) + b
     if n == 2:
         v = u - 1.0
         second = -c / 2.0 * (v * (v - 2.0) - 1.0) + b
     elif n % 2:
         v = u - 2.0
-        second = c / 2.0 * (v**n + 2.0) + b
+        second = c / 2.0 * (_powers(v, n) + 2.0) + b
     else:
         v = u - 2.0
-        second = -c / 2.0 * (v**n - 2.0) + b
+        second = -c / 2.0 * (_powers(v, n) - 2.0) + b
     return np.where(u < 1.0, first, second)
 
 
@@ -126,6 +141,18 @@ def quint(direction, t, b, c, d):
     return (_power_in, _power_out, _power_in_out)[direction - 1](5, t, b, c, d)
 
 
+def _libm(fn, x):
+    """A transcendental function; float32 inputs are evaluated in double and rounded.
+
+    Blender calls the C library's float functions (sinf, powf, ...), which are
+    correctly rounded almost always; numpy's own float32 kernels are a few ulp
+    off, so double-then-round follows Blender more closely.
+    """
+    if x.dtype == np.float32:
+        return fn(x.astype(np.float64)).astype(np.float32)
+    return fn(x)
+
+
 # --- trigonometric / circular ----------------------------------------------
 
 
@@ -133,10 +160,10 @@ def sine(direction, t, b, c, d):
     """SINE easing (Penner)."""
     t, b, c, d = _arr(t, b, c, d)
     if direction == EASE_IN:
-        return -c * np.cos(t / d * (np.pi / 2.0)) + c + b
+        return -c * _libm(np.cos, t / d * (np.pi / 2.0)) + c + b
     if direction == EASE_OUT:
-        return c * np.sin(t / d * (np.pi / 2.0)) + b
-    return -c / 2.0 * (np.cos(np.pi * t / d) - 1.0) + b
+        return c * _libm(np.sin, t / d * (np.pi / 2.0)) + b
+    return -c / 2.0 * (_libm(np.cos, np.pi * t / d) - 1.0) + b
 
 
 def _sqrt0(v):
@@ -166,10 +193,10 @@ def expo(direction, t, b, c, d):
     """EXPO easing, normalised as Blender does so both ends meet the keys."""
     t, b, c, d = _arr(t, b, c, d)
     if direction == EASE_IN:
-        rise = (np.exp2(10.0 * (t / d - 1.0)) - _POW_MIN) * _POW_SCALE
-        return np.where(t == 0.0, b, c * rise + b)
+        rise = _libm(np.exp2, 10.0 * (t / d - 1.0)) - _POW_MIN
+        return np.where(t == 0.0, b, c * rise * _POW_SCALE + b)
     if direction == EASE_OUT:
-        fall = (np.exp2(-10.0 * t / d) - _POW_MIN) * _POW_SCALE
+        fall = (_libm(np.exp2, -10.0 * t / d) - _POW_MIN) * _POW_SCALE
         return np.where(t == 0.0, b, c * (1.0 - fall) + b)
     dh, ch = d / 2.0, c / 2.0
     return np.where(t <= dh, expo(EASE_IN, t, b, ch, dh), expo(EASE_OUT, t - dh, b + ch, ch, dh))
@@ -200,8 +227,9 @@ def back(direction, t, b, c, d, overshoot):
 def _bounce_out(t, b, c, d):
     u = t / d
     k1, k2, k3 = 1.0 / 2.75, 2.0 / 2.75, 2.5 / 2.75
-    shift = np.select([u < k1, u < k2, u < k3], [0.0, 1.5 / 2.75, 2.25 / 2.75], 2.625 / 2.75)
-    top = np.select([u < k1, u < k2, u < k3], [0.0, 0.75, 0.9375], 0.984375)
+    conds = [u < k1, u < k2, u < k3]
+    shift = np.select(conds, [0.0, 1.5 / 2.75, 2.25 / 2.75], 2.625 / 2.75).astype(u.dtype)
+    top = np.select(conds, [0.0, 0.75, 0.9375], 0.984375).astype(u.dtype)
     v = u - shift
     return c * (7.5625 * v * v + top) + b
 
@@ -218,6 +246,11 @@ def bounce(direction, t, b, c, d):
         (c - _bounce_out(d - t * 2.0, 0.0, c, d)) * 0.5 + b,
         _bounce_out(t * 2.0 - d, 0.0, c, d) * 0.5 + c * 0.5 + b,
     )
+
+
+def _oscillation(amp, tau, d, s, per):
+    """amplitude * 2^(10 tau) * sin((tau d - s) 2 pi / period), Blender's elastic term."""
+    return amp * _libm(np.exp2, 10.0 * tau) * _libm(np.sin, (tau * d - s) * (2.0 * np.pi) / per)
 
 
 def elastic(direction, t, b, c, d, amplitude, period):
@@ -242,8 +275,8 @@ def elastic(direction, t, b, c, d, amplitude, period):
     abs_c = np.abs(c)
     small = (amp == 0.0) | (amp < abs_c)
     with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = np.where(small, 0.0, c / np.where(amp == 0.0, 1.0, amp))
-        s = np.where(small, per / 4.0, per / (2.0 * np.pi) * np.arcsin(np.clip(ratio, -1.0, 1.0)))
+        ratio = np.clip(np.where(small, 0.0, c / np.where(amp == 0.0, 1.0, amp)), -1.0, 1.0)
+        s = np.where(small, per / 4.0, per / (2.0 * np.pi) * _libm(np.arcsin, ratio))
         # Blender's elastic_blend: fade from the reduced amplitude to full near the key.
         reduced = np.where(amp != 0.0, amp / np.where(abs_c > 0, abs_c, 1.0), 0.0)
         f = np.where(abs_c > 0.0, reduced, 1.0)
@@ -257,14 +290,12 @@ def elastic(direction, t, b, c, d, amplitude, period):
             neg = tau < 0.0
             tau2 = np.where(neg, tau, -tau)
             f2 = np.where(neg, -0.5 * f, 0.5 * f)
-            osc = a_eff * np.exp2(10.0 * tau2) * np.sin((tau2 * d - s) * (2.0 * np.pi) / per)
+            osc = _oscillation(a_eff, tau2, d, s, per)
             out = np.where(neg, f2 * osc + b, f2 * osc + c + b)
         elif direction == EASE_IN:
-            osc = a_eff * np.exp2(10.0 * tau) * np.sin((tau * d - s) * (2.0 * np.pi) / per)
-            out = -f * osc + b
+            out = -f * _oscillation(a_eff, tau, d, s, per) + b
         else:
-            osc = a_eff * np.exp2(10.0 * tau) * np.sin((tau * d - s) * (2.0 * np.pi) / per)
-            out = f * osc + c + b
+            out = f * _oscillation(a_eff, tau, d, s, per) + c + b
     out = np.where(done, b + c, out)
     return np.where(t == 0.0, b, out)
 

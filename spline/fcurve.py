@@ -186,6 +186,28 @@ class CurvePack:
     cp3: np.ndarray
     kinds_present: frozenset = field(default_factory=frozenset)
     any_cycles: bool = False
+    cache: dict = field(default_factory=dict, repr=False, compare=False)
+
+    def derived(self, name: str):
+        """Arrays derived from the pack once and reused by every evaluation."""
+        if name not in self.cache:
+            if name == "curve_of_key":
+                value = np.repeat(np.arange(self.n_curves), self.nkeys)
+            elif name == "x0d":
+                value = self.x0f.astype(np.float64)
+            elif name == "span":
+                span = self.x1f.astype(np.float64) - self.derived("x0d")
+                value = np.where(span > 0, span, 1.0)
+            elif name == "global_key_pos":
+                ck = self.derived("curve_of_key")
+                rel = self.kxf.astype(np.float64) - self.derived("x0d")[ck]
+                value = ck + 0.5 * rel / self.derived("span")[ck]
+            elif name == "last_segment":
+                value = self.key0 + np.maximum(self.nkeys - 2, 0)
+            else:
+                raise KeyError(name)
+            self.cache[name] = value
+        return self.cache[name]
 
     @property
     def n_curves(self) -> int:
@@ -199,7 +221,7 @@ class CurvePack:
         offsets = np.cumsum([0] + [p.kxf.shape[0] for p in packs[:-1]])
         fields = {}
         for name in cls.__dataclass_fields__:
-            if name in ("kinds_present", "any_cycles"):
+            if name in ("kinds_present", "any_cycles", "cache"):
                 continue
             parts = [getattr(p, name) for p in packs]
             if name == "key0":
@@ -553,24 +575,6 @@ def _bezier_slope(pack, s, t):
         return np.where(d[:, 0] > 0.0, d[:, 1] / np.where(d[:, 0] > 0.0, d[:, 0], 1.0), 0.0)
 
 
-def _ease_segments(pack, s, time, kinds, dtype=_F32):
-    """Evaluate easing segments ``s`` at ``time`` into their segment (one value per sample)."""
-    out = np.empty(time.shape, dtype=dtype)
-    y0 = pack.kyf[s].astype(dtype)
-    change = (pack.kyf[s + 1] - pack.kyf[s]).astype(dtype)
-    duration = (pack.kxf[s + 1] - pack.kxf[s]).astype(dtype)
-    combo = kinds.astype(np.int64) * 4 + pack.direction[s]
-    for code in np.unique(combo):
-        m = combo == code
-        kind, direction = divmod(int(code), 4)
-        name = _easing.EASING_TYPES[kind - K_EASE0]
-        ss = s[m]
-        out[m] = _easing.ease(name, direction, time[m].astype(dtype), y0[m], change[m],
-                              duration[m], pack.back[ss].astype(dtype),
-                              pack.amp[ss].astype(dtype), pack.per[ss].astype(dtype))
-    return out
-
-
 def find_segments(pack: CurvePack, c: np.ndarray, t32: np.ndarray) -> np.ndarray:
     """Global key index of the segment start for interior samples of several curves.
 
@@ -579,29 +583,32 @@ def find_segments(pack: CurvePack, c: np.ndarray, t32: np.ndarray) -> np.ndarray
     key frames makes the choice exact.
     """
     k0 = pack.key0[c]
-    last = k0 + pack.nkeys[c] - 1
-    x0 = pack.x0f.astype(np.float64)
-    span = pack.x1f.astype(np.float64) - x0
-    span = np.where(span > 0, span, 1.0)
-    g = _global_key_positions(pack, x0, span)
-    t = t32.astype(np.float64)
-    u = c + 0.5 * (t - x0[c]) / span[c]
-    s = np.searchsorted(g, u, side="right") - 1
-    s = np.clip(s, k0, np.maximum(last - 1, k0))
+    last = pack.derived("last_segment")[c]
+    x0 = pack.derived("x0d")
+    u = c + 0.5 * (t32.astype(np.float64) - x0[c]) / pack.derived("span")[c]
+    s = np.searchsorted(pack.derived("global_key_pos"), u, side="right") - 1
+    s = np.clip(s, k0, last)
     kx = pack.kxf
     s = s - ((t32 < kx[s]) & (s > k0))
-    up = (s + 1 < last) & (t32 >= kx[np.minimum(s + 1, kx.shape[0] - 1)])
-    return s + up
+    return s + ((s < last) & (t32 >= kx[s + 1]))
 
 
-def _global_key_positions(pack, x0, span):
-    curve_of_key = np.repeat(np.arange(pack.n_curves), pack.nkeys)
-    rel = pack.kxf.astype(np.float64) - x0[curve_of_key]
-    return curve_of_key + 0.5 * rel / span[curve_of_key]
+def count_segments(pack: CurvePack, t32: np.ndarray) -> np.ndarray:
+    """Segment start of every curve when sample i belongs to curve i (one frame per curve).
+
+    Counts the keys at or before each curve's frame with one comparison over
+    all keys and a per-curve sum, cheaper than a search for short curves.
+    """
+    per_key = t32[pack.derived("curve_of_key")]
+    below = np.cumsum(pack.kxf <= per_key, dtype=np.int64)
+    end = pack.key0 + pack.nkeys - 1
+    counts = np.where(pack.nkeys > 0, below[np.maximum(end, 0)], 0)
+    counts = counts - np.where(pack.key0 > 0, below[np.maximum(pack.key0 - 1, 0)], 0)
+    return np.clip(pack.key0 + counts - 1, pack.key0, pack.derived("last_segment"))
 
 
 def evaluate_pack(pack: CurvePack, c: np.ndarray, frames: np.ndarray,
-                  derivative: bool = False, search=None) -> np.ndarray:
+                  derivative: bool = False, search=None, one_per_curve: bool = False) -> np.ndarray:
     """Evaluate packed curves: sample i is curve ``c[i]`` at ``frames[i]``.
 
     Parameters
@@ -615,6 +622,9 @@ def evaluate_pack(pack: CurvePack, c: np.ndarray, frames: np.ndarray,
     search : callable, optional
         ``search(c, t32) -> segment start index`` for interior samples;
         default :func:`find_segments`.
+    one_per_curve : bool
+        Sample i is curve i (``c == arange(n_curves)``): segments are found by
+        :func:`count_segments`.
 
     Returns
     -------
@@ -638,14 +648,20 @@ def evaluate_pack(pack: CurvePack, c: np.ndarray, frames: np.ndarray,
         slope = pack.rslope[cr]
         out[right] = slope if derivative else pack.y1f[cr] - slope * (pack.x1f[cr] - t32[right])
     inner = has & ~left & ~right
+    if one_per_curve:
+        s_all = count_segments(pack, t32)
+
+        def search(cc, _tt):
+            return s_all[cc]
+    elif search is None:
+        def search(cc, tt):
+            return find_segments(pack, cc, tt)
     if inner.all() and inner.size:
-        s = (search or (lambda cc, tt: find_segments(pack, cc, tt)))(c, t32)
-        out = _evaluate_inner(pack, s, t32, derivative)
+        out = _evaluate_inner(pack, search(c, t32), t32, derivative)
     elif inner.any():
         ii = np.nonzero(inner)[0]
         ti = t32[ii]
-        s = (search or (lambda cc, tt: find_segments(pack, cc, tt)))(c[ii], ti)
-        out[ii] = _evaluate_inner(pack, s, ti, derivative)
+        out[ii] = _evaluate_inner(pack, search(c[ii], ti), ti, derivative)
     if offset is not None:
         if derivative:
             out *= sign
@@ -654,19 +670,28 @@ def evaluate_pack(pack: CurvePack, c: np.ndarray, frames: np.ndarray,
     return out.astype(np.float64)
 
 
+def _groups(code):
+    """Index arrays of the samples sharing each code (one argsort, no boolean masks)."""
+    first = code[0]
+    if (code == first).all():
+        return [(int(first), slice(None))]
+    order = np.argsort(code, kind="stable")
+    sorted_code = code[order]
+    values, starts = np.unique(sorted_code, return_index=True)
+    ends = list(starts[1:]) + [sorted_code.shape[0]]
+    return [(int(v), order[a:b]) for v, a, b in zip(values, starts, ends, strict=True)]
+
+
 def _evaluate_inner(pack, s, t32, derivative):
     """Interior samples: segment ``s`` (global key index), frame strictly inside the range."""
-    kind = pack.kind[s]
     res = np.empty(t32.shape, dtype=np.float64 if derivative else _F32)
-    present = pack.kinds_present
-    if len(present) == 1:
-        masks = {next(iter(present)): slice(None)}
-    else:
-        masks = {k: kind == k for k in present}
-    for k, m in masks.items():
+    if s.shape[0] == 0:
+        return res
+    code = pack.kind[s].astype(np.int16) * 4 + pack.direction[s]
+    for group, m in _groups(code):
+        k, direction = divmod(group, 4)
         sm = s[m]
-        if isinstance(m, np.ndarray) and not m.any():
-            continue
+        tm = t32[m]
         if k == K_CONST:
             res[m] = 0.0 if derivative else pack.kyf[sm]
         elif k == K_LINEAR:
@@ -676,20 +701,22 @@ def _evaluate_inner(pack, s, t32, derivative):
             if derivative:
                 res[m] = change.astype(np.float64) / duration
             else:  # Blender's BLI_easing_linear_ease in float32
-                res[m] = change * (t32[m] - x0) / duration + y0
+                res[m] = change * (tm - x0) / duration + y0
         elif k == K_BEZIER:
-            tb, found = _solve_bezier_t(pack, sm, t32[m])
+            tb, found = _solve_bezier_t(pack, sm, tm)
             if derivative:
                 res[m] = _bezier_slope(pack, sm, tb)
-            else:
+            elif found.all():
+                res[m] = _bezier_value(pack, sm, tb)
+            else:  # Blender returns 0 when it finds no root
                 res[m] = np.where(found, _bezier_value(pack, sm, tb), _F32(0.0))
         else:
-            time = t32[m] - pack.kxf[sm]
-            kinds = kind[m] if isinstance(m, np.ndarray) else kind
+            name = _easing.EASING_TYPES[k - K_EASE0]
+            time = tm - pack.kxf[sm]
             if derivative:
-                res[m] = _ease_derivative(pack, sm, time, kinds)
+                res[m] = _ease_derivative(pack, sm, time, name, direction)
             else:
-                res[m] = _ease_segments(pack, sm, time, kinds)
+                res[m] = _ease(pack, sm, time, name, direction, _F32)
     if not derivative:
         # within 1e-4 frames of a key: that key's value (Blender's binary search threshold)
         kx = pack.kxf
@@ -700,15 +727,25 @@ def _evaluate_inner(pack, s, t32, derivative):
     return res
 
 
-def _ease_derivative(pack, s, time, kinds):
+def _ease(pack, s, time, name, direction, dtype):
+    """One easing type and direction on segments ``s`` at ``time`` into the segment."""
+    y0 = pack.kyf[s]
+    change = pack.kyf[s + 1] - y0
+    duration = pack.kxf[s + 1] - pack.kxf[s]
+    return _easing.ease(name, direction, time.astype(dtype), y0.astype(dtype),
+                        change.astype(dtype), duration.astype(dtype), pack.back[s].astype(dtype),
+                        pack.amp[s].astype(dtype), pack.per[s].astype(dtype))
+
+
+def _ease_derivative(pack, s, time, name, direction):
     """Central difference of the easing in double inside its segment (one-sided at the ends)."""
     duration = (pack.kxf[s + 1] - pack.kxf[s]).astype(np.float64)
     time = time.astype(np.float64)
     h = duration * 1e-6
     lo = np.maximum(time - h, 0.0)
     hi = np.minimum(time + h, duration)
-    v_hi = _ease_segments(pack, s, hi, kinds, dtype=np.float64)
-    v_lo = _ease_segments(pack, s, lo, kinds, dtype=np.float64)
+    v_hi = _ease(pack, s, hi, name, direction, np.float64)
+    v_lo = _ease(pack, s, lo, name, direction, np.float64)
     return (v_hi - v_lo) / (hi - lo)
 
 

@@ -54,8 +54,9 @@ _LENGTH_MAX_DEPTH = 12
 # many times surviving pieces are refined and halved.
 _PICK_SAMPLES = 24
 _PICK_LEVELS = 6
-# Flattening stops halving a piece after this many levels (2^20 pieces per segment).
-_FLATTEN_MAX_DEPTH = 20
+# Flattening stops halving a piece after this many levels (at most 65536 pieces per
+# segment, about 1e-9 of its size: far below what drawing needs).
+_FLATTEN_MAX_DEPTH = 16
 
 
 # ---------------------------------------------------------------------------
@@ -855,7 +856,9 @@ class Path2D:
 
         The segment is split by de Casteljau; the new joint is ``aligned``
         (the two new handles are collinear, their lengths in the ratio
-        t : 1 − t). Returns the index of the new anchor in `points`.
+        t : 1 − t). The shape is kept exactly unless a neighbouring joint is
+        ``smooth``: its handles are mirrored again, since the halves' speeds
+        no longer match it. Returns the index of the new anchor in `points`.
         """
         if self.kind != "bezier":
             raise PathError(
@@ -873,6 +876,13 @@ class Path2D:
         self._points = np.concatenate([pts[: start + 1], new, pts[start + 3 :]])
         self._joints.insert(seg, "aligned")
         self._n_seg += 1
+        # The halves run at t and 1 − t of the old speed, so a smooth joint next to
+        # them loses its equal handle lengths: mirror it again (a small local change).
+        for j in (seg - 1, seg + 1):
+            if self.closed:
+                j %= len(self._joints)
+            if 0 <= j < len(self._joints) and j != seg:
+                self._enforce_joint(j)
         self._rebuild()
         return start + 3
 

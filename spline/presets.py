@@ -220,7 +220,7 @@ def _segment(curve, key_index: int):
     return a, b, df, float(b.value) - float(a.value)
 
 
-def apply_preset(curve, key_index: int, preset: str | Preset | TimingFunction) -> None:
+def apply_preset(curve, key_index: int, name: str | Preset | TimingFunction) -> None:
     """Shape the segment that starts at key ``key_index`` with an easing preset.
 
     Sets key i's interpolation to ``bezier`` and its right handle, and key
@@ -236,11 +236,11 @@ def apply_preset(curve, key_index: int, preset: str | Preset | TimingFunction) -
         Keys sorted by frame (as after ``update()``).
     key_index : int
         0 ≤ key_index ≤ len(curve.keys) − 2.
-    preset : str, Preset or CubicBezier
+    name : str, Preset or CubicBezier
         A preset name (see `list_presets`), CSS text such as
         ``"cubic-bezier(.2, .8, .2, 1)"``, or a timing function.
     """
-    timing = preset_timing(preset)
+    timing = preset_timing(name)
     a, b, df, dv = _segment(curve, key_index)
     x1, y1, x2, y2 = timing.control_points
     if timing.is_identity:

@@ -119,11 +119,16 @@ def run(args) -> int:
         ctx = create_headless_context()
     except GLUnavailable as err:
         return _error(str(err))
+    import moderngl
+
     try:
         return render_frames(ctx, doc, Path(args.file).parent, range(first, last + 1),
                              args.size, args.overlays, args.out, args.gif, args.mp4)
     except (ValueError, OSError) as err:
         return _error(f"{args.file}: {err}")
+    except moderngl.Error as err:  # e.g. a framebuffer too large for the driver
+        first_line = (str(err).strip().splitlines() or ["unknown error"])[0]
+        return _error(f"OpenGL failed at {args.size[0]}x{args.size[1]}: {first_line}")
     finally:
         ctx.release()
 

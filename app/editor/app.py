@@ -315,8 +315,12 @@ class EditorApp:
             draw(self.state)
 
     # -- one frame --------------------------------------------------------
-    def frame(self, dt: float, framebuffer) -> None:
-        """Run one UI frame and draw it into ``framebuffer``."""
+    def frame(self, dt: float, framebuffer) -> bool:
+        """Run one UI frame and draw it into ``framebuffer``.
+
+        Returns False when the picture is exactly the previous one and was not
+        drawn again (the framebuffer still holds it; a window skips its swap).
+        """
         imgui.set_current_context(self.imgui_ctx)
         self.state.advance_playback(dt)
         self.autosave.tick(dt)
@@ -334,11 +338,11 @@ class EditorApp:
         if self.show_metrics:
             self.show_metrics = imgui.show_metrics_window(self.show_metrics) or False
         imgui.render()
-        framebuffer.use()
         bg = imgui.get_style().color_(imgui.Col_.docking_empty_bg)
-        framebuffer.clear(bg.x, bg.y, bg.z, 1.0)
-        self.renderer.render(imgui.get_draw_data(), framebuffer)
+        drawn = self.renderer.render(imgui.get_draw_data(), framebuffer,
+                                     clear=(bg.x, bg.y, bg.z))
         self.frame_count += 1
+        return drawn
 
     def _draw_dockspace(self) -> None:
         dock_id = imgui.get_id(DOCKSPACE_NAME)
@@ -682,7 +686,7 @@ def _launch_window(args, state: EditorState) -> int:
         if window.should_close:
             window.cancel_close()
             app.request_quit()
-        app.frame(dt, window.framebuffer)
+        window.needs_swap = app.frame(dt, window.framebuffer)
         window.set_title(state.title)
         if not script_done[0] and app.frame_count >= SETTLE_FRAMES:
             script_done[0] = True

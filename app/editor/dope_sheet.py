@@ -264,6 +264,7 @@ def click_select(state: Any, hit: tuple[int, float] | None, extend: bool) -> Non
     else:
         sel.keys, sel.handles = set(keys), set()
     row = ui_for(state).rows[hit[0]]
+    ge.pick_channels(state, {t for t, _ in keys}, extend)
     if row.kind == "track":
         sel.active_track = row.tracks[0]
 
@@ -289,6 +290,8 @@ def select_box(state: Any, x_a: float, y_a: float, x_b: float, y_b: float,
         sel.keys -= keys
     else:
         sel.keys, sel.handles = keys, set()
+    if keys and mode != "subtract":
+        ge.pick_channels(state, {t for t, _ in keys}, mode == "extend")
 
 
 def _hit_selected(state: Any, hit: tuple[int, float]) -> bool:
@@ -438,7 +441,7 @@ def _shortcuts(state: Any, ui: DopeSheetUI, mx: float, my: float, io) -> None:
     elif hit(K.t) and not ctrl:
         imgui.open_popup("##dope_interp")
     elif hit(K.up_arrow) or hit(K.down_arrow):
-        jump_to_key(state, forward=hit(K.up_arrow))
+        playback.jump_to_key(state, forward=hit(K.up_arrow))
 
 
 def select_all(state: Any) -> None:
@@ -446,22 +449,6 @@ def select_all(state: Any) -> None:
         (t, k) for t in range(len(state.doc.tracks)) for k in range(len(state.fcurve(t).keys))
     }
     state.selection.handles = set()
-
-
-def jump_to_key(state: Any, forward: bool) -> None:
-    """Up / Down arrow: the next / previous frame that has a key (Blender)."""
-    parts = [ke.key_frames(state.fcurve(t)) for t in range(len(state.doc.tracks))]
-    if not parts:
-        return
-    frames = np.unique(np.concatenate(parts))
-    if forward:
-        later = frames[frames > state.frame + 1e-6]
-        if len(later):
-            state.set_frame(float(later[0]))
-    else:
-        earlier = frames[frames < state.frame - 1e-6]
-        if len(earlier):
-            state.set_frame(float(earlier[-1]))
 
 
 # -- moving -------------------------------------------------------------------------------
@@ -481,6 +468,7 @@ def begin_move(state: Any, mouse: tuple[float, float]) -> bool:
     ui.drag = ke.KeyDrag(curves, keys, ripple=ui.ripple)
     ui.drag_origin = mouse
     ui.drag_applied = None
+    ge.settle_drag(state, ui.drag)
     return True
 
 
@@ -535,6 +523,7 @@ def duplicate(state: Any, mouse: tuple[float, float]) -> bool:
     ui.drag = ke.KeyDrag(curves, new_keys, ripple=False)
     ui.drag_origin = mouse
     ui.drag_applied = None
+    ge.settle_drag(state, ui.drag)
     return True
 
 

@@ -686,6 +686,15 @@ def select_box(state: Any, x_a: float, y_a: float, x_b: float, y_b: float,
         sel.keys, sel.handles = keys, handles
     if keys and mode != "subtract":
         sel.active_track = min(keys)[0]
+        pick_channels(state, {t for t, _ in keys}, mode == "extend")
+
+
+def pick_channels(state: Any, tracks, extend: bool = False) -> None:
+    """Channels of the keys just selected become the picked channels (as in Blender)."""
+    chosen = ke.selected_channels(state)
+    if not extend:
+        chosen.clear()
+    chosen.update(state.doc.tracks[t].target for t in tracks if 0 <= t < len(state.doc.tracks))
 
 
 def click_select(state: Any, hit: tuple | None, extend: bool) -> None:
@@ -695,6 +704,7 @@ def click_select(state: Any, hit: tuple | None, extend: bool) -> None:
         if not extend:
             sel.clear_keys()
         return
+    pick_channels(state, [hit[1]], extend)
     if hit[0] == "key":
         ref = (hit[1], hit[2])
         if extend:
@@ -867,7 +877,8 @@ def _shortcuts(state, ui: GraphEditorUI, drawn, mx, my, io) -> None:
     elif hit(K.d) and shift:
         if duplicate_selected(state, drawn):
             ui.grab = True
-            ui.drag_origin = (mx, my)
+    elif hit(K.up_arrow) or hit(K.down_arrow):
+        playback.jump_to_key(state, forward=hit(K.up_arrow))
 
 
 # -- moving keys ---------------------------------------------------------------------------
@@ -887,7 +898,17 @@ def begin_move(state: Any, drawn: list[int], mouse: tuple[float, float]) -> bool
     ui.drag_origin = mouse
     ui.drag_applied = None
     ui.frozen_mappings = True
+    _touched(ui, state, settle_drag(state, ui.drag))
     return True
+
+
+def settle_drag(state: Any, drag: ke.KeyDrag) -> set[int]:
+    """Apply a new drag at zero offset, unsnapped, and update: handle types it
+    converted and duplicates it holds are then part of the document from the start."""
+    tracks = drag.apply(0.0, 0.0, snap=False)
+    state.touch(tracks)
+    state.selection.keys, state.selection.handles = _merge_selection(state, drag)
+    return tracks
 
 
 def _apply_move(state: Any, ui: GraphEditorUI, mx: float, my: float, ctrl: bool) -> None:
@@ -1130,6 +1151,7 @@ def duplicate_selected(state: Any, drawn: list[int]) -> bool:
     ui.drag_origin = (io.mouse_pos.x, io.mouse_pos.y)
     ui.drag_applied = None
     ui.frozen_mappings = True
+    _touched(ui, state, settle_drag(state, ui.drag))
     return True
 
 
@@ -1208,12 +1230,15 @@ def _menu_extrapolation(state: Any, drawn: list[int]) -> None:
                         ("linear", "Linear Extrapolation")):
         if imgui.menu_item(label, "", fc is not None and fc.extrapolation == mode)[0]:
             set_extrapolation(state, drawn, mode)
+        state.record_item(f"graph:menu:extrapolation:{mode}")
     imgui.separator()
     cyc = fc.cycles if fc is not None else None
     if imgui.menu_item("Make Cyclic", "", cyc is not None)[0]:
         set_cycles(state, drawn, "repeat", "repeat")
+    state.record_item("graph:menu:cyclic")
     if imgui.menu_item("Clear Cyclic", "", False, cyc is not None)[0]:
         set_cycles(state, drawn, "none", "none")
+    state.record_item("graph:menu:clear_cyclic")
     before = cyc.get("before", "none") if cyc else "none"
     after = cyc.get("after", "none") if cyc else "none"
     for side in ("before", "after"):

@@ -18,6 +18,9 @@ from imgui_bundle import imgui
 # ImDrawVert: pos 2×f32, uv 2×f32, col 4×u8 (RGBA); indices are 32-bit in imgui-bundle.
 VERTEX_SIZE = 20
 INDEX_SIZE = imgui.INDEX_SIZE
+_VERT_DTYPE = np.dtype([("pos", np.float32, 2), ("uv", np.float32, 2), ("col", np.uint8, 4)])
+# Solid triangles smaller than this (pixels²) stay blended: a state change costs more.
+OPAQUE_MIN_AREA = 600.0
 
 _VERTEX_SHADER = """
 #version 330
@@ -69,7 +72,13 @@ class ImGuiRenderer:
         self.ibo = ctx.buffer(reserve=self._ibo_capacity, dynamic=True)
         self.vao = self._make_vao()
         self._textures: dict[int, moderngl.Texture] = {}
+        self._atlas_ids: set[int] = set()
+        self._textures_version = 0
+        self._last_signature = None
+        self._white_uv = (0.0, 0.0)
         self.buffer_reallocations = 0  # growth events, counted for the benchmark
+        self.frames_drawn = 0
+        self.frames_skipped = 0
 
     def _make_vao(self) -> moderngl.VertexArray:
         return self.ctx.vertex_array(
@@ -97,6 +106,7 @@ class ImGuiRenderer:
                 self._write_texture_updates(tex)
             elif status == imgui.ImTextureStatus.want_destroy and tex.unused_frames > 0:
                 gl_tex = self._textures.pop(tex.get_tex_id(), None)
+                self._atlas_ids.discard(tex.get_tex_id())
                 if gl_tex is not None:
                     gl_tex.release()
                 tex.set_tex_id(0)
@@ -115,6 +125,8 @@ class ImGuiRenderer:
             gl_tex.swizzle = "111R"
         gl_tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
         self._textures[gl_tex.glo] = gl_tex
+        self._atlas_ids.add(gl_tex.glo)
+        self._textures_version += 1
         tex.set_tex_id(gl_tex.glo)
         tex.status = imgui.ImTextureStatus.ok
 
@@ -132,6 +144,7 @@ class ImGuiRenderer:
                 pixels[rect.y : rect.y + rect.h, rect.x : rect.x + rect.w]
             )
             gl_tex.write(block.tobytes(), viewport=(rect.x, rect.y, rect.w, rect.h))
+        self._textures_version += 1
         tex.status = imgui.ImTextureStatus.ok
 
     # -- drawing ----------------------------------------------------------
@@ -150,21 +163,64 @@ class ImGuiRenderer:
         if grown:
             self.buffer_reallocations += 1
 
-    def render(self, draw_data: imgui.ImDrawData, framebuffer: moderngl.Framebuffer) -> None:
-        """Draw ``draw_data`` into ``framebuffer`` (its size is the framebuffer size)."""
+    def texture_changed(self) -> None:
+        """A registered texture got new pixels: the next frame must be drawn."""
+        self._textures_version += 1
+
+    def render(self, draw_data: imgui.ImDrawData, framebuffer: moderngl.Framebuffer,
+               force: bool = False, clear: tuple[float, float, float] | None = None) -> bool:
+        """Draw ``draw_data`` into ``framebuffer``; returns False when it was skipped.
+
+        A frame whose draw data, textures and target are exactly those of the
+        previous one is not drawn again: the framebuffer already holds it (a
+        window then skips its buffer swap). An idle editor costs no fill.
+        """
         self._update_textures()
+        dw, dh = draw_data.display_size.x, draw_data.display_size.y
+        fb_w, fb_h = framebuffer.size
+        if dw <= 0 or dh <= 0 or fb_w <= 0 or fb_h <= 0:
+            return False
+        lists = [self._snapshot(dl) for dl in draw_data.cmd_lists]
+        signature = (id(framebuffer), framebuffer.size, dw, dh, draw_data.display_pos.x,
+                     draw_data.display_pos.y, draw_data.framebuffer_scale.x,
+                     self._textures_version, tuple(item[3] for item in lists))
+        if not force and signature == self._last_signature:
+            self.frames_skipped += 1
+            return False
+        self._last_signature = signature
+        if clear is not None:
+            framebuffer.use()
+            framebuffer.clear(*clear, 1.0)
+        self._draw(draw_data, framebuffer, lists)
+        self.frames_drawn += 1
+        return True
+
+    def _snapshot(self, dl: imgui.ImDrawList):
+        """(vertex bytes view, index bytes view, commands, signature) of one draw list."""
+        n_vtx, n_idx = dl.vtx_buffer.size(), dl.idx_buffer.size()
+        if n_vtx == 0 or n_idx == 0:
+            return None, None, (), (0, 0)
+        # Zero-copy views of the draw list's own arrays.
+        vtx = (ctypes.c_ubyte * (n_vtx * VERTEX_SIZE)).from_address(dl.vtx_buffer.data_address())
+        idx = (ctypes.c_ubyte * (n_idx * INDEX_SIZE)).from_address(dl.idx_buffer.data_address())
+        cmds = tuple(
+            (c.elem_count, c.idx_offset, c.tex_ref.get_tex_id(), c.clip_rect.x, c.clip_rect.y,
+             c.clip_rect.z, c.clip_rect.w)
+            for c in dl.cmd_buffer if c.elem_count
+        )
+        return vtx, idx, cmds, (hash(bytes(vtx)), hash(bytes(idx)), cmds)
+
+    def _draw(self, draw_data, framebuffer, lists) -> None:
         ctx = self.ctx
         fb_w, fb_h = framebuffer.size
         dx, dy = draw_data.display_pos.x, draw_data.display_pos.y
         dw, dh = draw_data.display_size.x, draw_data.display_size.y
-        if dw <= 0 or dh <= 0 or fb_w <= 0 or fb_h <= 0:
-            return
         sx, sy = draw_data.framebuffer_scale.x, draw_data.framebuffer_scale.y
         framebuffer.use()
         ctx.viewport = (0, 0, fb_w, fb_h)
         self.program["u_offset"].value = (dx, dy)
         self.program["u_scale"].value = (2.0 / dw, 2.0 / dh)
-        ctx.enable_only(moderngl.BLEND)
+        ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
         ctx.blend_func = (
             moderngl.SRC_ALPHA,
             moderngl.ONE_MINUS_SRC_ALPHA,
@@ -172,48 +228,74 @@ class ImGuiRenderer:
             moderngl.ONE_MINUS_SRC_ALPHA,
         )
         ctx.blend_equation = moderngl.FUNC_ADD
+        white = imgui.get_font_tex_uv_white_pixel()
+        self._white_uv = (white.x, white.y)
         try:
-            for cmd_list in draw_data.cmd_lists:
-                self._draw_list(cmd_list, (dx, dy), (sx, sy), fb_h)
+            for vtx, idx, cmds, _sig in lists:
+                if cmds:
+                    self._draw_list(vtx, idx, cmds, (dx, dy), (sx, sy), fb_h)
         finally:
             ctx.scissor = None
             ctx.disable(moderngl.BLEND)
 
-    def _draw_list(self, dl: imgui.ImDrawList, origin, scale, fb_h: int) -> None:
-        n_vtx, n_idx = dl.vtx_buffer.size(), dl.idx_buffer.size()
-        if n_vtx == 0 or n_idx == 0:
-            return
-        vtx_bytes, idx_bytes = n_vtx * VERTEX_SIZE, n_idx * INDEX_SIZE
-        self._ensure_capacity(vtx_bytes, idx_bytes)
-        # Zero-copy views of the draw list's own arrays.
-        vtx = (ctypes.c_ubyte * vtx_bytes).from_address(dl.vtx_buffer.data_address())
-        idx = (ctypes.c_ubyte * idx_bytes).from_address(dl.idx_buffer.data_address())
+    def _opaque_triangles(self, vtx, idx, cmds) -> np.ndarray:
+        """Per triangle: True where blending cannot change the result and it is big.
+
+        Blending is most of the fill cost of a software rasterizer. A triangle
+        of solid colour (alpha 255, the atlas's white texel) or of an opaque
+        user image (the viewport) gives the same pixels without blending; only
+        large ones are worth a state change.
+        """
+        verts = np.frombuffer(vtx, dtype=_VERT_DTYPE)
+        tri = np.frombuffer(idx, dtype=np.uint32).reshape(-1, 3)
+        v = verts[tri]                                   # (T, 3) records
+        pos = v["pos"]
+        e1, e2 = pos[:, 1] - pos[:, 0], pos[:, 2] - pos[:, 0]
+        area = 0.5 * np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
+        solid = (v["col"][:, :, 3] == 255).all(axis=1)
+        uv = v["uv"]
+        white = (np.abs(uv - np.asarray(self._white_uv, np.float32)) < 1e-6).all(axis=(1, 2))
+        # Commands that sample a user texture (not a font atlas) are opaque images.
+        user_image = np.zeros(len(tri), dtype=bool)
+        for count, offset, tex_id, *_ in cmds:
+            if tex_id in self._textures and tex_id not in self._atlas_ids:
+                user_image[offset // 3:(offset + count) // 3] = True
+        return (solid & (white | user_image)) & (area >= OPAQUE_MIN_AREA)
+
+    def _draw_list(self, vtx, idx, cmds, origin, scale, fb_h: int) -> None:
+        self._ensure_capacity(len(vtx), len(idx))
         self.vbo.write(vtx)
         self.ibo.write(idx)
+        opaque = self._opaque_triangles(vtx, idx, cmds)
         dx, dy = origin
         sx, sy = scale
+        ctx = self.ctx
         current_tex = None
-        for cmd in dl.cmd_buffer:
-            if cmd.elem_count == 0:
-                continue
-            clip = cmd.clip_rect
-            x1, y1 = (clip.x - dx) * sx, (clip.y - dy) * sy
-            x2, y2 = (clip.z - dx) * sx, (clip.w - dy) * sy
-            if x2 <= x1 or y2 <= y1:
-                continue
+        blending = None
+        for count, offset, tex_id, cx1, cy1, cx2, cy2 in cmds:
+            x1, y1 = (cx1 - dx) * sx, (cy1 - dy) * sy
+            x2, y2 = (cx2 - dx) * sx, (cy2 - dy) * sy
             ix, iy = max(int(x1), 0), max(int(y1), 0)
             iw, ih = int(x2) - ix, int(y2) - iy
             if iw <= 0 or ih <= 0:
                 continue
-            self.ctx.scissor = (ix, fb_h - (iy + ih), iw, ih)
-            tex_id = cmd.tex_ref.get_tex_id()
+            ctx.scissor = (ix, fb_h - (iy + ih), iw, ih)
             if tex_id != current_tex:
                 gl_tex = self._textures.get(tex_id)
                 if gl_tex is None:
                     continue
                 gl_tex.use(0)
                 current_tex = tex_id
-            self.vao.render(moderngl.TRIANGLES, vertices=cmd.elem_count, first=cmd.idx_offset)
+            # Runs of consecutive triangles with the same blending, in their order.
+            flags = opaque[offset // 3:(offset + count) // 3]
+            cuts = np.flatnonzero(np.diff(flags.astype(np.int8))) + 1
+            bounds = [0, *cuts.tolist(), len(flags)]
+            for a, b in zip(bounds[:-1], bounds[1:], strict=False):
+                blend = not flags[a]
+                if blend != blending:
+                    (ctx.enable if blend else ctx.disable)(moderngl.BLEND)
+                    blending = blend
+                self.vao.render(moderngl.TRIANGLES, vertices=(b - a) * 3, first=offset + a * 3)
 
     def release(self) -> None:
         for tex in self._textures.values():

@@ -92,6 +92,7 @@ class GlfwWindow:
         self._title = title
         self._cursors: dict[int, object] = {}
         self._last_time = time.perf_counter()
+        self.needs_swap = True
         self._install_callbacks()
 
     # -- callbacks --------------------------------------------------------
@@ -201,7 +202,10 @@ class GlfwWindow:
         return self.ctx.detect_framebuffer()
 
     def end_frame(self) -> None:
-        glfw.swap_buffers(self.window)
+        # An unchanged frame was not drawn: the back buffer holds stale pixels, keep
+        # showing the front one.
+        if self.needs_swap:
+            glfw.swap_buffers(self.window)
 
     def close(self) -> None:
         for cursor in self._cursors.values():

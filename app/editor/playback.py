@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import numpy as np
 from imgui_bundle import imgui
 
 from app.editor.graph_view import GraphView
@@ -101,6 +102,26 @@ def draw_frame_indicator(dl: Any, view: GraphView, ruler_y: float, y1: float, st
     dl.add_rect_filled((bx0, ruler_y + 2), (bx0 + w, ruler_y + RULER_HEIGHT - 2),
                        FRAME_LABEL_BG, 4.0)
     dl.add_text((x - size.x / 2, ruler_y + (RULER_HEIGHT - size.y) / 2), FRAME_LABEL_TEXT, text)
+
+
+def jump_to_key(state: Any, forward: bool) -> bool:
+    """Up / Down arrow: the next / previous frame that has a key (Blender)."""
+    parts = [np.fromiter((k.frame for k in getattr(t, "fcurve", t).keys), dtype=float)
+             for t in state.doc.tracks]
+    if not parts:
+        return False
+    frames = np.unique(np.concatenate(parts))
+    if forward:
+        later = frames[frames > state.frame + 1e-6]
+        if len(later):
+            state.set_frame(float(later[0]))
+            return True
+    else:
+        earlier = frames[frames < state.frame - 1e-6]
+        if len(earlier):
+            state.set_frame(float(earlier[-1]))
+            return True
+    return False
 
 
 def transport(state: Any) -> None:

@@ -264,6 +264,7 @@ class Viewport:
                              camera=camera)
         self._draw_editor_overlays(state, camera)
         self.renders += 1
+        self.gui.texture_changed()
 
     def _draw_editor_overlays(self, state: EditorState, camera) -> None:
         lines, markers = self.renderer.lines, self.renderer.markers

@@ -44,9 +44,10 @@ from app.interchange.gltf_io import (
 )
 from app.interchange.resample import fit_keys
 
-# Handles count as "at 1/3 of the segment" within this fraction of its length
-# (handles typed in or computed in float64 land within ~1e-15 of it).
-THIRD_TOLERANCE = 1e-9
+# Handles count as "at 1/3 of the segment" within this many frames per unit of
+# frame magnitude: curves keep handles in float32 (as Blender does), which
+# moves a handle typed at exactly 1/3 by up to ~6e-8 of its frame number.
+THIRD_TOLERANCE = 1e-6
 # Float32 storage: a tolerance below a few units in the last place of the
 # stored values cannot be met, so it is floored there.
 FLOAT32_ULPS = 8 * float(np.finfo(np.float32).eps)
@@ -174,7 +175,7 @@ def _segment_kind(curve, handles: np.ndarray, k: int, end_frame: float) -> str |
         return "flat" if v1 == v0 else None  # an easing is b + c·f(t): flat when c = 0
     d = f1 - f0
     right, left = handles[k, 1], handles[k + 1, 0]
-    tol = THIRD_TOLERANCE * max(1.0, d)
+    tol = THIRD_TOLERANCE * max(1.0, abs(f0), abs(f1))
     if abs(right[0] - f0 - d / 3) > tol or abs(f1 - left[0] - d / 3) > tol:
         return None
     if right[1] == v0 and left[1] == v1 and v0 == v1:
@@ -372,7 +373,8 @@ def _breakpoints(curves: list, start: float, end: float) -> np.ndarray:
     return np.unique(allp[(allp > start) & (allp < end)])
 
 
-def choose_keys(channel: Channel, start: float, end: float, tolerance: float) -> SampledKeys | None:
+def choose_keys(channel: Channel, start: float, end: float, tolerance: float,
+                fps: float = 24.0) -> SampledKeys | None:
     """Exact keys where possible, else error-bounded resampled keys; None if constant."""
     is_rotation = channel.path == "rotation"
     if channel.components is not None:
@@ -398,11 +400,16 @@ def choose_keys(channel: Channel, start: float, end: float, tolerance: float) ->
         if value_range <= FLOAT32_ULPS * max(magnitude, 1.0) * 1e-2:
             return None
     breakpoints = _breakpoints(channel.curves, start, end)
+    # Keys must stay apart in float32 seconds: a few units in the last place of the
+    # latest time (only matters for very long animations).
+    seconds_ulp = float(np.spacing(np.float32((end - start) / fps)))
+    gap = max(1.0 / 2048.0, 8.0 * seconds_ulp * fps)
     if is_rotation:
         keys = fit_keys(lambda f: quaternions(channel.sample(f)), start, end, FIT_SAFETY * tol,
-                        error=quaternion_angle_error, breakpoints=breakpoints)
+                        error=quaternion_angle_error, breakpoints=breakpoints, min_width=gap)
     else:
-        keys = fit_keys(channel.sample, start, end, FIT_SAFETY * tol, breakpoints=breakpoints)
+        keys = fit_keys(channel.sample, start, end, FIT_SAFETY * tol, breakpoints=breakpoints,
+                        min_width=gap)
     return SampledKeys("CUBICSPLINE", keys.frames, keys.values, keys.in_tangents,
                        keys.out_tangents, exact=False, tolerance=tol)
 
@@ -948,7 +955,7 @@ class _Exporter:
         samplers, channels = [], []
         input_cache: dict[bytes, int] = {}
         for channel in self.channels:
-            keys = choose_keys(channel, self.start, self.end, self.tolerance)
+            keys = choose_keys(channel, self.start, self.end, self.tolerance, self.fps)
             if keys is None:
                 continue
             seconds = ((keys.frames - self.start) / self.fps).astype(np.float32)

@@ -22,7 +22,7 @@ candidate ``j`` whose segment stays within tolerance at every check sample
 (``checks`` per grid step, so sub-frame motion is seen, since players
 evaluate continuously) is found by exponential then binary search. A grid
 step that cannot be met at all (a jump, or a kink between grid points) is
-bisected until it fits or is ``min_width`` frames wide.
+split where the samples bend most until it fits or is ``min_width`` frames wide.
 """
 
 from __future__ import annotations
@@ -47,6 +47,8 @@ DERIVATIVE_STEP = 1.0 / 64.0
 # not worth reweighting.
 LAWSON_ITERATIONS = 6
 LAWSON_HOPELESS = 2.0
+# Bisected segments are checked this many times more densely than grid steps.
+BISECTION_CHECKS = 4
 
 ErrorFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
@@ -222,28 +224,37 @@ class _Fitter:
 
     # -- bisection of a grid step that cannot be met --------------------------
 
-    def free_segment(self, t0: float, t1: float) -> _Segment | None:
-        t = np.linspace(t0, t1, self.checks + 1)
+    def free_segment(self, t0: float, t1: float) -> tuple[_Segment | None, float]:
+        """The segment from t0 to t1 (or None), and where to split it if it fails:
+        at the sample where the curve bends most (a kink or jump lies within one
+        sample of it), so bisection homes in on it eight times faster than halving."""
+        # Four times the grid's sample density: these short segments exist because
+        # of a kink or jump, whose peak error hides between sparse samples.
+        t = np.linspace(t0, t1, BISECTION_CHECKS * self.checks + 1)
         true = _call(self.f, t)
         if self.mode == "derivative":
             d_in, d_out = one_sided_derivatives(self.f, np.array([t0, t1]))
-            return self.segment(t, true, d_out[0], d_in[1])
-        return self.segment(t, true)
+            seg = self.segment(t, true, d_out[0], d_in[1])
+        else:
+            seg = self.segment(t, true)
+        bend = np.max(np.abs(true[2:] - 2 * true[1:-1] + true[:-2]), axis=1)
+        return seg, float(t[1 + int(np.argmax(bend))])
 
     def bisect(self, t0: float, t1: float) -> list[_Segment]:
-        """Segments covering ``[t0, t1]``, halving until each fits or is ``min_width`` wide."""
-        seg = self.free_segment(t0, t1)
+        """Segments covering ``[t0, t1]``, split until each fits or is ``min_width`` wide."""
+        seg, split = self.free_segment(t0, t1)
         if seg is not None:
             return [seg]
         if t1 - t0 <= self.min_width:
             # A jump (or a kink off the grid) cannot be met by any cubic: keep the
             # shortest segment through the true end values.
             self.tol_backup, self.tol = self.tol, np.inf
-            seg = self.free_segment(t0, t1)
+            seg, _ = self.free_segment(t0, t1)
             self.tol = self.tol_backup
             return [seg]
-        mid = 0.5 * (t0 + t1)
-        return self.bisect(t0, mid) + self.bisect(mid, t1)
+        if not t0 + 0.5 * self.min_width < split < t1 - 0.5 * self.min_width:
+            split = 0.5 * (t0 + t1)
+        return self.bisect(t0, split) + self.bisect(split, t1)
 
     # -- the greedy sweep ----------------------------------------------------
 
@@ -298,7 +309,7 @@ def fit_keys(
     grid: float = 0.25,
     checks: int = 8,
     tangents: str = "fit",
-    min_width: float = 1.0 / 256.0,
+    min_width: float = 1.0 / 2048.0,
 ) -> Keys:
     """Fewest keys (greedy) reproducing ``f`` on ``[start, end]`` within ``tolerance``.
 

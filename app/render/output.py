@@ -5,6 +5,11 @@ in a small thread pool while the GPU renders the next frame: zlib and Pillow's
 encoders release the GIL, so a 2-core machine keeps both cores busy. Output is
 deterministic: fixed compression settings, no timestamps or text chunks, frames
 written under names that depend only on the frame number.
+
+GIF frames share one palette (from the first, middle and last frames) so colours
+do not flicker; Pillow merges identical consecutive frames into one longer frame,
+keeping the timing. The GIF's frames are held in memory until the end (about
+1 MB per 1280x720 frame): for long shots prefer ``--mp4`` or the PNG sequence.
 """
 
 from __future__ import annotations

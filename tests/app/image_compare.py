@@ -25,8 +25,8 @@ REGENERATE = os.environ.get("INBETWEEN_REGEN_IMAGES") == "1"
 # Software rasterizers differ in the last bit of edge coverage and in MSAA sample
 # positions: a channel may move by a few levels along edges, nowhere else.
 LEVEL_TOLERANCE = 24
-MAX_BAD_FRACTION = 0.002
-MAX_MEAN_ERROR = 0.6
+MAX_BAD_FRACTION = 0.0005
+MAX_MEAN_ERROR = 0.3
 DIFF_GAIN = 8
 
 

@@ -9,8 +9,6 @@ from scipy.integrate import quad
 from spline import bases
 from spline.path import Path2D, PathError
 
-RNG = np.random.default_rng(11)
-
 WAVE = {
     "name": "wave",
     "kind": "bezier",
@@ -20,7 +18,9 @@ WAVE = {
 }
 
 
-def random_bezier_dict(n_seg, joints, closed=False, rng=RNG):
+def random_bezier_dict(n_seg, joints, closed=False, rng=None, seed=0):
+    """A bezier PATH dict with control points drawn from rng (or a fresh one seeded by seed)."""
+    rng = np.random.default_rng(seed) if rng is None else rng
     n_pts = 3 * n_seg if closed else 3 * n_seg + 1
     return {
         "kind": "bezier",
@@ -121,8 +121,9 @@ def test_closed_bezier_wraps_to_point_zero():
 
 
 def test_hermite_segments_are_the_hermite_curve():
-    knots = RNG.uniform(-3, 3, size=(4, 2))
-    tangents = RNG.uniform(-3, 3, size=(4, 2))
+    rng = np.random.default_rng(3)
+    knots = rng.uniform(-3, 3, size=(4, 2))
+    tangents = rng.uniform(-3, 3, size=(4, 2))
     p = Path2D.from_dict(
         {"kind": "hermite", "points": knots.tolist(), "tangents": tangents.tolist()}
     )
@@ -345,7 +346,8 @@ def test_hermite_and_catmull_rom_editing():
 
 @pytest.mark.parametrize("closed", [False, True])
 def test_split_segment_keeps_the_shape(closed):
-    d = random_bezier_dict(3, ["smooth", "corner", "aligned"][: 3 if closed else 2], closed)
+    rng = np.random.default_rng(5)
+    d = random_bezier_dict(3, ["aligned", "corner", "aligned"][: 3 if closed else 2], closed, rng)
     p = Path2D.from_dict(d)
     length = p.length
     dense = p.point(np.linspace(0, 3, 301))
@@ -364,6 +366,14 @@ def test_split_segment_keeps_the_shape(closed):
         p.split_segment(2.0)
     with pytest.raises(PathError, match="only bezier"):
         Path2D.from_dict({"kind": "catmull_rom", "points": [[0, 0], [1, 1]]}).split_segment(0.5)
+
+
+def test_split_next_to_a_smooth_joint_keeps_it_c1():
+    p = Path2D.from_dict(WAVE)
+    p.split_segment(0.5)
+    assert p.joints == ["aligned", "smooth"]
+    assert_joint_continuity(p)
+    np.testing.assert_allclose(p.point(1.0), Path2D.from_dict(WAVE).point(0.5))
 
 
 def test_numpy_points_and_copy():
@@ -434,12 +444,12 @@ def test_length_with_vanishing_speed_backtracking_line():
 def test_length_against_adaptive_quadrature():
     for d in [
         WAVE,
-        random_bezier_dict(5, ["corner"] * 4),
-        random_bezier_dict(3, ["smooth"] * 3, True),
+        random_bezier_dict(5, ["corner"] * 4, seed=1),
+        random_bezier_dict(3, ["smooth"] * 3, True, seed=2),
     ]:
         p = Path2D.from_dict(d)
         assert p.length == pytest.approx(quad_length(p), rel=1e-11)
-        u = np.sort(RNG.uniform(0, p.n_segments, size=6))
+        u = np.sort(np.random.default_rng(4).uniform(0, p.n_segments, size=6))
         expected = [quad_length(p, 0.0, ui) for ui in u]
         np.testing.assert_allclose(p.arc_length(u), expected, rtol=1e-10, atol=1e-12)
 
@@ -584,7 +594,7 @@ def test_closest_point_against_brute_force():
     p = Path2D.from_dict(random_bezier_dict(4, ["corner", "aligned", "smooth"]))
     u_dense = np.linspace(0, p.n_segments, 400001)
     dense = p.point(u_dense)
-    queries = RNG.uniform(-6, 6, size=(40, 2))
+    queries = np.random.default_rng(6).uniform(-6, 6, size=(40, 2))
     u, pt, dist = p.closest_point(queries)
     assert u.shape == (40,) and pt.shape == (40, 2) and dist.shape == (40,)
     brute = np.sqrt(((queries[:, None, :] - dense[None, ::4]) ** 2).sum(-1)).min(axis=1)

@@ -202,6 +202,13 @@ def test_segment_timing_reads_the_preset_back():
     assert segment_timing(flat, 0) is None  # Δv = 0: no unit-square form
 
 
+def test_preset_on_a_flat_segment_stays_flat():
+    curve = FCurve([Key(0.0, 3.0), Key(8.0, 3.0), Key(16.0, 1.0)])
+    curve.update()
+    apply_preset(curve, 0, "easeInOutBack")  # overshoot scales with Δv = 0
+    np.testing.assert_allclose(curve.evaluate(np.linspace(0.0, 8.0, 65)), 3.0, atol=1e-6)
+
+
 def test_apply_preset_errors():
     curve = make_curve()
     with pytest.raises(ValueError, match="key 3 starts no segment.*keys 0..2"):

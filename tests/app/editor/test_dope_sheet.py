@@ -192,3 +192,17 @@ def test_up_arrow_jumps_to_the_next_key(ui):
     assert state.frame == 12
     ui.key("down_arrow")
     assert state.frame == 1
+
+
+def test_g_then_escape_puts_the_keys_back(ui):
+    state = ui.state
+    view = ds.view_for(state)
+    original = state.text()
+    p = key_px(ui, 0, 2)
+    ui.click(p)
+    ui.key("g")
+    ui.move_mouse(whole(p[0] + 7 * view.px_per_frame), p[1])
+    assert frames_of(ui, 0) == [1, 12, 31, 36]
+    ui.key("escape")
+    assert frames_of(ui, 0) == [1, 12, 24, 36]
+    assert state.text() == original

@@ -139,7 +139,8 @@ def test_dragging_an_auto_handle_turns_the_key_aligned(ui):
     assert state.selection.handles == {(0, 2, "right")}
     h = state.fcurve(0).handles()[2]
     right, left = h[1] - [key.frame, key.value], h[0] - [key.frame, key.value]
-    assert abs(right[0] * left[1] - right[1] * left[0]) < 1e-6  # still collinear
+    sine = (right[0] * left[1] - right[1] * left[0]) / np.linalg.norm(right) / np.linalg.norm(left)
+    assert abs(sine) < 1e-6  # still collinear (float32 precision, as Blender stores)
     assert right[1] > 0  # dragged upwards
 
 
@@ -274,3 +275,91 @@ def test_easing_preset_applies_to_the_selected_segment(ui):
     key = state.fcurve(0).keys[1]
     assert key.handle_right_type == "free"
     assert state.history.undo_label == f"Easing preset {name}"
+
+
+def test_v_menu_sets_the_handle_type(ui):
+    state = ui.state
+    ui.click(key_px(ui, 0, 1))
+    ui.key("v")
+    ui.click("graph:menu:handle:vector")
+    key = state.fcurve(0).keys[1]
+    assert (key.handle_left_type, key.handle_right_type) == ("vector", "vector")
+    # Vector handles point a third of the way to the neighbours.
+    h = state.fcurve(0).handles()[1]
+    assert h[1] == pytest.approx([12 + 12 / 3, 4 + (0 - 4) / 3])
+
+
+def test_ctrl_e_menu_sets_the_easing_of_the_selected_keys(ui):
+    state = ui.state
+    ui.click(key_px(ui, 0, 1))
+    ui.key("t")
+    ui.click("graph:menu:interp:back")
+    ui.move_mouse(*key_px(ui, 0, 2))  # back over the curves: keys go to the area hovered
+    ui.key("e", mods=("ctrl",))
+    ui.click("graph:menu:easing:ease_in_out")
+    key = state.fcurve(0).keys[1]
+    assert (key.interpolation, key.easing) == ("back", "ease_in_out")
+    assert state.history.labels[-2:] == ["Interpolation back", "Easing ease_in_out"]
+
+
+def test_shift_e_menu_makes_the_curve_cyclic(ui):
+    state = ui.state
+    ui.click(key_px(ui, 0, 1))
+    ui.key("e", mods=("shift",))
+    ui.click("graph:menu:cyclic")
+    fc = state.fcurve(0)
+    assert fc.cycles == {"before": "repeat", "after": "repeat"}
+    # The drawn curve after the last key repeats the keyed range (period 35 frames).
+    view = ge.view_for(state)
+    for points, extrapolated in ge.curve_polylines(state, 0):
+        xs, ys = np.asarray(points).T
+        frames, shown = view.to_data(xs, ys)
+        assert np.allclose(shown, fc.evaluate(frames), atol=0.5 / view.px_per_value)
+        if extrapolated and frames.min() > 36:
+            assert np.allclose(shown, fc.evaluate(frames - 35), atol=0.5 / view.px_per_value)
+
+
+def test_locked_channels_cannot_be_edited(ui):
+    state = ui.state
+    ui.click("graph:lock:ball/location.y")
+    assert state.channel_locked["ball/location.y"]
+    start = key_px(ui, 0, 1)
+    ui.drag(start, (start[0] + 40, start[1] - 30))
+    assert state.fcurve(0).keys[1].frame == 12 and state.fcurve(0).keys[1].value == 4
+    ui.key("x")
+    assert len(state.fcurve(0).keys) == 4
+    assert not state.history.can_undo
+
+
+def test_cancelling_a_handle_drag_restores_its_type(ui):
+    state = ui.state
+    original = state.text()
+    ui.click(key_px(ui, 0, 2))
+    start = whole(ge.handle_screen_pos(state, 0, 2, "left"))
+    ui.move_mouse(*start)
+    ui.mouse_down()
+    ui.move_mouse(start[0] - 15, start[1] + 20)
+    assert state.fcurve(0).keys[2].handle_left_type == "aligned"
+    ui.mouse_down(1)  # right click cancels, as in Blender
+    ui.mouse_up(1)
+    ui.mouse_up()
+    assert state.fcurve(0).keys[2].handle_left_type == "auto_clamped"
+    assert state.text() == original
+    assert not state.history.can_undo
+
+
+def test_shift_d_duplicates_and_moves_the_copies(ui):
+    state = ui.state
+    view = ge.view_for(state)
+    p = key_px(ui, 0, 1)
+    ui.click(p)
+    ui.move_mouse(*p)
+    ui.key("d", mods=("shift",))
+    ui.move_mouse(*whole((p[0] + 5 * view.px_per_frame, p[1])))
+    ui.click()
+    keys = state.fcurve(0).keys
+    assert [k.frame for k in keys] == [1, 12, 17, 24, 36]
+    assert keys[2].value == pytest.approx(4.0, abs=1.0 / view.px_per_value)
+    assert state.selection.keys == {(0, 2)}
+    state.undo()
+    assert [k.frame for k in state.fcurve(0).keys] == [1, 12, 24, 36]

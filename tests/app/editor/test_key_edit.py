@@ -166,8 +166,9 @@ def test_moving_an_auto_handle_makes_both_sides_aligned():
     # The left handle turned to stay opposite the dragged one.
     right = np.array(key.handle_right) - [key.frame, key.value]
     left = np.array(key.handle_left) - [key.frame, key.value]
-    cross = right[0] * left[1] - right[1] * left[0]
-    assert abs(cross) < 1e-9 and np.dot(right, left) < 0
+    # Opposite directions (sine of the angle ~ 0 to float32 precision, as Blender stores).
+    sine = (right[0] * left[1] - right[1] * left[0]) / np.linalg.norm(right) / np.linalg.norm(left)
+    assert abs(sine) < 1e-6 and np.dot(right, left) < 0
 
 
 def test_moving_an_auto_clamped_handle_of_a_mixed_key_converts_that_side():

@@ -98,10 +98,15 @@ def editor_frames() -> None:
     def step(i: int) -> None:
         state.set_frame(start + i % (end - start + 1))
 
+    # Playing, with a new frame on every UI frame (faster than real playback at 60 Hz).
+    state.playing = True
     changing = timed_frames(ui, 120, step)
+    state.playing = False
+    still = timed_frames(ui, 40, step)      # scrubbing by hand: full-quality scene
     created_changing = counter.created
     idle = timed_frames(ui, 60)
-    print(f"editor frame, frame changes every UI frame : {_ms(changing)}   (goal <= 16.7 ms)")
+    print(f"editor frame, playing (new frame each time): {_ms(changing)}   (goal <= 16.7 ms)")
+    print(f"editor frame, frame set while stopped      : {_ms(still)}")
     print(f"editor frame, nothing changes (idle)       : {_ms(idle)}")
     print(f"GPU objects created during those 180 frames: {counter.created} "
           f"({created_changing} while the frame changed; goal 0)")

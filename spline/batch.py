@@ -1,10 +1,10 @@
 """``TrackSet``: many F-curves packed into flat arrays and evaluated together.
 
-All curves' prepared segment arrays (:class:`spline.fcurve.CurvePack`) are
-concatenated once; evaluating every curve at one frame, or baking every
-curve over many frames, is then a single pass of array work with no Python
-loop per track, key or sample.  It runs the same kernel as
-:meth:`FCurve.evaluate`, so the values are identical, extrapolation and
+All curves are prepared into one :class:`spline.fcurve.CurvePack` (the
+per-segment arrays of every curve, concatenated), so evaluating every curve
+at one frame, or baking every curve over many frames, is one pass of array
+work with no Python loop per track, key or sample.  It runs the same kernel
+as :meth:`FCurve.evaluate`, so the values are identical, extrapolation and
 cycles included.
 """
 
@@ -14,7 +14,10 @@ from collections.abc import Iterable
 
 import numpy as np
 
-from .fcurve import CurvePack, FCurve, evaluate_pack
+from .fcurve import CurvePack, FCurve, evaluate_pack, prepare_curves
+
+_PER_CURVE = ("key0", "nkeys", "x0f", "x1f", "y0f", "y1f", "lslope", "rslope", "cyc_before",
+              "cyc_after", "cyc_dx", "cyc_dy")
 
 
 def _as_fcurve(item) -> FCurve:
@@ -34,31 +37,48 @@ class TrackSet:
     Parameters
     ----------
     curves : iterable
-        FCurve objects (or objects with ``.fcurve``, or track dicts).
+        FCurve objects (or objects with ``.fcurve``, or track dicts).  Curves
+        whose settings changed since their last ``update()`` are updated.
     """
 
     def __init__(self, curves: Iterable):
         self.curves: list[FCurve] = [_as_fcurve(c) for c in curves]
-        self._packs: list[CurvePack] = [c._prepared() for c in self.curves]
-        self._build()
-
-    def _build(self) -> None:
-        self._pack = CurvePack.concatenate(self._packs)
-        self._all = np.arange(len(self.curves), dtype=np.int64)
+        self.rebuild()
 
     def __len__(self) -> int:
         return len(self.curves)
 
-    def update_curve(self, i: int) -> None:
-        """Re-prepare curve ``i`` after an edit (calls its ``update()``) and repack."""
-        self.curves[i].update()
-        self._packs[i] = self.curves[i]._prepared()
-        self._build()
-
     def rebuild(self) -> None:
-        """Re-prepare every curve (after edits to several of them) and repack."""
-        self._packs = [c._prepared() for c in self.curves]
-        self._build()
+        """Re-pack every curve (after edits to several of them; stale curves are updated)."""
+        for c in self.curves:
+            if c.is_stale():
+                c.update()
+        self._pack = prepare_curves(self.curves)
+        self._all = np.arange(len(self.curves), dtype=np.int64)
+
+    def update_curve(self, i: int) -> None:
+        """Update curve ``i`` after an edit (its ``update()``) and refresh its packed arrays.
+
+        When the number of keys is unchanged only that curve's slices are
+        rewritten; otherwise the set is re-packed.
+        """
+        fc = self.curves[i]
+        fc.update()
+        one = fc._prepared()
+        pack = self._pack
+        k0 = int(pack.key0[i])
+        n = int(pack.nkeys[i])
+        cyclic_before = bool(pack.cyc_before[i] or pack.cyc_after[i])
+        if n != int(one.nkeys[0]) or one.any_cycles != cyclic_before:
+            self.rebuild()
+            return
+        for name in _PER_CURVE:
+            if name != "key0":
+                getattr(pack, name)[i] = getattr(one, name)[0]
+        for name in CurvePack.key_field_names():
+            getattr(pack, name)[k0:k0 + n] = getattr(one, name)
+        pack.kinds_present = pack.kinds_present | one.kinds_present
+        pack.cache.clear()
 
     def evaluate_at(self, frame: float) -> np.ndarray:
         """Every curve at one frame.
@@ -69,6 +89,11 @@ class TrackSet:
         """
         frames = np.full(self._all.shape[0], float(frame))
         return evaluate_pack(self._pack, self._all, frames, one_per_curve=True)
+
+    def derivative_at(self, frame: float) -> np.ndarray:
+        """d value / d frame of every curve at one frame, shape (n_curves,)."""
+        frames = np.full(self._all.shape[0], float(frame))
+        return evaluate_pack(self._pack, self._all, frames, derivative=True, one_per_curve=True)
 
     def bake(self, frames) -> np.ndarray:
         """Every curve at every frame.
@@ -86,8 +111,3 @@ class TrackSet:
         c = np.repeat(self._all, f.shape[0])
         t = np.tile(f, n)
         return evaluate_pack(self._pack, c, t).reshape(n, f.shape[0])
-
-    def derivative_at(self, frame: float) -> np.ndarray:
-        """d value / d frame of every curve at one frame, shape (n_curves,)."""
-        frames = np.full(self._all.shape[0], float(frame))
-        return evaluate_pack(self._pack, self._all, frames, derivative=True, one_per_curve=True)

@@ -131,29 +131,40 @@ class Key:
 # packed, prepared curves
 # --------------------------------------------------------------------------
 
+# Per-curve fields of a CurvePack and their dtypes.
+_CURVE_FIELDS = {"key0": np.int64, "nkeys": np.int64, "x0f": _F32, "x1f": _F32, "y0f": _F32,
+                 "y1f": _F32, "lslope": _F32, "rslope": _F32, "cyc_before": np.int8,
+                 "cyc_after": np.int8, "cyc_dx": _F32, "cyc_dy": _F32}
+# Per-key (per segment start) fields.
+_KEY_FIELDS = {"kxf": _F32, "kyf": _F32, "kind": np.int8, "direction": np.int8, "back": _F32,
+               "amp": _F32, "per": _F32, "solver": np.int8,
+               "bx0": _F32, "bx1": _F32, "bx2": _F32, "bx3": _F32,
+               "by0": _F32, "by1": _F32, "by2": _F32, "by3": _F32,
+               "ca": np.float64, "cb": np.float64, "ck": np.float64, "cp": np.float64,
+               "cp3": np.float64, "cinv": np.float64, "ckh": np.float64}
+
 
 @dataclass
 class CurvePack:
     """Prepared arrays of one or many curves, concatenated.
 
-    Blender keeps keys and handles in float32 and evaluates mostly in float32
-    arithmetic; the pack holds the float32 images of the (double) keys and
-    handles so that evaluation can follow Blender's arithmetic step by step.
+    Blender keeps keys and handles in float32 and evaluates in float32
+    arithmetic (the cubic solve excepted); the pack holds the float32 images
+    of the keys and handles so that evaluation can follow Blender step by step.
 
-    Per curve, shape ``(n_curves,)``: ``key0`` index of its first key,
-    ``nkeys``; first / last key ``x0f, x1f, y0f, y1f`` (float32);
-    extrapolation slopes ``lslope, rslope`` (float32, 0 = constant); cycle
-    modes ``cyc_before, cyc_after``, period ``cyc_dx`` and value change per
-    cycle ``cyc_dy`` (float32).
+    Per curve, shape ``(n_curves,)``: ``key0`` (index of its first key),
+    ``nkeys``; first / last key ``x0f, x1f, y0f, y1f``; extrapolation slopes
+    ``lslope, rslope`` (0 = constant); cycle modes ``cyc_before, cyc_after``;
+    period ``cyc_dx`` and change per cycle ``cyc_dy``.
 
-    Per key, shape ``(n_keys,)``: ``kxf, kyf`` (float32) and, for the segment
-    starting at that key (the last key of each curve carries an unused
-    constant segment): ``kind``, easing ``direction``, ``back, amp, per``
-    (float32); for Bézier segments the corrected control points ``bez``
-    (n, 4, 2) float32, the x polynomial ``xc`` (n, 4) float32 as Blender's
-    ``findzero`` builds it (``xc[:, 0]`` is the start frame), the y polynomial
-    ``yc`` (n, 4) float32 as ``berekeny``, the solver class ``solver`` and the
-    double constants ``ca, cb, ck, cp, cp3`` of Cardano's formula.
+    Per key, shape ``(n_keys,)``: ``kxf, kyf`` and, for the segment starting
+    at that key (the last key of each curve starts an unused constant
+    segment): ``kind``, easing ``direction``, ``back, amp, per``; for Bézier
+    segments the corrected control points ``bez`` (n, 4, 2), the power-basis
+    coefficients of x(t) ``bx0..bx3`` (``bx0`` is the start frame) and of
+    y(t) ``by0..by3``, computed in float32 as Blender's ``findzero`` and
+    ``berekeny``, the solver class ``solver`` and the double constants
+    ``ca, cb, ck, cp, cp3`` of Blender's ``solve_cubic``.
     """
 
     key0: np.ndarray
@@ -175,78 +186,92 @@ class CurvePack:
     back: np.ndarray
     amp: np.ndarray
     per: np.ndarray
-    bez: np.ndarray
-    xc: np.ndarray
-    yc: np.ndarray
     solver: np.ndarray
+    bx0: np.ndarray
+    bx1: np.ndarray
+    bx2: np.ndarray
+    bx3: np.ndarray
+    by0: np.ndarray
+    by1: np.ndarray
+    by2: np.ndarray
+    by3: np.ndarray
     ca: np.ndarray
     cb: np.ndarray
     ck: np.ndarray
     cp: np.ndarray
     cp3: np.ndarray
+    cinv: np.ndarray
+    ckh: np.ndarray
+    bez: np.ndarray
     kinds_present: frozenset = field(default_factory=frozenset)
     any_cycles: bool = False
     cache: dict = field(default_factory=dict, repr=False, compare=False)
-
-    def derived(self, name: str):
-        """Arrays derived from the pack once and reused by every evaluation."""
-        if name not in self.cache:
-            if name == "curve_of_key":
-                value = np.repeat(np.arange(self.n_curves), self.nkeys)
-            elif name == "x0d":
-                value = self.x0f.astype(np.float64)
-            elif name == "span":
-                span = self.x1f.astype(np.float64) - self.derived("x0d")
-                value = np.where(span > 0, span, 1.0)
-            elif name == "global_key_pos":
-                ck = self.derived("curve_of_key")
-                rel = self.kxf.astype(np.float64) - self.derived("x0d")[ck]
-                value = ck + 0.5 * rel / self.derived("span")[ck]
-            elif name == "last_segment":
-                value = self.key0 + np.maximum(self.nkeys - 2, 0)
-            else:
-                raise KeyError(name)
-            self.cache[name] = value
-        return self.cache[name]
 
     @property
     def n_curves(self) -> int:
         return int(self.key0.shape[0])
 
     @classmethod
+    def empty(cls, n_curves: int, n_keys: int) -> CurvePack:
+        """A zero-filled pack of the given sizes."""
+        arrays = {name: np.zeros(n_curves, dtype=dt) for name, dt in _CURVE_FIELDS.items()}
+        arrays.update({name: np.zeros(n_keys, dtype=dt) for name, dt in _KEY_FIELDS.items()})
+        arrays["bez"] = np.zeros((n_keys, 4, 2), dtype=_F32)
+        return cls(**arrays)
+
+    @staticmethod
+    def key_field_names() -> list[str]:
+        """Names of the per-key arrays (the per-segment data)."""
+        return list(_KEY_FIELDS) + ["bez"]
+
+    @classmethod
     def concatenate(cls, packs: list[CurvePack]) -> CurvePack:
         """Pack several prepared curves into one (key indices are re-based)."""
         if not packs:
-            return _pack_arrays(0, 0)
+            return cls.empty(0, 0)
         offsets = np.cumsum([0] + [p.kxf.shape[0] for p in packs[:-1]])
-        fields = {}
-        for name in cls.__dataclass_fields__:
-            if name in ("kinds_present", "any_cycles", "cache"):
-                continue
+        arrays = {}
+        for name in list(_CURVE_FIELDS) + list(_KEY_FIELDS) + ["bez"]:
             parts = [getattr(p, name) for p in packs]
             if name == "key0":
                 parts = [part + off for part, off in zip(parts, offsets, strict=True)]
-            fields[name] = np.concatenate(parts)
-        return cls(**fields, kinds_present=frozenset().union(*(p.kinds_present for p in packs)),
+            arrays[name] = np.concatenate(parts)
+        return cls(**arrays, kinds_present=frozenset().union(*(p.kinds_present for p in packs)),
                    any_cycles=any(p.any_cycles for p in packs))
 
+    def derived(self, name: str):
+        """Arrays derived from the pack once and reused by every evaluation."""
+        if name not in self.cache:
+            self.cache[name] = getattr(self, f"_derive_{name}")()
+        return self.cache[name]
 
-_CURVE_FIELDS = {"key0": np.int64, "nkeys": np.int64, "x0f": _F32, "x1f": _F32, "y0f": _F32,
-                 "y1f": _F32, "lslope": _F32, "rslope": _F32, "cyc_before": np.int8,
-                 "cyc_after": np.int8, "cyc_dx": _F32, "cyc_dy": _F32}
-_KEY_FIELDS = {"kxf": _F32, "kyf": _F32, "kind": np.int8, "direction": np.int8, "back": _F32,
-               "amp": _F32, "per": _F32, "solver": np.int8, "ca": np.float64,
-               "cb": np.float64, "ck": np.float64, "cp": np.float64, "cp3": np.float64}
+    def _derive_curve_of_key(self):
+        return np.repeat(np.arange(self.n_curves), self.nkeys)
 
+    def _derive_x0d(self):
+        return self.x0f.astype(np.float64)
 
-def _pack_arrays(n_curves: int, n_keys: int) -> CurvePack:
-    """A zero-filled pack of the given sizes."""
-    arrays = {name: np.zeros(n_curves, dtype=dt) for name, dt in _CURVE_FIELDS.items()}
-    arrays.update({name: np.zeros(n_keys, dtype=dt) for name, dt in _KEY_FIELDS.items()})
-    arrays["bez"] = np.zeros((n_keys, 4, 2), dtype=_F32)
-    arrays["xc"] = np.zeros((n_keys, 4), dtype=_F32)
-    arrays["yc"] = np.zeros((n_keys, 4), dtype=_F32)
-    return CurvePack(**arrays)
+    def _derive_span(self):
+        span = self.x1f.astype(np.float64) - self.derived("x0d")
+        return np.where(span > 0, span, 1.0)
+
+    def _derive_global_key_pos(self):
+        ck = self.derived("curve_of_key")
+        rel = self.kxf.astype(np.float64) - self.derived("x0d")[ck]
+        return ck + 0.5 * rel / self.derived("span")[ck]
+
+    def _derive_last_segment(self):
+        return self.key0 + np.maximum(self.nkeys - 2, 0)
+
+    def _derive_key_table(self):
+        """(max keys, curves) table of key frames padded with +inf, or None if too sparse."""
+        width = int(self.nkeys.max()) if self.n_curves else 0
+        if not self.n_curves or width * self.n_curves > 4 * max(self.kxf.shape[0], 1):
+            return None
+        table = np.full((width, self.n_curves), np.inf, dtype=_F32)
+        ck = self.derived("curve_of_key")
+        table[np.arange(self.kxf.shape[0]) - self.key0[ck], ck] = self.kxf
+        return table
 
 
 def _correct_bezpart(v1, v2, v3, v4):
@@ -276,111 +301,139 @@ def _correct_bezpart(v1, v2, v3, v4):
 
 
 def _bezier_poly(q0, q1, q2, q3):
-    """Power-basis coefficients [c0, c1, c2, c3] with Blender's float32 operation order."""
+    """Power-basis coefficients (c0, c1, c2, c3) with Blender's float32 operation order."""
     three = _F32(3.0)
     two = _F32(2.0)
-    return np.stack([q0, three * (q1 - q0), three * ((q0 - two * q1) + q2),
-                     (q3 - q0) + three * (q1 - q2)], axis=-1).astype(_F32)
+    return q0, three * (q1 - q0), three * ((q0 - two * q1) + q2), (q3 - q0) + three * (q1 - q2)
 
 
-def _prepare_single(fc: FCurve) -> CurvePack:
-    """Prepare one updated curve into a CurvePack of one curve."""
-    keys = fc.keys
-    n = len(keys)
-    pack = _pack_arrays(1, n)
-    if n == 0:
+def prepare_curves(curves) -> CurvePack:
+    """Prepare updated curves into one CurvePack, vectorized over all their keys.
+
+    Parameters
+    ----------
+    curves : sequence of FCurve
+        Curves whose keys are sorted, merged and have recalculated handles
+        (after ``update()``).
+
+    Returns
+    -------
+    CurvePack
+    """
+    nkeys = np.array([len(fc.keys) for fc in curves], dtype=np.int64)
+    total = int(nkeys.sum())
+    pack = CurvePack.empty(len(curves), total)
+    if not curves:
         return pack
-    kxf = np.array([k.frame for k in keys], dtype=np.float64).astype(_F32)
-    kyf = np.array([k.value for k in keys], dtype=np.float64).astype(_F32)
-    hl = np.array([k.handle_left for k in keys], dtype=np.float64).reshape(n, 2).astype(_F32)
-    hr = np.array([k.handle_right for k in keys], dtype=np.float64).reshape(n, 2).astype(_F32)
-    kind = np.array([_KIND[k.interpolation] for k in keys], dtype=np.int8)
-    pack.direction[:] = [_easing.resolve_easing(k.interpolation, k.easing)
-                         if k.interpolation in _easing.EASING_TYPES else 0 for k in keys]
-    pack.back[:] = [k.back for k in keys]
-    pack.amp[:] = [k.amplitude for k in keys]
-    pack.per[:] = [k.period for k in keys]
-    lslope, rslope = _extrapolation_slopes(fc.extrapolation, keys, kxf, kyf, hl, hr)
-    kind[n - 1] = K_CONST  # the last key starts no segment
-    if n >= 2:
-        bz = np.nonzero(kind[:-1] == K_BEZIER)[0]
-        if bz.size:
-            v1 = np.stack([kxf[bz], kyf[bz]], axis=1)
-            v2 = hr[bz]
-            v3 = hl[bz + 1]
-            v4 = np.stack([kxf[bz + 1], kyf[bz + 1]], axis=1)
-            eps = _F32(_FLT_EPSILON)
-            flat = ((np.abs(v1[:, 1] - v4[:, 1]) < eps) & (np.abs(v2[:, 1] - v3[:, 1]) < eps)
-                    & (np.abs(v3[:, 1] - v4[:, 1]) < eps))
-            kind[bz[flat]] = K_CONST  # all heights equal: the segment is that value
-            v2c, v3c = _correct_bezpart(v1, v2, v3, v4)
-            pack.bez[bz] = np.stack([v1, v2c, v3c, v4], axis=1)
-            xcb = _bezier_poly(v1[:, 0], v2c[:, 0], v3c[:, 0], v4[:, 0])
-            pack.xc[bz] = xcb
-            pack.yc[bz] = _bezier_poly(v1[:, 1], v2c[:, 1], v3c[:, 1], v4[:, 1])
-            (pack.solver[bz], pack.ca[bz], pack.cb[bz], pack.ck[bz], pack.cp[bz],
-             pack.cp3[bz]) = _cardano_constants(xcb)
+    pack.nkeys[:] = nkeys
+    pack.key0[:] = np.concatenate([[0], np.cumsum(nkeys)[:-1]])
+    if total == 0:
+        return pack
+    rows = [(k.frame, k.value, k.handle_left[0], k.handle_left[1], k.handle_right[0],
+             k.handle_right[1], k.back, k.amplitude, k.period, _KIND[k.interpolation],
+             _easing.resolve_easing(k.interpolation, k.easing) if _KIND[k.interpolation] >= K_EASE0
+             else 0) for fc in curves for k in fc.keys]
+    data = np.array(rows, dtype=np.float64)
+    kxf = data[:, 0].astype(_F32)
+    kyf = data[:, 1].astype(_F32)
+    hl = data[:, 2:4].astype(_F32)
+    hr = data[:, 4:6].astype(_F32)
+    raw_kind = data[:, 9].astype(np.int8)
     pack.kxf[:] = kxf
     pack.kyf[:] = kyf
+    pack.back[:] = data[:, 6]
+    pack.amp[:] = data[:, 7]
+    pack.per[:] = data[:, 8]
+    pack.direction[:] = data[:, 10]
+
+    has = nkeys > 0
+    first = pack.key0[has]
+    last = first + nkeys[has] - 1
+    is_last = np.zeros(total, dtype=bool)
+    is_last[last] = True
+    kind = raw_kind.copy()
+    kind[is_last] = K_CONST  # the last key of a curve starts no segment
+
+    bz = np.nonzero((kind == K_BEZIER) & ~is_last)[0]
+    if bz.size:
+        v1 = np.stack([kxf[bz], kyf[bz]], axis=1)
+        v2 = hr[bz]
+        v3 = hl[bz + 1]
+        v4 = np.stack([kxf[bz + 1], kyf[bz + 1]], axis=1)
+        eps = _F32(_FLT_EPSILON)
+        flat = ((np.abs(v1[:, 1] - v4[:, 1]) < eps) & (np.abs(v2[:, 1] - v3[:, 1]) < eps)
+                & (np.abs(v3[:, 1] - v4[:, 1]) < eps))
+        kind[bz[flat]] = K_CONST  # all heights equal: the segment is that value
+        v2c, v3c = _correct_bezpart(v1, v2, v3, v4)
+        pack.bez[bz] = np.stack([v1, v2c, v3c, v4], axis=1)
+        xs = _bezier_poly(v1[:, 0], v2c[:, 0], v3c[:, 0], v4[:, 0])
+        ys = _bezier_poly(v1[:, 1], v2c[:, 1], v3c[:, 1], v4[:, 1])
+        for j in range(4):
+            getattr(pack, f"bx{j}")[bz] = xs[j]
+            getattr(pack, f"by{j}")[bz] = ys[j]
+        (pack.solver[bz], pack.ca[bz], pack.cb[bz], pack.ck[bz], pack.cp[bz],
+         pack.cp3[bz]) = _cardano_constants(xs[1], xs[2], xs[3])
+        cub = bz[pack.solver[bz] == S_CUBIC]
+        pack.cinv[cub] = 0.5 / pack.cb[cub]
+        pack.ckh[cub] = 0.5 * pack.ck[cub]
     pack.kind[:] = kind
-    pack.nkeys[0] = n
-    pack.x0f[0], pack.x1f[0] = kxf[0], kxf[-1]
-    pack.y0f[0], pack.y1f[0] = kyf[0], kyf[-1]
-    pack.lslope[0], pack.rslope[0] = lslope, rslope
-    if fc.cycles:
-        pack.cyc_before[0] = _CYCLE[fc.cycles.get("before", "none")]
-        pack.cyc_after[0] = _CYCLE[fc.cycles.get("after", "none")]
-    pack.cyc_dx[0] = kxf[-1] - kxf[0]
-    pack.cyc_dy[0] = kyf[-1] - kyf[0]
-    pack.kinds_present = frozenset(int(k) for k in np.unique(kind[:-1])) if n > 1 else frozenset()
-    pack.any_cycles = bool(pack.cyc_before[0] or pack.cyc_after[0])
+
+    pack.x0f[has], pack.x1f[has] = kxf[first], kxf[last]
+    pack.y0f[has], pack.y1f[has] = kyf[first], kyf[last]
+    constant = np.array([fc.extrapolation == "constant" for fc in curves])[has]
+    single = nkeys[has] == 1
+    pack.lslope[has] = _extrapolation_slope(raw_kind[first], constant, single, kxf, kyf,
+                                            first, np.minimum(first + 1, last), hl[first])
+    pack.rslope[has] = _extrapolation_slope(raw_kind[last], constant, single, kxf, kyf,
+                                            last, np.maximum(last - 1, first), hr[last])
+    cycles = [fc.cycles or {} for fc in curves]
+    pack.cyc_before[:] = [_CYCLE[c.get("before", "none")] for c in cycles]
+    pack.cyc_after[:] = [_CYCLE[c.get("after", "none")] for c in cycles]
+    pack.cyc_dx[has] = pack.x1f[has] - pack.x0f[has]
+    pack.cyc_dy[has] = pack.y1f[has] - pack.y0f[has]
+    pack.kinds_present = frozenset(int(k) for k in np.unique(kind[~is_last]))
+    pack.any_cycles = bool(pack.cyc_before.any() or pack.cyc_after.any())
     return pack
 
 
-def _cardano_constants(xc):
+def _extrapolation_slope(ipo, constant, single, kxf, kyf, end, neighbour, handle):
+    """float32 slope continuing each curve past one end (0 = flat), vectorized over curves.
+
+    Constant extrapolation or a constant end key: flat.  A linear end key:
+    the line through the neighbouring key.  Bézier and every easing: the
+    end key's outer handle, as stored (not the evaluation-time correction).
+    """
+    with np.errstate(divide="ignore", invalid="ignore"):
+        dx_lin = kxf[neighbour] - kxf[end]
+        lin = np.where(dx_lin != 0, (kyf[neighbour] - kyf[end]) / dx_lin, _F32(0.0))
+        dx_h = kxf[end] - handle[:, 0]
+        hand = np.where(dx_h != 0, (kyf[end] - handle[:, 1]) / dx_h, _F32(0.0))
+    slope = np.where(ipo == K_LINEAR, np.where(single, _F32(0.0), lin), hand)
+    return np.where(constant | (ipo == K_CONST), _F32(0.0), slope).astype(_F32)
+
+
+def _cardano_constants(c1, c2, c3):
     """Per-segment parts of Blender's ``solve_cubic`` that do not depend on the frame.
 
-    ``xc`` (m, 4) float32 holds [x0, c1, c2, c3].  In double, as Blender:
-    a = (c2/c3)/3, b = c1/c3, p = b/3 - a², k = 2a³ - ab, so that per sample
-    q = (k + c0/c3)/2 and d = q² + p³.  Segments with c3 == 0 fall back to
-    Blender's quadratic (c2 != 0) or linear branch.
+    In double from the float32 coefficients, as Blender: a = (c2/c3)/3,
+    b = c1/c3, p = b/3 - a², k = 2a³ - ab; per sample q = (k + c0/c3)/2 and
+    d = q² + p³.  ``cb`` holds c3.  Segments with c3 == 0 use Blender's
+    quadratic (c2 != 0) or linear branch.
     """
-    c1 = xc[:, 1].astype(np.float64)
-    c2 = xc[:, 2].astype(np.float64)
-    c3 = xc[:, 3].astype(np.float64)
-    m = xc.shape[0]
-    solver = np.full(m, S_CUBIC, dtype=np.int8)
-    solver[c3 == 0.0] = S_QUADRATIC
-    solver[(c3 == 0.0) & (c2 == 0.0)] = S_LINEAR
-    cub = solver == S_CUBIC
+    c1 = c1.astype(np.float64)
+    c2 = c2.astype(np.float64)
+    c3 = c3.astype(np.float64)
+    m = c1.shape[0]
+    cub = c3 != 0.0
     safe3 = np.where(cub, c3, 1.0)
     a = c2 / safe3 / 3.0
     b = c1 / safe3
     p = b / 3.0 - a * a
     k = 2.0 * a * a * a - a * b
+    solver = np.where(cub, S_CUBIC, np.where(c2 != 0.0, S_QUADRATIC, S_LINEAR)).astype(np.int8)
     zero = np.zeros(m)
-    return (solver, np.where(cub, a, zero), np.where(cub, safe3, zero), np.where(cub, k, zero),
+    return (solver, np.where(cub, a, zero), np.where(cub, c3, zero), np.where(cub, k, zero),
             np.where(cub, p, zero), np.where(cub, p * p * p, zero))
-
-
-def _extrapolation_slopes(extrapolation, keys, kxf, kyf, hl, hr):
-    """float32 slopes continuing the curve before the first / after the last key (0 = flat)."""
-    n = len(keys)
-
-    def side(end, neighbour, handle):
-        ipo = keys[end].interpolation
-        if extrapolation == "constant" or ipo == "constant":
-            return _F32(0.0)
-        if ipo == "linear":
-            if n == 1:
-                return _F32(0.0)
-            fac = kxf[neighbour] - kxf[end]
-            return _F32(0.0) if fac == 0 else (kyf[neighbour] - kyf[end]) / fac
-        # bezier and every easing follow the (uncorrected) outer handle
-        fac = kxf[end] - handle[0]
-        return _F32(0.0) if fac == 0 else (kyf[end] - handle[1]) / fac
-
-    return side(0, 1, hl[0]), side(n - 1, n - 2, hr[n - 1])
 
 
 # --------------------------------------------------------------------------
@@ -456,27 +509,67 @@ def map_cycles(pack: CurvePack, c: np.ndarray, t32: np.ndarray):
     return out, offset, sign
 
 
-def _first_in_window(roots):
-    """Blender's choice among candidate roots: the first whose float32 lies in the window.
+def _in_window(r):
+    r32 = r.astype(_F32)
+    return r32, (r32 >= _F32(_ROOT_LO)) & (r32 <= _F32(_ROOT_HI))
 
-    Returns (t32, found) with t32 the chosen float32 root.
-    """
-    chosen = roots[-1].astype(_F32)
-    found = np.zeros(chosen.shape, dtype=bool)
-    for r in reversed(roots):
-        r32 = r.astype(_F32)
-        ok = (r32 >= _F32(_ROOT_LO)) & (r32 <= _F32(_ROOT_HI))
+
+def _first_in_window(roots):
+    """Blender's choice among candidate roots: the first whose float32 lies in the window."""
+    chosen, found = _in_window(roots[-1])
+    for r in reversed(roots[:-1]):
+        r32, ok = _in_window(r)
         chosen = np.where(ok, r32, chosen)
         found |= ok
     return chosen, found
 
 
-def _solve_bezier_t(pack: CurvePack, s: np.ndarray, t32: np.ndarray):
-    """Parameter of the Bézier segments ``s`` where x(t) = frame, as Blender's solve_cubic.
+class _Take:
+    """Per-sample values of per-segment pack fields: ``get(name)`` is ``pack.name[s]``."""
 
-    Closed-form roots in double from float32 coefficients (Cardano /
-    trigonometric for cubics, the quadratic formula, or a division), the first
-    root whose float32 lies in [-1e-10, 1.000001] in Blender's order.
+    def __init__(self, pack, s):
+        self.pack = pack
+        self.s = s
+
+    def __call__(self, name):
+        return getattr(self.pack, name)[self.s]
+
+    def subset(self, m):
+        return _Take(self.pack, self.s[m])
+
+
+class _Repeat:
+    """Per-sample values for sorted samples: segment ``k0 + i`` repeated ``counts[i]`` times."""
+
+    def __init__(self, pack, k0, k1, counts):
+        self.pack = pack
+        self.k0 = k0
+        self.k1 = k1
+        self.counts = counts
+
+    def __call__(self, name):
+        return np.repeat(getattr(self.pack, name)[self.k0:self.k1], self.counts)
+
+    def subset(self, m):
+        s = np.repeat(np.arange(self.k0, self.k1), self.counts)[m]
+        return _Take(self.pack, s)
+
+
+def _solve_bezier_t(get, solver, t32):
+    """Parameter of Bézier segments where x(t) = frame, as Blender's ``solve_cubic``.
+
+    Closed-form roots in double from float32 coefficients: Cardano's formula
+    or the trigonometric form for cubics, the quadratic formula, a division;
+    the first root whose float32 lies in [-1e-10, 1.000001], in Blender's order.
+
+    Parameters
+    ----------
+    get : _Take or _Repeat
+        ``get(field)`` -> per-sample array of a per-segment pack field.
+    solver : ndarray of int8, shape (m,)
+        Solver class per sample.
+    t32 : ndarray of float32, shape (m,)
+        Frames.
 
     Returns
     -------
@@ -484,71 +577,74 @@ def _solve_bezier_t(pack: CurvePack, s: np.ndarray, t32: np.ndarray):
     found : ndarray of bool, shape (m,)
         False where Blender finds no root (it then returns 0.0).
     """
-    xc = pack.xc[s]
-    c0 = (xc[:, 0] - t32).astype(np.float64)
-    solver = pack.solver[s]
+    c0 = get("bx0") - t32  # float32, as Blender's findzero
+    if solver[0] == S_CUBIC and (solver == S_CUBIC).all():
+        return _cubic_roots(get, c0)
     t = np.zeros(t32.shape, dtype=_F32)
     found = np.zeros(t32.shape, dtype=bool)
-
-    cub = solver == S_CUBIC
-    if cub.all():
-        t, found = _solve_cubic_part(pack, s, c0)
-        return t, found
-    if cub.any():
-        t[cub], found[cub] = _solve_cubic_part(pack, s[cub], c0[cub])
-    quad = solver == S_QUADRATIC
-    if quad.any():
-        a = xc[quad, 2].astype(np.float64)
-        b = xc[quad, 1].astype(np.float64)
-        c = c0[quad]
-        disc = b * b - 4.0 * a * c
-        pos = disc > 0
-        sq = np.sqrt(np.where(pos, disc, 0.0))
-        r0 = (-b - sq) / (2.0 * a)
-        r1 = (-b + sq) / (2.0 * a)
-        tq, fq = _first_in_window([r0, np.where(pos, r1, np.nan)])
-        fq &= disc >= 0
-        t[quad], found[quad] = tq, fq
-    lin = solver == S_LINEAR
-    if lin.any():
-        b = xc[lin, 1].astype(np.float64)
-        c = c0[lin]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            r = np.where(b != 0.0, -c / np.where(b != 0.0, b, 1.0), np.where(c == 0.0, 0.0, np.nan))
-        tl, fl = _first_in_window([r])
-        t[lin], found[lin] = tl, fl
+    for cls, m in _groups(solver):
+        sub = get.subset(m)
+        c = c0[m].astype(np.float64)
+        if cls == S_CUBIC:
+            t[m], found[m] = _cubic_roots(sub, c0[m])
+        elif cls == S_QUADRATIC:
+            a = sub("bx2").astype(np.float64)
+            b = sub("bx1").astype(np.float64)
+            disc = b * b - 4.0 * a * c
+            pos = disc > 0
+            sq = np.sqrt(np.where(pos, disc, 0.0))
+            r0 = (-b - sq) / (2.0 * a)
+            r1 = np.where(pos, (-b + sq) / (2.0 * a), np.nan)
+            tq, fq = _first_in_window([r0, r1])
+            t[m], found[m] = tq, fq & (disc >= 0)
+        else:
+            b = sub("bx1").astype(np.float64)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                r = np.where(b != 0.0, -c / np.where(b != 0.0, b, 1.0),
+                             np.where(c == 0.0, 0.0, np.nan))
+            t[m], found[m] = _in_window(r)
     return t, found
 
 
-def _solve_cubic_part(pack, s, c0):
-    a = pack.ca[s]
-    q = (pack.ck[s] + c0 / pack.cb[s]) / 2.0
-    d = q * q + pack.cp3[s]
-    one = d > 0.0
-    if one.all():  # the common case: a single real root
-        sq = np.sqrt(d)
-        r = np.cbrt(sq - q)
-        r += np.cbrt(-q - sq)
+def _cubic_roots(get, c0):
+    """Blender's cubic branch: q = (k + c0/c3)/2, d = q² + p³, then one, two or three roots.
+
+    The common case d > 0 (one real root) is Cardano's
+    r = cbrt(-q + sqrt(d)) + cbrt(-q - sqrt(d)) - a, done in place.
+    """
+    q = c0.astype(np.float64)
+    q /= get("cb")
+    q += get("ck")
+    q *= 0.5
+    d = q * q
+    d += get("cp3")
+    a = get("ca")
+    if (d > 0.0).all():
+        np.sqrt(d, out=d)
+        r = d - q
+        np.cbrt(r, out=r)
+        d += q
+        np.cbrt(d, out=d)
+        r -= d
         r -= a
-        return _first_in_window([r])
+        return _in_window(r)
     t = np.zeros(q.shape, dtype=_F32)
     found = np.zeros(q.shape, dtype=bool)
-    if one.any():
+    one = np.nonzero(d > 0.0)[0]
+    if one.size:
         qo = q[one]
         sq = np.sqrt(d[one])
-        r = np.cbrt(sq - qo) + np.cbrt(-qo - sq) - a[one]
-        t[one], found[one] = _first_in_window([r])
-    zero = d == 0.0
-    if zero.any():
+        t[one], found[one] = _in_window(np.cbrt(sq - qo) + np.cbrt(-qo - sq) - a[one])
+    zero = np.nonzero(d == 0.0)[0]
+    if zero.size:
         u = np.cbrt(-q[zero])
         t[zero], found[zero] = _first_in_window([2.0 * u - a[zero], -u - a[zero]])
-    three = d < 0.0
-    if three.any():
-        q3 = q[three]
-        p3 = pack.cp[s[three]]
-        a3 = a[three]
-        phi = np.arccos(np.clip(-q3 / np.sqrt(-pack.cp3[s[three]]), -1.0, 1.0))
-        rt = np.sqrt(-p3)
+    three = np.nonzero(d < 0.0)[0]
+    if three.size:
+        sub = get.subset(three)
+        q3, a3 = q[three], a[three]
+        phi = np.arccos(np.clip(-q3 / np.sqrt(-sub("cp3")), -1.0, 1.0))
+        rt = np.sqrt(-sub("cp"))
         cp = np.cos(phi / 3.0)
         sp = np.sqrt(3.0 - 3.0 * cp * cp)
         t[three], found[three] = _first_in_window(
@@ -556,11 +652,16 @@ def _solve_cubic_part(pack, s, c0):
     return t, found
 
 
-def _bezier_value(pack, s, t):
+def _bezier_value(get, t):
     """Blender's ``berekeny``: y(t) in float32 with its operation order."""
-    yc = pack.yc[s]
     tt = t * t
-    return ((yc[:, 0] + t * yc[:, 1]) + tt * yc[:, 2]) + (tt * t) * yc[:, 3]
+    v = t * get("by1")
+    v += get("by0")
+    v += tt * get("by2")
+    tt *= t
+    tt *= get("by3")
+    v += tt
+    return v
 
 
 def _bezier_slope(pack, s, t):
@@ -596,14 +697,14 @@ def find_segments(pack: CurvePack, c: np.ndarray, t32: np.ndarray) -> np.ndarray
 def count_segments(pack: CurvePack, t32: np.ndarray) -> np.ndarray:
     """Segment start of every curve when sample i belongs to curve i (one frame per curve).
 
-    Counts the keys at or before each curve's frame with one comparison over
-    all keys and a per-curve sum, cheaper than a search for short curves.
+    Counts the keys at or before each curve's frame in a (keys x curves)
+    table padded with +inf, cheaper than a search for short curves; curves of
+    very different lengths use :func:`find_segments` instead.
     """
-    per_key = t32[pack.derived("curve_of_key")]
-    below = np.cumsum(pack.kxf <= per_key, dtype=np.int64)
-    end = pack.key0 + pack.nkeys - 1
-    counts = np.where(pack.nkeys > 0, below[np.maximum(end, 0)], 0)
-    counts = counts - np.where(pack.key0 > 0, below[np.maximum(pack.key0 - 1, 0)], 0)
+    table = pack.derived("key_table")
+    if table is None:
+        return find_segments(pack, np.arange(pack.n_curves), t32)
+    counts = (table <= t32).sum(axis=0)
     return np.clip(pack.key0 + counts - 1, pack.key0, pack.derived("last_segment"))
 
 
@@ -635,33 +736,29 @@ def evaluate_pack(pack: CurvePack, c: np.ndarray, frames: np.ndarray,
         t32, offset, sign = map_cycles(pack, c, t32)
     else:
         offset = sign = None
-    out = np.zeros(t32.shape, dtype=np.float64 if derivative else _F32)
+    x0f = pack.x0f[c]
+    x1f = pack.x1f[c]
     has = pack.nkeys[c] > 0
-    left = has & (t32 <= pack.x0f[c])
-    right = has & ~left & (t32 >= pack.x1f[c])
-    if left.any():
-        cl = c[left]
-        slope = pack.lslope[cl]
-        out[left] = slope if derivative else pack.y0f[cl] - slope * (pack.x0f[cl] - t32[left])
-    if right.any():
-        cr = c[right]
-        slope = pack.rslope[cr]
-        out[right] = slope if derivative else pack.y1f[cr] - slope * (pack.x1f[cr] - t32[right])
+    left = t32 <= x0f
+    right = ~left & (t32 >= x1f)
+    # extrapolation for every sample (cheap), interior samples overwritten below
+    if derivative:
+        out = np.where(left, pack.lslope[c], np.where(right, pack.rslope[c], _F32(0.0)))
+        out = out.astype(np.float64)
+    else:
+        ext_left = pack.y0f[c] - pack.lslope[c] * (x0f - t32)
+        ext_right = pack.y1f[c] - pack.rslope[c] * (x1f - t32)
+        out = np.where(left, ext_left, ext_right)
+    out[~has] = 0.0
     inner = has & ~left & ~right
-    if one_per_curve:
-        s_all = count_segments(pack, t32)
-
-        def search(cc, _tt):
-            return s_all[cc]
-    elif search is None:
-        def search(cc, tt):
-            return find_segments(pack, cc, tt)
-    if inner.all() and inner.size:
-        out = _evaluate_inner(pack, search(c, t32), t32, derivative)
-    elif inner.any():
-        ii = np.nonzero(inner)[0]
-        ti = t32[ii]
-        out[ii] = _evaluate_inner(pack, search(c[ii], ti), ti, derivative)
+    ii = np.nonzero(inner)[0]
+    if ii.size:
+        if one_per_curve:
+            s = count_segments(pack, t32)[ii]
+        else:
+            ci = c[ii]
+            s = (search or (lambda cc, tt: find_segments(pack, cc, tt)))(ci, t32[ii])
+        out[ii] = _evaluate_inner(pack, s, t32[ii], derivative)
     if offset is not None:
         if derivative:
             out *= sign
@@ -670,8 +767,115 @@ def evaluate_pack(pack: CurvePack, c: np.ndarray, frames: np.ndarray,
     return out.astype(np.float64)
 
 
+_CHUNK = 1 << 15  # samples per pass of the sorted path: the temporaries stay in cache
+
+
+def evaluate_sorted(pack: CurvePack, frames: np.ndarray) -> np.ndarray:
+    """Values of a one-curve pack without cycles at sorted frames, same result as evaluate_pack.
+
+    Sortedness turns the searches around: the extrapolated samples are a
+    prefix and a suffix, each segment's samples a contiguous run, so the
+    per-segment constants are repeated rather than gathered, and the work
+    goes in cache-sized chunks.
+
+    Parameters
+    ----------
+    pack : CurvePack
+        One curve with keys and no cycle modes.
+    frames : ndarray of float, shape (m,)
+        Non-decreasing frames.
+
+    Returns
+    -------
+    ndarray of float64, shape (m,)
+    """
+    t32 = frames.astype(_F32)  # rounding keeps the order
+    out = np.empty(t32.shape, dtype=_F32)
+    x0f, x1f = pack.x0f[0], pack.x1f[0]
+    i_left = int(np.searchsorted(t32, x0f, side="right"))
+    i_right = max(int(np.searchsorted(t32, x1f, side="left")), i_left)
+    out[:i_left] = pack.y0f[0] - pack.lslope[0] * (x0f - t32[:i_left])
+    out[i_right:] = pack.y1f[0] - pack.rslope[0] * (x1f - t32[i_right:])
+    inner = t32[i_left:i_right]
+    if inner.size:
+        starts = np.searchsorted(inner, pack.kxf, side="left")  # first sample of each segment
+        starts[0] = 0
+        n_seg = pack.kxf.shape[0] - 1
+        fast = (pack.kind[:n_seg] == K_BEZIER) & (pack.solver[:n_seg] == S_CUBIC)
+        res = out[i_left:i_right]
+        for a in range(0, inner.size, _CHUNK):
+            b = min(a + _CHUNK, inner.size)
+            k0 = int(np.searchsorted(starts[:n_seg], a, side="right")) - 1
+            k1 = int(np.searchsorted(starts[:n_seg], b - 1, side="right"))
+            counts = np.diff(np.concatenate([[a], np.clip(starts[k0 + 1:k1], a, b), [b]]))
+            tc = inner[a:b]
+            if fast[k0:k1].all():
+                _bezier_run(_Repeat(pack, k0, k1, counts), tc, res[a:b])
+            else:
+                seg = np.repeat(np.arange(k0, k1), counts)
+                res[a:b] = _evaluate_inner(pack, seg, tc, False)
+        _snap_sorted(pack, inner, res)
+    return out.astype(np.float64)
+
+
+def _bezier_run(get, t32, out):
+    """Bézier samples of cubic-class segments into ``out``, with as few passes as possible.
+
+    Same arithmetic as :func:`_cubic_roots` and :func:`_bezier_value`
+    (q = c0/(2 c3) + k/2 equals (k + c0/c3)/2 exactly, halving being exact;
+    the division becomes a multiplication by the precomputed 1/(2 c3), which
+    can move q by one double ulp, far below the float32 rounding of the root).
+    """
+    c0 = get("bx0")
+    c0 -= t32
+    q = np.multiply(c0, get("cinv"))
+    q += get("ckh")
+    d = q * q
+    d += get("cp3")
+    if not (d > 0.0).all():
+        tb, found = _cubic_roots(get, c0)
+        out[:] = np.where(found, _bezier_value(get, tb), _F32(0.0))
+        return
+    np.sqrt(d, out=d)
+    r = d - q
+    np.cbrt(r, out=r)
+    d += q
+    np.cbrt(d, out=d)
+    r -= d
+    r -= get("ca")
+    t = r.astype(_F32)
+    if not (t.min() >= _F32(_ROOT_LO) and t.max() <= _F32(_ROOT_HI)):
+        tb, found = _in_window(r)
+        out[:] = np.where(found, _bezier_value(get, tb), _F32(0.0))
+        return
+    tt = t * t
+    np.multiply(t, get("by1"), out=out)
+    out += get("by0")
+    t *= tt  # t^3
+    tt *= get("by2")
+    out += tt
+    t *= get("by3")
+    out += t
+
+
+def _snap_sorted(pack, t32, res):
+    """Key snapping for sorted samples: each key's samples within 1e-4 frames are one run."""
+    kx = pack.kxf
+    wide = _F32(2.0) * _EXACT_THRESHOLD  # a generous window, then Blender's exact test
+    lo = np.searchsorted(t32, kx - wide, side="left")
+    hi = np.searchsorted(t32, kx + wide, side="right")
+    n = hi - lo
+    total = int(n.sum())
+    if total == 0:
+        return
+    key = np.repeat(np.arange(kx.shape[0]), n)
+    idx = np.arange(total) - np.repeat(np.cumsum(n) - n, n) + np.repeat(lo, n)
+    near = np.abs(t32[idx] - pack.kxf[key]) <= _EXACT_THRESHOLD  # Blender's float32 test
+    res[idx[near]] = pack.kyf[key[near]]
+
+
 def _groups(code):
-    """Index arrays of the samples sharing each code (one argsort, no boolean masks)."""
+    """(value, index) pairs for the samples sharing each code: one argsort, no masks."""
     first = code[0]
     if (code == first).all():
         return [(int(first), slice(None))]
@@ -687,8 +891,11 @@ def _evaluate_inner(pack, s, t32, derivative):
     res = np.empty(t32.shape, dtype=np.float64 if derivative else _F32)
     if s.shape[0] == 0:
         return res
-    code = pack.kind[s].astype(np.int16) * 4 + pack.direction[s]
-    for group, m in _groups(code):
+    if len(pack.kinds_present) == 1 and K_BEZIER in pack.kinds_present:
+        groups = [(K_BEZIER * 4, slice(None))]
+    else:
+        groups = _groups(pack.kind[s].astype(np.int16) * 4 + pack.direction[s])
+    for group, m in groups:
         k, direction = divmod(group, 4)
         sm = s[m]
         tm = t32[m]
@@ -703,13 +910,14 @@ def _evaluate_inner(pack, s, t32, derivative):
             else:  # Blender's BLI_easing_linear_ease in float32
                 res[m] = change * (tm - x0) / duration + y0
         elif k == K_BEZIER:
-            tb, found = _solve_bezier_t(pack, sm, tm)
+            get = _Take(pack, sm)
+            tb, found = _solve_bezier_t(get, pack.solver[sm], tm)
             if derivative:
                 res[m] = _bezier_slope(pack, sm, tb)
             elif found.all():
-                res[m] = _bezier_value(pack, sm, tb)
-            else:  # Blender returns 0 when it finds no root
-                res[m] = np.where(found, _bezier_value(pack, sm, tb), _F32(0.0))
+                res[m] = _bezier_value(get, tb)
+            else:  # Blender returns 0 where it finds no root
+                res[m] = np.where(found, _bezier_value(get, tb), _F32(0.0))
         else:
             name = _easing.EASING_TYPES[k - K_EASE0]
             time = tm - pack.kxf[sm]
@@ -718,13 +926,19 @@ def _evaluate_inner(pack, s, t32, derivative):
             else:
                 res[m] = _ease(pack, sm, time, name, direction, _F32)
     if not derivative:
-        # within 1e-4 frames of a key: that key's value (Blender's binary search threshold)
-        kx = pack.kxf
-        near_a = np.abs(t32 - kx[s]) <= _EXACT_THRESHOLD
-        near_b = np.abs(t32 - kx[s + 1]) <= _EXACT_THRESHOLD
-        if near_a.any() or near_b.any():
-            res = np.where(near_a, pack.kyf[s], np.where(near_b, pack.kyf[s + 1], res))
+        _snap_to_keys(pack, s, t32, res)
     return res
+
+
+def _snap_to_keys(pack, s, t32, res):
+    """Within 1e-4 frames of a key, the key's value (Blender's binary-search threshold)."""
+    kx = pack.kxf
+    near_a = np.abs(t32 - kx[s]) <= _EXACT_THRESHOLD
+    near_b = np.abs(t32 - kx[s + 1]) <= _EXACT_THRESHOLD
+    if near_a.any():
+        res[near_a] = pack.kyf[s[near_a]]
+    if near_b.any():
+        res[near_b] = pack.kyf[s[near_b] + 1]
 
 
 def _ease(pack, s, time, name, direction, dtype):
@@ -849,15 +1063,23 @@ class FCurve:
                 [k.select_left_handle for k in keys],
                 extrapolation=self.extrapolation, cyclic=self.is_cyclic(),
                 smoothing=self.auto_smoothing)
-            for k, ol, orr, nl, nr in zip(keys, stored_l, stored_r, new_l, new_r, strict=True):
+            for k, ol, orr, nl, nr in zip(keys, stored_l, stored_r, new_l.tolist(),
+                                          new_r.tolist(), strict=True):
                 k.handle_left = _keep_if_same(ol, nl)
                 k.handle_right = _keep_if_same(orr, nr)
-        self._pack = _prepare_single(self)
+        # the evaluation arrays are rebuilt on first use (TrackSet packs many at once)
+        self._pack = None
         self._signature = self._settings_signature()
 
+    def is_stale(self) -> bool:
+        """True when the settings changed since the last update() (or there was none)."""
+        return self._signature != self._settings_signature()
+
     def _prepared(self) -> CurvePack:
-        if self._pack is None or self._signature != self._settings_signature():
+        if self.is_stale():
             self.update()
+        if self._pack is None:
+            self._pack = prepare_curves([self])
         return self._pack
 
     # --- evaluation -------------------------------------------------------
@@ -896,6 +1118,9 @@ class FCurve:
             s = np.searchsorted(kx, t32, side="right") - 1
             return np.clip(s, 0, last_seg)
 
+        if (not derivative and not pack.any_cycles and flat.shape[0] >= 4096
+                and pack.nkeys[0] > 0 and bool(np.all(flat[1:] >= flat[:-1]))):
+            return evaluate_sorted(pack, flat).reshape(arr.shape)
         out = evaluate_pack(pack, c, flat, derivative=derivative, search=search)
         return out.reshape(arr.shape)
 
@@ -950,7 +1175,7 @@ def _keep_if_same(old, new):
     re-rotated by a length ratio); keeping the stored bits makes
     load -> save -> load exactly lossless.
     """
-    nx, ny = float(new[0]), float(new[1])
+    nx, ny = new
     if old is not None:
         ox, oy = old
         if abs(ox - nx) <= 1e-12 * (1.0 + abs(nx)) and abs(oy - ny) <= 1e-12 * (1.0 + abs(ny)):

@@ -137,13 +137,15 @@ def _recalc(X, Y, L, R, H1, H2, sel, extrapolation, cyclic, smooth):
     # neighbours of the end keys when the curve wraps (cycle_offset_triple)
     wrap_prev = (X[n - 2] + (X[0] - X[n - 1]), Y[n - 2] + (Y[0] - Y[n - 1]))
     wrap_next = (X[1] + (X[n - 1] - X[0]), Y[1] + (Y[n - 1] - Y[0]))
+    xs = np.array(X, dtype=_F32)
+    lows = np.nextafter(xs - _F32(0.001), _F32(-np.inf))
+    highs = np.nextafter(xs + _F32(0.001), _F32(np.inf))
     for i in range(n):
-        # 1. time clamp (every handle type)
-        lo, hi = time_clamp_bounds(X[i])
-        if L[i][0] > lo:
-            L[i][0] = _F32(lo)
-        if R[i][0] < hi:
-            R[i][0] = _F32(hi)
+        # 1. time clamp (every handle type), see time_clamp_bounds
+        if L[i][0] > lows[i]:
+            L[i][0] = lows[i]
+        if R[i][0] < highs[i]:
+            R[i][0] = highs[i]
         if i > 0:
             prev = (X[i - 1], Y[i - 1])
         else:

@@ -334,7 +334,7 @@ class EditorApp:
         self._draw_panels()
         self.dialogs.draw()
         if self.show_help:
-            self.show_help = help_window.draw(self.show_help)
+            self.show_help = help_window.draw(self.state, self.show_help)
         if self.show_metrics:
             self.show_metrics = imgui.show_metrics_window(self.show_metrics) or False
         imgui.render()
@@ -349,7 +349,12 @@ class EditorApp:
         if self._layout_needs_build:
             self._build_layout(dock_id)
             self._layout_needs_build = False
+        # The host window's background lies under the docked panels, which cover it:
+        # a transparent one is skipped by ImGui (a whole screen less to fill per frame
+        # on a software rasterizer). Empty areas show the framebuffer's clear colour.
+        imgui.push_style_color(imgui.Col_.window_bg, imgui.ImVec4(0, 0, 0, 0))
         imgui.dock_space_over_viewport(dock_id, imgui.get_main_viewport())
+        imgui.pop_style_color()
 
     def reset_layout(self) -> None:
         self._layout_needs_build = True
@@ -378,12 +383,17 @@ class EditorApp:
         internal.dock_builder_finish(dock_id)
         self.config.layout_version = LAYOUT_VERSION
 
-    def _begin_panel(self, name: str, flags: int = 0, padding: tuple | None = None) -> bool:
+    def _begin_panel(self, name: str, flags: int = 0, padding: tuple | None = None,
+                     background: bool = True) -> bool:
         if padding is not None:
             imgui.push_style_var(imgui.StyleVar_.window_padding, imgui.ImVec2(*padding))
+        if not background:
+            imgui.push_style_color(imgui.Col_.window_bg, imgui.ImVec4(0, 0, 0, 0))
         # No close buttons on the panels: a docked layout with holes helps nobody, and the
         # View menu still hides and shows them.
         opened = imgui.begin(name, None, flags)[0]
+        if not background:
+            imgui.pop_style_color()
         if padding is not None:
             imgui.pop_style_var()
         pos, size = imgui.get_window_pos(), imgui.get_window_size()
@@ -404,7 +414,8 @@ class EditorApp:
             if not self.show[name]:
                 continue
             if name == "Viewport":
-                visible = self._begin_panel(name, no_scroll, padding=(0, 0))
+                # The scene image covers the panel; the header draws its own strip.
+                visible = self._begin_panel(name, no_scroll, padding=(0, 0), background=False)
             elif name in ("Graph Editor", "Timeline"):
                 visible = self._begin_panel(name, no_scroll, padding=(4, 4))
             else:
@@ -446,9 +457,7 @@ class EditorApp:
             if imgui.begin_menu_bar():
                 state = self.state
                 doc = state.doc
-                imgui.text(f"Frame {state.frame:g}")
-                imgui.separator()
-                imgui.text(f"{doc.frame_start:g}-{doc.frame_end:g} @ {doc.fps:g} fps")
+                imgui.text(f"Frames {doc.frame_start:g}-{doc.frame_end:g} at {doc.fps:g} fps")
                 imgui.separator()
                 imgui.text(f"{len(doc.objects)} objects, {len(doc.tracks)} tracks")
                 if state.auto_key:
@@ -514,7 +523,7 @@ class EditorApp:
     # -- documents ------------------------------------------------------------
     def new_document(self) -> None:
         self.state.replace_document(doc_commands.new_document(), None)
-        self.viewport.frame_all_next = True
+        self.viewport.reset_view()
         self.autosave.document_changed()
 
     def open_document(self, path: Path) -> bool:
@@ -530,7 +539,7 @@ class EditorApp:
             self.dialogs.message("Cannot open the document", f"{path}: {exc.strerror or exc}")
             return False
         self.state.replace_document(doc, path)
-        self.viewport.frame_all_next = True
+        self.viewport.reset_view()
         self.config.add_recent(path)
         self.autosave.document_changed()
         self.autosave.offer_recovery(self.dialogs)
@@ -707,7 +716,8 @@ def _launch_window(args, state: EditorState) -> int:
         run_window(window, frame, idle)
     finally:
         app.remember(window.geometry())
-        app.autosave.discard() if not state.dirty else None
+        if not state.dirty:
+            app.autosave.discard()  # saved, or nothing was ever changed
         app.shutdown()
         window.close()
     return 0

@@ -67,6 +67,7 @@ class _Press:
     kind: str  # "select", "box", "pan", "scrub", "context"
     hit: tuple | None = None
     extend: bool = False
+    subtract: bool = False
     moved: bool = False
     last: tuple[float, float] = (0.0, 0.0)
 
@@ -170,6 +171,8 @@ def draw(state: Any) -> None:
     ui.rows = build_rows(state, ui.collapsed)
     _clamp_scroll(ui)
     _interact(state, ui, hovered)
+    ui.rows = build_rows(state, ui.collapsed)  # an edit may have removed tracks
+    _clamp_scroll(ui)
     _draw(state, ui, x0, y0, x1, y1)
     _popups(state, ui)
 
@@ -309,7 +312,9 @@ def _interact(state: Any, ui: DopeSheetUI, hovered: bool) -> None:
         _grab_frame(state, ui, mx, my)
         return
     if hovered and io.mouse_wheel != 0 and ui.press is None:
-        if io.key_ctrl or my < ui.area[1]:
+        fits = len(ui.rows) * ROW_HEIGHT <= ui.area[3] - ui.area[1]
+        # The wheel scrolls the rows when they overflow, else it zooms time (Ctrl: always).
+        if io.key_ctrl or my < ui.area[1] or fits:
             ui.user_view = True
             ui.view.zoom(1.15 ** io.mouse_wheel, 1.0, max(mx, ui.area[0]), my)
         else:
@@ -319,7 +324,7 @@ def _interact(state: Any, ui: DopeSheetUI, hovered: bool) -> None:
         _start_press(state, ui, mx, my, io)
     if ui.press is not None:
         _continue_press(state, ui, mx, my, io)
-    if hovered and ui.press is None and not io.want_text_input and not ge._popup_open():
+    if hovered and ui.press is None and not io.want_text_input and not ge.popup_open():
         _shortcuts(state, ui, mx, my, io)
 
 
@@ -339,7 +344,8 @@ def _start_press(state: Any, ui: DopeSheetUI, mx: float, my: float, io) -> None:
         hit = None if ui.box_armed else pick(state, mx, my)
         kind = "box" if ui.box_armed or hit is None else "select"
         ui.box_armed = False
-        ui.press = _Press(0, mx, my, kind, hit, extend=io.key_shift)
+        ui.press = _Press(0, mx, my, kind, hit, extend=io.key_shift,
+                          subtract=io.key_ctrl and kind == "box")
         if hit is not None and (io.key_shift or not _hit_selected(state, hit)):
             click_select(state, hit, io.key_shift)
     elif imgui.is_mouse_clicked(imgui.MouseButton_.right) and not in_names:
@@ -403,7 +409,8 @@ def _continue_press(state: Any, ui: DopeSheetUI, mx: float, my: float, io) -> No
             finish_move(state)
         elif p.kind == "box":
             if p.moved:
-                select_box(state, p.x, p.y, mx, my, "extend" if p.extend else "set")
+                mode = "subtract" if p.subtract else ("extend" if p.extend else "set")
+                select_box(state, p.x, p.y, mx, my, mode)
             else:
                 click_select(state, None, p.extend)
         elif p.kind == "select" and not p.moved and not p.extend:
@@ -464,7 +471,7 @@ def begin_move(state: Any, mouse: tuple[float, float]) -> bool:
     if not keys:
         return False
     state.begin_drag("Move keys (ripple)" if ui.ripple else "Move keys")
-    curves = ge._curves(state)
+    curves = ge.curves_of(state)
     ui.drag = ke.KeyDrag(curves, keys, ripple=ui.ripple)
     ui.drag_origin = mouse
     ui.drag_applied = None
@@ -502,9 +509,9 @@ def cancel_move(state: Any) -> None:
     ui = ui_for(state)
     if ui.drag is None:
         return
-    held = ke.KeyRefs.capture(ge._curves(state), state.selection.keys)
+    held = ke.KeyRefs.capture(ge.curves_of(state), state.selection.keys)
     state.touch(ui.drag.cancel())
-    state.selection.keys, _ = held.resolve(ge._curves(state))
+    state.selection.keys, _ = held.resolve(ge.curves_of(state))
     ui.drag = None
     ui.grab = False
     state.cancel_drag()
@@ -517,7 +524,7 @@ def duplicate(state: Any, mouse: tuple[float, float]) -> bool:
     if not keys:
         return False
     state.begin_drag("Duplicate keys")
-    curves = ge._curves(state)
+    curves = ge.curves_of(state)
     new_keys, _ = ke.duplicate_keys(curves, keys).resolve(curves)
     state.selection.keys, state.selection.handles = new_keys, set()
     ui.drag = ke.KeyDrag(curves, new_keys, ripple=False)
@@ -545,15 +552,15 @@ def _grab_frame(state: Any, ui: DopeSheetUI, mx: float, my: float) -> None:
 # ---------------------------------------------------------------------------
 def _popups(state: Any, ui: DopeSheetUI) -> None:
     if imgui.begin_popup("##dope_interp"):
-        ge._menu_interpolation(state)
+        ge.menu_interpolation(state)
         imgui.end_popup()
     if imgui.begin_popup("##dope_context"):
         has = bool(_editable(state))
         if imgui.begin_menu("Interpolation Mode", has):
-            ge._menu_interpolation(state)
+            ge.menu_interpolation(state)
             imgui.end_menu()
         if imgui.begin_menu("Handle Type", has):
-            ge._menu_handles(state)
+            ge.menu_handles(state)
             imgui.end_menu()
         imgui.separator()
         if imgui.menu_item("Copy", "Ctrl+C", False, has)[0]:
@@ -697,7 +704,7 @@ def _draw_row_keys(dl, state: Any, view: GraphView, row: Row, cy: float,
     vis = (xs >= view.x0 - 10) & (xs <= view.x0 + view.width + 10)
     # Diamonds closer than their size overlap: one per pixel column, no outline.
     dense = len(xs) > 1 and float(np.min(np.diff(xs))) < 2 * size
-    r = size
+    r = size - 2.0 if dense else size
     for pass_sel in (False, True):
         mask = vis & (selected == pass_sel)
         color = KEY_SELECTED if pass_sel else fill

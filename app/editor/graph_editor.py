@@ -49,6 +49,7 @@ KEY_FILL = rgba(0.08, 0.08, 0.08)
 KEY_OUTLINE = rgba(0.92, 0.92, 0.92)
 KEY_SELECTED = rgba(1.0, 0.62, 0.16)
 KEY_SELECTED_OUTLINE = rgba(1.0, 0.95, 0.85)
+KEY_DENSE = rgba(0.95, 0.95, 0.95, 0.55)
 BOX_FILL = rgba(1.0, 1.0, 1.0, 0.06)
 BOX_LINE = rgba(1.0, 1.0, 1.0, 0.55)
 HINT_TEXT = rgba(0.75, 0.75, 0.78, 0.9)
@@ -370,13 +371,13 @@ def apply_preset(state: Any, name: str) -> int:
     if not segments:
         state.notify("Select keys that start a segment to apply a preset")
         return 0
-    held = ke.KeyRefs.capture(_curves(state), state.selection.keys, state.selection.handles)
+    held = ke.KeyRefs.capture(curves_of(state), state.selection.keys, state.selection.handles)
     with state.edit(f"Easing preset {name}"):
         # Apply right to left so indices of the earlier keys stay valid.
         for t, k in sorted(segments, reverse=True):
             apply(state.fcurve(t), k, name)
         state.touch({t for t, _ in segments})
-    state.selection.keys, state.selection.handles = held.resolve(_curves(state))
+    state.selection.keys, state.selection.handles = held.resolve(curves_of(state))
     return len(segments)
 
 
@@ -503,7 +504,11 @@ def _canvas(state: Any, ui: GraphEditorUI, drawn: list[int], width: float, heigh
         ui.framed = True
         ui.fit_size = (width, height)
     _update_mappings(ui, state, drawn)
+    n_tracks = len(state.doc.tracks)
     _interact(state, ui, drawn, hovered)
+    if len(state.doc.tracks) != n_tracks:
+        # Keys deleted with their tracks: indices moved, look again.
+        drawn = [t for t in shown_tracks(state) if state.is_visible(t)]
     _draw_canvas(state, ui, drawn, x0, y0, x1, y1)
     _popups(state, ui, drawn)
 
@@ -511,7 +516,7 @@ def _canvas(state: Any, ui: GraphEditorUI, drawn: list[int], width: float, heigh
 def _frame(state: Any, ui: GraphEditorUI, tracks: list[int], selected: bool) -> None:
     """Home / F: fit all keys (or the selected ones) with their handles."""
     view = ui.view
-    curves = _curves(state)
+    curves = curves_of(state)
     keys = None
     ui.user_view = selected
     if selected:
@@ -557,7 +562,7 @@ def _display_bounds(state: Any, ui: GraphEditorUI, tracks: list[int], keys) -> t
     return float(lo_f), float(hi_f), float(lo_v), float(hi_v)
 
 
-def _curves(state: Any) -> list:
+def curves_of(state: Any) -> list:
     return [track_fcurve(t) for t in state.doc.tracks]
 
 
@@ -720,6 +725,37 @@ def click_select(state: Any, hit: tuple | None, extend: bool) -> None:
     sel.active_track = hit[1]
 
 
+def curve_at(state: Any, x: float, y: float, drawn: list[int]) -> int | None:
+    """The track whose drawn curve passes within a few pixels of (x, y), if any."""
+    best, best_d = None, 5.0
+    for t in drawn:
+        for points, _ in _samples(state, ui_for(state), t):
+            pts = np.asarray(points)
+            if not len(pts):
+                continue
+            a, b = pts[:-1], pts[1:]
+            ab = b - a
+            length2 = np.maximum((ab**2).sum(axis=1), 1e-12)
+            u = np.clip(((np.array([x, y]) - a) * ab).sum(axis=1) / length2, 0.0, 1.0)
+            near = a + ab * u[:, None]
+            d = float(np.hypot(near[:, 0] - x, near[:, 1] - y).min()) if len(a) else np.inf
+            if d < best_d:
+                best, best_d = t, d
+    return best
+
+
+def select_curve(state: Any, t: int, extend: bool = False) -> None:
+    """A click on a curve: all its keys, and it becomes the active channel (Blender)."""
+    sel = state.selection
+    keys = {(t, k) for k in range(len(state.fcurve(t).keys))}
+    if extend:
+        sel.keys = ke.toggle(sel.keys, keys)
+    else:
+        sel.keys, sel.handles = keys, set()
+    sel.active_track = t
+    pick_channels(state, [t], extend)
+
+
 def _hit_selected(state: Any, hit: tuple) -> bool:
     if hit[0] == "key":
         return (hit[1], hit[2]) in state.selection.keys
@@ -747,11 +783,11 @@ def _interact(state: Any, ui: GraphEditorUI, drawn: list[int], hovered: bool) ->
         _start_press(state, ui, drawn, mx, my, io)
     if ui.press is not None:
         _continue_press(state, ui, drawn, mx, my, io)
-    if hovered and ui.press is None and not io.want_text_input and not _popup_open():
+    if hovered and ui.press is None and not io.want_text_input and not popup_open():
         _shortcuts(state, ui, drawn, mx, my, io)
 
 
-def _popup_open() -> bool:
+def popup_open() -> bool:
     return imgui.is_popup_open("", imgui.PopupFlags_.any_popup_id)
 
 
@@ -832,7 +868,11 @@ def _release(state, ui: GraphEditorUI, drawn, mx, my) -> None:
         elif p.ctrl:
             insert_key_at_mouse(state, mx, my, drawn)
         else:
-            click_select(state, None, p.extend)
+            t = curve_at(state, mx, my, drawn)
+            if t is None:
+                click_select(state, None, p.extend)
+            else:
+                select_curve(state, t, p.extend)
     elif p.kind == "select" and not p.moved and not p.extend:
         click_select(state, p.hit, False)
 
@@ -891,7 +931,7 @@ def begin_move(state: Any, drawn: list[int], mouse: tuple[float, float]) -> bool
     if not keys and not handles:
         return False
     state.begin_drag("Move keys" if keys else "Move handles")
-    curves = _curves(state)
+    curves = curves_of(state)
     targets = [k.frame for t in drawn for i, k in enumerate(curves[t].keys)
                if (t, i) not in keys]
     ui.drag = ke.KeyDrag(curves, keys, handles, snap_targets=np.asarray(targets, float))
@@ -957,10 +997,10 @@ def cancel_move(state: Any) -> None:
     ui = ui_for(state)
     if ui.drag is None:
         return
-    held = ke.KeyRefs.capture(_curves(state), state.selection.keys, state.selection.handles)
+    held = ke.KeyRefs.capture(curves_of(state), state.selection.keys, state.selection.handles)
     tracks = ui.drag.cancel()
     state.touch(tracks)
-    state.selection.keys, state.selection.handles = held.resolve(_curves(state))
+    state.selection.keys, state.selection.handles = held.resolve(curves_of(state))
     ui.drag = None
     ui.grab = False
     ui.frozen_mappings = False
@@ -993,12 +1033,12 @@ def _edit_keys(state: Any, label: str, fn) -> bool:
     if not keys and not handles:
         state.notify("No keys selected")
         return False
-    curves = _curves(state)
+    curves = curves_of(state)
     held = ke.KeyRefs.capture(curves, state.selection.keys, state.selection.handles)
     with state.edit(label):
         tracks = fn(curves, keys, handles)
         state.touch(tracks)
-    state.selection.keys, state.selection.handles = held.resolve(_curves(state))
+    state.selection.keys, state.selection.handles = held.resolve(curves_of(state))
     return True
 
 
@@ -1031,7 +1071,7 @@ def set_extrapolation(state: Any, drawn: list[int], mode: str) -> None:
     tracks = _selected_tracks(state, drawn)
     if tracks:
         with state.edit(f"Extrapolation {mode}"):
-            state.touch(ke.set_extrapolation(_curves(state), tracks, mode))
+            state.touch(ke.set_extrapolation(curves_of(state), tracks, mode))
 
 
 def set_cycles(state: Any, drawn: list[int], before: str, after: str) -> None:
@@ -1039,7 +1079,7 @@ def set_cycles(state: Any, drawn: list[int], before: str, after: str) -> None:
     if tracks:
         label = "Clear cycles" if before == after == "none" else "Cycles"
         with state.edit(label):
-            state.touch(ke.set_cycles(_curves(state), tracks, before, after))
+            state.touch(ke.set_cycles(curves_of(state), tracks, before, after))
 
 
 def delete_selected(state: Any) -> int:
@@ -1048,7 +1088,7 @@ def delete_selected(state: Any) -> int:
     if not keys:
         return 0
     with state.edit("Delete keys"):
-        _, emptied = ke.delete_keys(_curves(state), keys)
+        _, emptied = ke.delete_keys(curves_of(state), keys)
         for t in sorted(emptied, reverse=True):
             del state.doc.tracks[t]
         state.touch(None)
@@ -1084,7 +1124,7 @@ def insert_key_at_mouse(state: Any, mx: float, my: float, drawn: list[int]) -> b
     with state.edit("Insert key"):
         key = ke.insert_key(state.fcurve(t), frame, value)
         state.touch([t])
-    keys, _ = ke.KeyRefs(keys=[(t, key)]).resolve(_curves(state))
+    keys, _ = ke.KeyRefs(keys=[(t, key)]).resolve(curves_of(state))
     state.selection.keys, state.selection.handles = keys, set()
     state.selection.active_track = t
     return True
@@ -1098,7 +1138,7 @@ def insert_keys_at_frame(state: Any, drawn: list[int]) -> bool:
     with state.edit("Insert keys"):
         made = [(t, ke.insert_key(state.fcurve(t), state.frame)) for t in channels]
         state.touch(channels)
-    keys, _ = ke.KeyRefs(keys=made).resolve(_curves(state))
+    keys, _ = ke.KeyRefs(keys=made).resolve(curves_of(state))
     state.selection.keys, state.selection.handles = keys, set()
     return True
 
@@ -1126,9 +1166,9 @@ def paste(state: Any) -> int:
         dest = []  # several channels copied, their own one picked: back to their own
     dest = [t for t in dest if not state.is_locked(t)]
     with state.edit("Paste keys"):
-        refs = ke.paste_keys(_curves(state), targets, state.clipboard, state.frame, dest)
+        refs = ke.paste_keys(curves_of(state), targets, state.clipboard, state.frame, dest)
         state.touch({t for t, _ in refs.keys})
-    keys, _ = refs.resolve(_curves(state))
+    keys, _ = refs.resolve(curves_of(state))
     state.selection.keys, state.selection.handles = keys, set()
     return len(keys)
 
@@ -1140,7 +1180,7 @@ def duplicate_selected(state: Any, drawn: list[int]) -> bool:
         return False
     ui = ui_for(state)
     state.begin_drag("Duplicate keys")
-    curves = _curves(state)
+    curves = curves_of(state)
     refs = ke.duplicate_keys(curves, keys)
     new_keys, _ = refs.resolve(curves)
     state.selection.keys, state.selection.handles = new_keys, set()
@@ -1180,7 +1220,7 @@ def _first_selected_key(state: Any):
     return None
 
 
-def _menu_interpolation(state: Any) -> None:
+def menu_interpolation(state: Any) -> None:
     current = _first_selected_key(state)
     now = current.interpolation if current is not None else None
     imgui.text_disabled("Interpolation")
@@ -1192,7 +1232,7 @@ def _menu_interpolation(state: Any) -> None:
         state.record_item(f"graph:menu:interp:{mode}")
 
 
-def _menu_easing(state: Any) -> None:
+def menu_easing(state: Any) -> None:
     current = _first_selected_key(state)
     now = current.easing if current is not None else None
     for mode in ke.EASINGS:
@@ -1206,24 +1246,25 @@ def _menu_easing(state: Any) -> None:
         imgui.set_next_item_width(140)
         value = float(getattr(current, name))
         changed, v = imgui.drag_float(name.capitalize(), value, 0.01, lo, hi, "%.3f")
+        state.record_item(f"graph:menu:param:{name}")
         if imgui.is_item_activated():
             state.begin_drag(f"Easing {name}")
         if changed:
-            curves = _curves(state)
+            curves = curves_of(state)
             keys = _editable_keys(state) | {r[:2] for r in _editable_handles(state)}
             state.touch(ke.set_easing(curves, keys, None, **{name: v}))
         if imgui.is_item_deactivated():
             state.end_drag()
 
 
-def _menu_handles(state: Any) -> None:
+def menu_handles(state: Any) -> None:
     for kind in ("free", "aligned", "vector", "auto", "auto_clamped"):
         if imgui.menu_item(_HANDLE_LABELS[kind], "", False)[0]:
             set_handle_type(state, kind)
         state.record_item(f"graph:menu:handle:{kind}")
 
 
-def _menu_extrapolation(state: Any, drawn: list[int]) -> None:
+def menu_extrapolation(state: Any, drawn: list[int]) -> None:
     tracks = _selected_tracks(state, drawn)
     fc = state.fcurve(tracks[0]) if tracks else None
     for mode, label in (("constant", "Constant Extrapolation"),
@@ -1253,23 +1294,23 @@ def _menu_extrapolation(state: Any, drawn: list[int]) -> None:
             imgui.end_menu()
 
 
-def _menu_presets(state: Any) -> None:
+def menu_presets(state: Any) -> None:
     _preset_items(lambda name: apply_preset(state, name))
 
 
 def _popups(state: Any, ui: GraphEditorUI, drawn: list[int]) -> None:
     if imgui.begin_popup("##graph_interp"):
-        _menu_interpolation(state)
+        menu_interpolation(state)
         imgui.end_popup()
     if imgui.begin_popup("##graph_easing"):
-        _menu_easing(state)
+        menu_easing(state)
         imgui.end_popup()
     if imgui.begin_popup("##graph_handles"):
         imgui.text_disabled("Set Keyframe Handle Type")
-        _menu_handles(state)
+        menu_handles(state)
         imgui.end_popup()
     if imgui.begin_popup("##graph_extrap"):
-        _menu_extrapolation(state, drawn)
+        menu_extrapolation(state, drawn)
         imgui.end_popup()
     if imgui.begin_popup("##graph_context"):
         _context_menu(state, ui, drawn)
@@ -1278,15 +1319,17 @@ def _popups(state: Any, ui: GraphEditorUI, drawn: list[int]) -> None:
 
 def _context_menu(state: Any, ui: GraphEditorUI, drawn: list[int]) -> None:
     has_keys = bool(_editable_keys(state) or _editable_handles(state))
-    for label, fn, needs in (("Interpolation Mode", _menu_interpolation, True),
-                             ("Easing Mode", _menu_easing, True),
-                             ("Handle Type", _menu_handles, True),
-                             ("Easing Preset", _menu_presets, True)):
-        if imgui.begin_menu(label, has_keys or not needs):
+    for label, fn in (("Interpolation Mode", menu_interpolation),
+                      ("Easing Mode", menu_easing),
+                      ("Handle Type", menu_handles),
+                      ("Easing Preset", menu_presets)):
+        opened = imgui.begin_menu(label, has_keys)
+        state.record_item(f"graph:context:{label}")
+        if opened:
             fn(state)
             imgui.end_menu()
     if imgui.begin_menu("Extrapolation Mode"):
-        _menu_extrapolation(state, drawn)
+        menu_extrapolation(state, drawn)
         imgui.end_menu()
     imgui.separator()
     if imgui.menu_item("Insert Key at Current Frame", "I", False)[0]:
@@ -1435,6 +1478,8 @@ def _draw_keys(dl, state: Any, ui: GraphEditorUI, t: int) -> None:
     r = KEY_RADIUS
     locked = state.is_locked(t)
     fill_n = rgba(0.35, 0.35, 0.35) if locked else KEY_FILL
+    shown_x = np.sort(xs[vis])
+    dense = len(shown_x) > 1 and float(np.median(np.diff(shown_x))) < 2 * r + 2
     for sel_pass in (False, True):  # selected keys on top
         mask = vis & (selected == sel_pass)
         if not mask.any():
@@ -1443,6 +1488,13 @@ def _draw_keys(dl, state: Any, ui: GraphEditorUI, t: int) -> None:
         fill = KEY_SELECTED if sel_pass else fill_n
         # Keys on the same pixel look the same: draw each pixel once (dense curves).
         pts = np.unique(np.round(np.column_stack([xs[mask], ys[mask]])), axis=0)
+        if dense:
+            # Overlapping diamonds would bury the curve: small, half-transparent dots.
+            q = 2.2
+            col = fill if sel_pass else KEY_DENSE
+            for x, y in pts.tolist():
+                dl.add_quad_filled((x - q, y), (x, y - q), (x + q, y), (x, y + q), col)
+            continue
         for x, y in pts.tolist():
             dl.add_quad_filled((x - r - 1.2, y), (x, y - r - 1.2), (x + r + 1.2, y),
                                (x, y + r + 1.2), outline)

@@ -7,8 +7,8 @@ from imgui_bundle import imgui
 from app.editor.shortcuts import AREAS, SHORTCUTS
 
 
-def draw(visible: bool) -> bool:
-    """Draw the window; returns whether it stays open."""
+def draw(state, visible: bool) -> bool:
+    """Draw the window; returns whether it stays open (rows recorded as ``help:ACTION``)."""
     em = imgui.get_font_size()
     imgui.set_next_window_size(imgui.ImVec2(em * 34, em * 36), imgui.Cond_.first_use_ever)
     vp = imgui.get_main_viewport()
@@ -17,6 +17,9 @@ def draw(visible: bool) -> bool:
     opened, visible = imgui.begin("Keyboard Shortcuts", visible,
                                   imgui.WindowFlags_.no_docking.value)
     if opened:
+        pos, size = imgui.get_window_pos(), imgui.get_window_size()
+        state.record_rect("panel:Keyboard Shortcuts", pos.x, pos.y, pos.x + size.x,
+                          pos.y + size.y)
         imgui.text_disabled("Shortcuts follow Blender where Blender has one.")
         flags = int(imgui.TableFlags_.row_bg | imgui.TableFlags_.borders_inner_h
                     | imgui.TableFlags_.sizing_stretch_prop)
@@ -33,6 +36,7 @@ def draw(visible: bool) -> bool:
                     imgui.table_next_row()
                     imgui.table_next_column()
                     imgui.text_colored(imgui.ImVec4(0.62, 0.75, 0.95, 1.0), s.keys)
+                    state.record_item(f"help:{s.action}")
                     imgui.table_next_column()
                     imgui.text(s.description)
                 imgui.end_table()

@@ -230,31 +230,59 @@ class ImGuiRenderer:
         ctx.blend_equation = moderngl.FUNC_ADD
         white = imgui.get_font_tex_uv_white_pixel()
         self._white_uv = (white.x, white.y)
+        # One upload per frame for all draw lists: rewriting a buffer between draws
+        # would make the driver finish the pending draws first (a stall per list).
+        vertices, indices, commands = self._pack(lists)
+        if not commands:
+            return
+        self._ensure_capacity(vertices.nbytes, indices.nbytes)
+        self.vbo.write(vertices)
+        self.ibo.write(indices)
+        opaque = self._opaque_triangles(vertices, indices, commands)
         try:
-            for vtx, idx, cmds, _sig in lists:
-                if cmds:
-                    self._draw_list(vtx, idx, cmds, (dx, dy), (sx, sy), fb_h)
+            self._draw_commands(commands, opaque, (dx, dy), (sx, sy), fb_h)
         finally:
             ctx.scissor = None
             ctx.disable(moderngl.BLEND)
 
-    def _opaque_triangles(self, vtx, idx, cmds) -> np.ndarray:
+    @staticmethod
+    def _pack(lists):
+        """All draw lists in one vertex and one index array (indices rebased)."""
+        vtx_parts, idx_parts, commands = [], [], []
+        n_vertices = n_indices = 0
+        for vtx, idx, cmds, _sig in lists:
+            if not cmds:
+                continue
+            v = np.frombuffer(vtx, dtype=_VERT_DTYPE)
+            i = np.frombuffer(idx, dtype=np.uint32)
+            vtx_parts.append(v)
+            idx_parts.append(i + np.uint32(n_vertices) if n_vertices else i)
+            commands.extend((count, offset + n_indices, *rest)
+                            for count, offset, *rest in cmds)
+            n_vertices += len(v)
+            n_indices += len(i)
+        if not commands:
+            return None, None, []
+        return np.concatenate(vtx_parts), np.concatenate(idx_parts), commands
+
+    def _opaque_triangles(self, verts: np.ndarray, indices: np.ndarray, cmds) -> np.ndarray:
         """Per triangle: True where blending cannot change the result and it is big.
 
-        Blending is most of the fill cost of a software rasterizer. A triangle
-        of solid colour (alpha 255, the atlas's white texel) or of an opaque
-        user image (the viewport) gives the same pixels without blending; only
-        large ones are worth a state change.
+        Blending is a large part of the fill cost of a software rasterizer. A
+        triangle of solid colour (alpha 255, the atlas's white texel) or of an
+        opaque user image (the viewport) gives the same pixels without
+        blending; only large ones are worth a state change.
         """
-        verts = np.frombuffer(vtx, dtype=_VERT_DTYPE)
-        tri = np.frombuffer(idx, dtype=np.uint32).reshape(-1, 3)
-        v = verts[tri]                                   # (T, 3) records
-        pos = v["pos"]
-        e1, e2 = pos[:, 1] - pos[:, 0], pos[:, 2] - pos[:, 0]
-        area = 0.5 * np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
-        solid = (v["col"][:, :, 3] == 255).all(axis=1)
-        uv = v["uv"]
-        white = (np.abs(uv - np.asarray(self._white_uv, np.float32)) < 1e-6).all(axis=(1, 2))
+        raw = verts.view(np.float32).reshape(-1, 5)       # x, y, u, v, colour bits
+        alpha = verts.view(np.uint8).reshape(-1, VERTEX_SIZE)[:, 19]
+        tri = indices.reshape(-1, 3)
+        a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
+        x, y = raw[:, 0], raw[:, 1]
+        area = 0.5 * np.abs((x[b] - x[a]) * (y[c] - y[a]) - (y[b] - y[a]) * (x[c] - x[a]))
+        solid = (alpha[a] == 255) & (alpha[b] == 255) & (alpha[c] == 255)
+        wu, wv = self._white_uv
+        on_white = (np.abs(raw[:, 2] - wu) < 1e-6) & (np.abs(raw[:, 3] - wv) < 1e-6)
+        white = on_white[a] & on_white[b] & on_white[c]
         # Commands that sample a user texture (not a font atlas) are opaque images.
         user_image = np.zeros(len(tri), dtype=bool)
         for count, offset, tex_id, *_ in cmds:
@@ -262,11 +290,7 @@ class ImGuiRenderer:
                 user_image[offset // 3:(offset + count) // 3] = True
         return (solid & (white | user_image)) & (area >= OPAQUE_MIN_AREA)
 
-    def _draw_list(self, vtx, idx, cmds, origin, scale, fb_h: int) -> None:
-        self._ensure_capacity(len(vtx), len(idx))
-        self.vbo.write(vtx)
-        self.ibo.write(idx)
-        opaque = self._opaque_triangles(vtx, idx, cmds)
+    def _draw_commands(self, cmds, opaque: np.ndarray, origin, scale, fb_h: int) -> None:
         dx, dy = origin
         sx, sy = scale
         ctx = self.ctx

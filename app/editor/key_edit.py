@@ -1,9 +1,10 @@
 """Key operations shared by the Graph Editor and the Dope Sheet.
 
 Pure Python/numpy over f-curves (``spline.fcurve.FCurve``): nothing here
-knows about ImGui or the editor state. ``curves`` is always a sequence indexed
-by track index (``[track_fcurve(t) for t in doc.tracks]``); keys and handles
-are referenced as ``(track, key)`` and ``(track, key, "left" | "right")``.
+knows about ImGui, and only :func:`selected_channels` looks at the editor
+state. ``curves`` is always a sequence indexed by track index
+(``[track_fcurve(t) for t in doc.tracks]``); keys and handles are
+referenced as ``(track, key)`` and ``(track, key, "left" | "right")``.
 
 Operations mutate the curves' ``keys`` and leave ``update()`` to the caller
 (the editor's ``state.touch(tracks)``), except where noted. Because ``update()``
@@ -274,8 +275,11 @@ class KeyDrag:
         by_key: dict[tuple[int, int], set[str]] = {}
         for t, k, side in handles:
             by_key.setdefault((t, k), set()).add(side)
-        for (t, k), sides in by_key.items():
-            self._prepare_handles(self._track(t), k, sides)
+        computed: dict[int, np.ndarray] = {}
+        for (t, k), sides in sorted(by_key.items()):
+            if t not in computed:  # one recalculated set per track, not per handle
+                computed[t] = np.asarray(curves[t].handles(), dtype=float)
+            self._prepare_handles(self._track(t), k, sides, computed[t][k])
         self.snap_targets = (
             snap_targets if snap_targets is not None else self._default_targets()
         )
@@ -294,9 +298,11 @@ class KeyDrag:
             key, float(key.frame), float(key.value), _pos(key.handle_left), _pos(key.handle_right)
         )
 
-    def _prepare_handles(self, td: _TrackDrag, k: int, sides: set[str]) -> None:
+    def _prepare_handles(
+        self, td: _TrackDrag, k: int, sides: set[str], computed: np.ndarray
+    ) -> None:
+        """Fill in automatic handle positions and convert types; ``computed`` (2, 2)."""
         key = td.fc.keys[k]
-        computed = np.asarray(td.fc.handles(), dtype=float)[k]
         types = (key.handle_left_type, key.handle_right_type)
         select_left = bool(key.select_left_handle)
         stored = (_pos(key.handle_left), _pos(key.handle_right))

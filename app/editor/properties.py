@@ -61,13 +61,25 @@ def _continuous(state: EditorState, label: str, changed: bool, apply: Callable[[
         state.end_drag()
 
 
-def _combo(label: str, current: str, options: tuple[str, ...]) -> str | None:
-    """A combo of names; returns the newly picked one or None."""
+def _combo(label: str, current: str, options: tuple[str, ...],
+           state: EditorState | None = None, pretty: bool = True) -> str | None:
+    """A combo of names; returns the newly picked one or None.
+
+    With ``state``, the combo is recorded as ``combo:LABEL`` and each open entry
+    as ``combo:LABEL/OPTION`` (for tests and scripts).
+    """
     picked = None
-    if imgui.begin_combo(label, _pretty(current)):
+    show = _pretty if pretty else str
+    opened = imgui.begin_combo(label, show(current))
+    name = f"combo:{label.lstrip('#')}"
+    if state is not None:
+        state.record_item(name)
+    if opened:
         for option in options:
-            if imgui.selectable(_pretty(option), option == current)[0] and option != current:
+            if imgui.selectable(show(option), option == current)[0] and option != current:
                 picked = option
+            if state is not None:
+                state.record_item(f"{name}/{option}")
         imgui.end_combo()
     return picked
 
@@ -186,6 +198,13 @@ def draw(state: EditorState) -> None:
         if obj is not None:
             _object_section(state, obj)
             drawn = True
+    if sel.paths:
+        name, index = min(sel.paths)
+        try:
+            _path_section(state, state.doc.path(name), index)
+            drawn = True
+        except KeyError:
+            pass
     if not drawn:
         imgui.text_disabled("Select an object, a bone or a key.")
         imgui.spacing()
@@ -249,13 +268,13 @@ def _key_section(state: EditorState, track_index: int, key_index: int) -> None:
             state.touch(touched)
 
     _row_label("Interpolation")
-    picked = _combo("##interp", key.interpolation, INTERPOLATIONS)
+    picked = _combo("##interp", key.interpolation, INTERPOLATIONS, state)
     state.record_item("properties:key.interpolation")
     if picked:
         set_all(f"Interpolation {picked}", "interpolation", picked)
     if key.interpolation not in ("constant", "linear", "bezier"):
         _row_label("Easing")
-        picked = _combo("##easing", key.easing, EASINGS)
+        picked = _combo("##easing", key.easing, EASINGS, state)
         if picked:
             set_all(f"Easing {picked}", "easing", picked)
     if key.interpolation == "back":
@@ -275,7 +294,7 @@ def _key_section(state: EditorState, track_index: int, key_index: int) -> None:
     for side, current, pos in (("left", key.handle_left_type, hl),
                                ("right", key.handle_right_type, hr)):
         _row_label(f"{side.capitalize()} handle")
-        picked = _combo(f"##h{side}type", current, HANDLE_TYPES)
+        picked = _combo(f"##h{side}type", current, HANDLE_TYPES, state)
         if picked:
             set_all(f"Handle type {picked}", f"handle_{side}_type", picked)
         _row_label("")
@@ -325,19 +344,19 @@ def _channel_section(state: EditorState, index: int) -> None:
             state.touch([index])
 
     _row_label("Extrapolation")
-    picked = _combo("##extrap", fc.extrapolation, EXTRAPOLATIONS)
+    picked = _combo("##extrap", fc.extrapolation, EXTRAPOLATIONS, state)
     if picked:
         set_curve(f"Extrapolation {picked}", extrapolation=picked)
     cycles = dict(fc.cycles) if fc.cycles else {"before": "none", "after": "none"}
     for side in ("before", "after"):
         _row_label(f"Cycles {side}")
-        picked = _combo(f"##cyc{side}", cycles.get(side, "none"), CYCLE_MODES)
+        picked = _combo(f"##cyc{side}", cycles.get(side, "none"), CYCLE_MODES, state)
         if picked:
             new = dict(cycles, **{side: picked})
             value = None if all(v == "none" for v in new.values()) else new
             set_curve(f"Cycles {side} {picked}", cycles=value)
     _row_label("Smoothing")
-    picked = _combo("##smooth", fc.auto_smoothing, AUTO_SMOOTHING)
+    picked = _combo("##smooth", fc.auto_smoothing, AUTO_SMOOTHING, state)
     if picked:
         set_curve(f"Auto smoothing {picked}", auto_smoothing=picked)
     imgui.end_table()
@@ -370,14 +389,14 @@ def _object_section(state: EditorState, obj) -> None:
         _row_label("Kind")
         imgui.text(obj.kind)
         _row_label("Parent")
-        options = ["(none)"] + [o.name for o in state.doc.objects
-                                if obj.name not in commands.ancestors(state.doc, o.name)]
-        if imgui.begin_combo("##parent", obj.parent or "(none)"):
-            for opt in options:
-                value = None if opt == "(none)" else opt
-                if imgui.selectable(opt, value == obj.parent)[0] and value != obj.parent:
-                    commands.set_parent(state, obj.name, value)
-            imgui.end_combo()
+        options = ("(none)", *(o.name for o in state.doc.objects
+                               if obj.name not in commands.ancestors(state.doc, o.name)))
+        picked = _combo("##parent", obj.parent or "(none)", options, state, pretty=False)
+        if picked is not None:
+            try:
+                commands.set_parent(state, obj.name, None if picked == "(none)" else picked)
+            except commands.EditRefused as exc:
+                state.notify(str(exc))
         _row_label("Colour")
         changed, color = imgui.color_edit3("##color", list(obj.color), COLOR_FLAGS)
         _continuous(state, f"Colour of {obj.name}", changed,
@@ -395,16 +414,14 @@ def _object_section(state: EditorState, obj) -> None:
     if state.doc.paths and _begin_table("##objpath"):
         _row_label("Follow path")
         current = obj.follow_path.path if obj.follow_path else "(none)"
-        if imgui.begin_combo("##follow", current):
-            for opt in ["(none)"] + [p.name for p in state.doc.paths]:
-                if imgui.selectable(opt, opt == current)[0] and opt != current:
-                    from app.document import FollowPath
+        picked = _combo("##follow", current, ("(none)", *(p.name for p in state.doc.paths)),
+                        state, pretty=False)
+        if picked is not None:
+            from app.document import FollowPath
 
-                    value = None if opt == "(none)" else FollowPath(
-                        opt, obj.follow_path.orient if obj.follow_path else False)
-                    commands.set_attribute(state, obj, "follow_path", value,
-                                           f"Follow path {opt}")
-            imgui.end_combo()
+            value = None if picked == "(none)" else FollowPath(
+                picked, obj.follow_path.orient if obj.follow_path else False)
+            commands.set_attribute(state, obj, "follow_path", value, f"Follow path {picked}")
         if obj.follow_path is not None:
             _row_label("Orient")
             changed, orient = imgui.checkbox("##orient", obj.follow_path.orient)
@@ -460,6 +477,65 @@ def _bone_section(state: EditorState, armature: str, bone_name: str) -> None:
         for prop in bone.props:
             _animatable_row(state, f"{armature}/{bone.name}/{prop}", _pretty(prop))
         imgui.end_table()
+
+
+JOINT_TYPES = ("corner", "aligned", "smooth")
+
+
+def _joint_of(path, index: int) -> int | None:
+    """The joint (interior knot) a bezier control point belongs to, if any."""
+    n = len(path.points)
+    anchor = index if index % 3 == 0 else (index - 1 if index % 3 == 1 else index + 1)
+    anchor %= n
+    n_joints = len(path.to_path2d().joints)
+    for j in range(n_joints):
+        if (3 * (j + 1)) % n == anchor:
+            return j
+    return None
+
+
+def _path_section(state: EditorState, path, index: int) -> None:
+    from app.document import MotionPath
+
+    if not _section(f"Path  {path.name}###path"):
+        return
+    if not _begin_table("##path"):
+        return
+
+    def replace(p2, label: str) -> None:
+        with state.edit(label):
+            i = state.doc.paths.index(path)
+            state.doc.paths[i] = MotionPath.from_dict({**p2.to_dict(), "name": path.name})
+            state.touch([])
+
+    _row_label("Kind")
+    imgui.text(path.kind.replace("_", "-"))
+    p2 = path.to_path2d()
+    points = p2.editable_points()
+    if 0 <= index < len(points):
+        role = p2.editable_roles()[index]
+        _row_label("Point")
+        imgui.text(f"{index} ({role})")
+        _row_label("Position")
+        changed, xy = imgui.drag_float2("##ppos", [float(v) for v in points[index]], 0.02,
+                                        0.0, 0.0, "%.3f")
+        state.record_item("properties:path.point")
+
+        def move() -> None:
+            edited = path.to_path2d()
+            edited.move_point(index, (float(xy[0]), float(xy[1])))
+            replace(edited, f"Move point of {path.name}")
+
+        _continuous(state, f"Move point of {path.name}", changed, move)
+        joint = _joint_of(path, index) if path.kind == "bezier" else None
+        if joint is not None:
+            _row_label("Joint")
+            picked = _combo("##joint", p2.joints[joint], JOINT_TYPES, state)
+            if picked:
+                edited = path.to_path2d()
+                edited.set_joint(joint, picked)
+                replace(edited, f"Joint {picked}")
+    imgui.end_table()
 
 
 def _document_section(state: EditorState) -> None:

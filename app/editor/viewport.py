@@ -13,6 +13,7 @@ the drag; middle drag pans; wheel zooms around the cursor; Home frames all.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 
 import moderngl
@@ -22,6 +23,8 @@ from imgui_bundle import imgui
 from app.editor import commands
 from app.editor.state import OVERLAY_NAMES, EditorState
 
+FULL_SAMPLES = 4             # multisampling of the still scene
+DRAG_BUDGET_S = 0.006        # scene render time above which drags elsewhere throttle it
 PICK_RADIUS_PX = 7.0         # how close (pixels) a click must be to a point or a bone
 ZOOM_STEP = 1.15             # one wheel notch
 MIN_HEIGHT, MAX_HEIGHT = 1e-3, 1e5
@@ -66,13 +69,20 @@ class Viewport:
         self.tex_id = 0
         self.center: np.ndarray | None = None
         self.height = 10.0
-        self.frame_all_next = True
+        self.frame_all_next = False
         self.origin = (0.0, 0.0)       # canvas top-left, screen (logical) coordinates
         self.scale = 1.0               # framebuffer pixels per logical pixel
         self.drag: _Drag | None = None
         self.hover: Hit | None = None
         self.renders = 0               # GPU renders done (for tests and the benchmark)
         self._render_key = None
+        self._render_seconds = 0.0     # how long the last render took (CPU + GPU submit)
+        self._skipped = 0
+        renderer_name = str(ctx.info.get("GL_RENDERER", "")).lower()
+        # On a software rasterizer, multisampling is dropped while things move and
+        # comes back for the still image (as DCC tools degrade during interaction).
+        self.software_gl = any(n in renderer_name for n in ("llvmpipe", "softpipe",
+                                                              "swiftshader"))
         self._outline_cache: dict[str, np.ndarray] = {}
 
     # -- coordinates ----------------------------------------------------------
@@ -91,6 +101,10 @@ class Viewport:
         """World point(s) → screen (logical ImGui) coordinates: for tests and scripts."""
         px = self.camera.world_to_pixel(np.asarray(p, dtype=float))
         return px / self.scale + np.array(self.origin)
+
+    def reset_view(self) -> None:
+        """Back to the document camera's framing (a new or reopened document)."""
+        self.center = None
 
     def _fit_document_camera(self, doc) -> None:
         cam = doc.camera
@@ -197,6 +211,12 @@ class Viewport:
         self._draw_hud(state, dl, p0, p1)
 
     def _draw_header(self, state: EditorState) -> None:
+        # The panel has no background of its own (the image covers it): paint the strip.
+        pos = imgui.get_cursor_screen_pos()
+        height = imgui.get_frame_height() + 6
+        imgui.get_window_draw_list().add_rect_filled(
+            pos, imgui.ImVec2(pos.x + imgui.get_content_region_avail().x, pos.y + height),
+            imgui.get_color_u32(imgui.Col_.menu_bar_bg))
         imgui.push_style_var(imgui.StyleVar_.frame_padding, imgui.ImVec2(6, 2))
         imgui.push_style_var(imgui.StyleVar_.item_spacing, imgui.ImVec2(4, 4))
         imgui.set_cursor_pos(imgui.ImVec2(6, imgui.get_cursor_pos_y() + 4))
@@ -249,7 +269,10 @@ class Viewport:
 
     def _render_if_needed(self, state: EditorState) -> None:
         sel = state.selection
+        moving = state.playing or state.dragging or self.drag is not None
+        samples = 1 if (moving and self.software_gl) else FULL_SAMPLES
         key = (
+            samples,
             id(state.doc), state.revision, state.frame, self.size, float(self.center[0]),
             float(self.center[1]), self.height, tuple(sorted(self._overlay_set(state))),
             tuple(sorted(sel.objects)), tuple(sorted(sel.bones)), tuple(sorted(sel.paths)),
@@ -258,11 +281,22 @@ class Viewport:
         )
         if key == self._render_key:
             return
+        # While another panel drags (keys in the Graph Editor), a slow scene render is
+        # done every other frame or so: the panel being dragged stays immediate.
+        if state.dragging and self.drag is None and self._render_seconds > DRAG_BUDGET_S:
+            every = min(int(self._render_seconds / DRAG_BUDGET_S) + 1, 4)
+            self._skipped += 1
+            if self._skipped < every:
+                return
+        self._skipped = 0
         self._render_key = key
+        started = time.perf_counter()
         camera = self.camera
+        self.renderer.samples = min(samples, self.ctx.max_samples) or 1
         self.renderer.render(state.frame, self.fbo, self.size, self._overlay_set(state),
                              camera=camera)
         self._draw_editor_overlays(state, camera)
+        self._render_seconds = time.perf_counter() - started
         self.renders += 1
         self.gui.texture_changed()
 

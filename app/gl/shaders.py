@@ -10,7 +10,10 @@ defined(FRAGMENT_SHADER) ... #endif``. A stage is compiled from::
     #line 1
     <the file>
 
-so the driver's line numbers are the file's. Compile and link errors are raised as
+so the driver's line numbers are the file's. A line ``#include "_NAME.glsl"`` pastes
+a shared fragment of GLSL (files starting with ``_`` are fragments, not programs)
+between ``#line 1 K`` and ``#line N 0`` directives, so errors inside it are reported
+against the fragment's own file and line. Compile and link errors are raised as
 :class:`ShaderError` with ``shaders/NAME.glsl:LINE: message`` lines.
 
 Usage::
@@ -39,9 +42,12 @@ _STAGES = (
     ("fragment_shader", "FRAGMENT_SHADER"),
 )
 
-# Driver messages: Mesa "0:42(7): error: ...", NVIDIA "0(42) : error ...",
-# AMD/Intel "ERROR: 0:42: ...".
-_LOCATION = re.compile(r"^(?:ERROR:\s*|WARNING:\s*)?\d+[:(](\d+)\)?(?:\(\d+\))?\s*:?\s*(.*)$")
+# Driver messages (source string, line): Mesa "0:42(7): error: ...",
+# NVIDIA "0(42) : error ...", AMD/Intel "ERROR: 0:42: ...".
+_LOCATION = re.compile(
+    r"^(?:ERROR:\s*|WARNING:\s*)?(\d+)(?::(\d+)(?:\(\d+\))?|\((\d+)\))\s*:?\s*(.*)$"
+)
+_INCLUDE = re.compile(r'^\s*#include\s+"(_\w+)\.glsl"\s*$')
 
 _programs: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
@@ -53,7 +59,11 @@ class ShaderError(RuntimeError):
 def program_names() -> list[str]:
     """Names of every program shipped in ``shaders/`` (file stems, sorted)."""
     root = importlib.resources.files("shaders")
-    return sorted(p.name[: -len(".glsl")] for p in root.iterdir() if p.name.endswith(".glsl"))
+    return sorted(
+        p.name[: -len(".glsl")]
+        for p in root.iterdir()
+        if p.name.endswith(".glsl") and not p.name.startswith("_")
+    )
 
 
 @functools.cache
@@ -112,13 +122,17 @@ def program_from_source(
     defines: Mapping[str, object] | None = None,
     varyings: Iterable[str] = (),
 ):
-    """Compile a program from one multi-stage source; errors are reported against ``path``."""
+    """Compile a program from one multi-stage source; errors are reported against ``path``.
+
+    ``#include "_NAME.glsl"`` lines are resolved from ``shaders/``.
+    """
     varyings = tuple(varyings)
+    # Stages are those the program's own file has (fragments serve several stages).
+    present = [(k, m) for k, m in _STAGES if f"defined({m})" in source]
+    source, files = _expand_includes(source, path)
     header_defines = "".join(f"#define {k} {v}\n" for k, v in (defines or {}).items())
     stages = {}
-    for keyword, macro in _STAGES:
-        if f"defined({macro})" not in source:
-            continue
+    for keyword, macro in present:
         if varyings and keyword != "vertex_shader":
             continue
         stages[keyword] = f"{GLSL_VERSION}\n#define {macro}\n{header_defines}#line 1\n{source}"
@@ -127,11 +141,32 @@ def program_from_source(
     try:
         return ctx.program(**stages, varyings=varyings) if varyings else ctx.program(**stages)
     except Exception as exc:  # moderngl.Error: compile and link failures
-        raise ShaderError(_map_error(str(exc), path)) from None
+        raise ShaderError(_map_error(str(exc), files)) from None
 
 
-def _map_error(message: str, path: str) -> str:
-    """Rewrite a driver log into ``path:LINE: [stage] message`` lines."""
+def _expand_includes(source: str, path: str) -> tuple[str, list[str]]:
+    """Paste included fragments; returns the text and the file of each GLSL source number."""
+    files = [path]
+    out = []
+    for number, line in enumerate(source.splitlines(), start=1):
+        match = _INCLUDE.match(line)
+        if not match:
+            out.append(line)
+            continue
+        name = match.group(1)
+        text = read_source(name)
+        if any(_INCLUDE.match(inner) for inner in text.splitlines()):
+            raise ShaderError(f"shaders/{name}.glsl: nested #include is not supported")
+        files.append(f"shaders/{name}.glsl")
+        out.append(f"#line 1 {len(files) - 1}")
+        out.append(text.rstrip("\n"))
+        out.append(f"#line {number + 1} 0")
+    return "\n".join(out) + "\n", files
+
+
+def _map_error(message: str, files: list[str]) -> str:
+    """Rewrite a driver log into ``file:LINE: [stage] message`` lines."""
+    path = files[0]
     stage = ""
     lines = []
     for raw in message.splitlines():
@@ -147,7 +182,10 @@ def _map_error(message: str, path: str) -> str:
             continue
         match = _LOCATION.match(text)
         if match:
-            lines.append(f"{path}:{match.group(1)}: [{stage}] {match.group(2)}")
+            source = int(match.group(1))
+            where = files[source] if source < len(files) else path
+            line = match.group(2) or match.group(3)
+            lines.append(f"{where}:{line}: [{stage}] {match.group(4)}")
         else:
             lines.append(f"{path}: [{stage or 'link'}] {text}")
     return "\n".join(lines) if lines else f"{path}: {message.strip()}"

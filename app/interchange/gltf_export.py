@@ -60,6 +60,10 @@ MIN_ANGLE_TOLERANCE = 1e-4
 # A LINEAR rotation segment must turn less than 180° (slerp takes the short
 # way round); longer ones are split into pieces of at most this many degrees.
 MAX_SLERP_DEGREES = 120.0
+# Resampled keys are at least this many frames apart: a document merges keys
+# closer than 0.01 frames (Blender's rule), so closer ones would not survive an
+# import. Only a jump ever needs keys this close (it then ramps over 1/64 frame).
+MIN_KEY_GAP = 1.0 / 64.0
 # Samples per frame used to measure a channel's value range.
 RANGE_SAMPLES_PER_FRAME = 8
 
@@ -400,10 +404,10 @@ def choose_keys(channel: Channel, start: float, end: float, tolerance: float,
         if value_range <= FLOAT32_ULPS * max(magnitude, 1.0) * 1e-2:
             return None
     breakpoints = _breakpoints(channel.curves, start, end)
-    # Keys must stay apart in float32 seconds: a few units in the last place of the
-    # latest time (only matters for very long animations).
+    # Keys stay MIN_KEY_GAP apart (documents merge closer keys, so an import could
+    # not hold them) and several float32 units of the latest time in seconds.
     seconds_ulp = float(np.spacing(np.float32((end - start) / fps)))
-    gap = max(1.0 / 2048.0, 8.0 * seconds_ulp * fps)
+    gap = max(MIN_KEY_GAP, 8.0 * seconds_ulp * fps)
     if is_rotation:
         keys = fit_keys(lambda f: quaternions(channel.sample(f)), start, end, FIT_SAFETY * tol,
                         error=quaternion_angle_error, breakpoints=breakpoints, min_width=gap)
@@ -547,7 +551,7 @@ class StretchSplit:
         return np.degrees(omega), np.degrees(gamma), mean + radius, mean - radius, anisotropic
 
     def __call__(self, frames: np.ndarray):
-        """(outer rotation °, outer scale (n, 3), inner rotation °) at ``frames``."""
+        """(outer rotation °, outer scale (n, 3), inner rotation °, inner scale) at ``frames``."""
         omega, gamma_raw, k_big, k_small, ok = self._parts(frames)
         omega = self.omega_ref.align(frames, omega)
         ref = self.gamma_ref.reference(frames)
@@ -559,7 +563,59 @@ class StretchSplit:
         along = np.where(odd, k_small, k_big)
         across = np.where(odd, k_big, k_small)
         scale = np.column_stack([along, across, np.ones(len(frames))])
-        return omega + gamma, scale, -gamma
+        return omega + gamma, scale, -gamma, np.ones((len(frames), 3))
+
+
+class VelocityStretch:
+    """Auto stretch under a parent that only rotates and scales uniformly (or none).
+
+    The world stretch ``S = R(ψ) · diag(a, 1/a) · R(−ψ)`` (a along the velocity)
+    then reads in the parent's frame as the same stretch turned by the parent's
+    angle ρ, so the chain is: outer node rotation ψ − ρ and scale (a, 1/a), inner
+    node rotation θ − (ψ − ρ) and the object's own scale. Every channel stays as
+    smooth as the motion (unlike a polar decomposition, which kinks where the
+    combined matrix is nearly isotropic). ψ is taken from the matrices, not
+    recomputed from velocities, so it is whatever the scene applied.
+    """
+
+    def __init__(self, world, own, start: float, end: float):
+        self.world, self.own = world, own  # frames → (W, P) and frames → (θ °, scale (n, 3))
+        self.ref = BranchReference.build(lambda f: self._parts(f)[0], start, end, 180.0,
+                                         valid=lambda f: self._parts(f)[3])
+
+    @staticmethod
+    def applies(parent_world: np.ndarray) -> bool:
+        """True when the parent's linear parts (n, 3, 3) are all similarities."""
+        a = parent_world[:, :2, :2]
+        gram = np.einsum("nki,nkj->nij", a, a)
+        scale2 = 0.5 * (gram[:, 0, 0] + gram[:, 1, 1])
+        off = np.abs(gram[:, 0, 1]) + np.abs(gram[:, 0, 0] - gram[:, 1, 1])
+        return bool(np.all(off <= 1e-9 * np.maximum(scale2, 1e-300)))
+
+    def _parts(self, frames: np.ndarray):
+        world, parent = self.world(frames)
+        theta, scale = self.own(frames)
+        r = np.radians(theta)
+        own = np.zeros((len(frames), 2, 2))
+        own[:, 0, 0], own[:, 0, 1] = np.cos(r) * scale[:, 0], -np.sin(r) * scale[:, 1]
+        own[:, 1, 0], own[:, 1, 1] = np.sin(r) * scale[:, 0], np.cos(r) * scale[:, 1]
+        plain = parent[:, :2, :2] @ own
+        stretch = world[:, :2, :2] @ np.linalg.inv(plain)
+        p, q = stretch[:, 0, 0], stretch[:, 1, 1]
+        sym = 0.5 * (stretch[:, 0, 1] + stretch[:, 1, 0])
+        mean, radius = 0.5 * (p + q), np.hypot(0.5 * (p - q), sym)
+        psi = np.degrees(0.5 * np.arctan2(2 * sym, p - q))
+        rho = np.degrees(np.arctan2(parent[:, 1, 0], parent[:, 0, 0]))
+        valid = radius > 1e-9 * np.maximum(np.abs(mean), 1e-300)
+        return psi - rho, mean + radius, mean - radius, valid, theta, scale
+
+    def __call__(self, frames: np.ndarray):
+        """(outer rotation °, outer scale (n, 3), inner rotation °, inner scale (n, 3))."""
+        phi_raw, along, across, valid, theta, scale = self._parts(frames)
+        ref = self.ref.reference(frames)
+        phi = np.where(valid, self.ref.align(frames, phi_raw), ref)
+        outer_scale = np.column_stack([along, across, np.ones(len(frames))])
+        return phi, outer_scale, theta - phi, scale
 
 
 class ExportError(ValueError):
@@ -686,16 +742,31 @@ class _Exporter:
 
     def add_stretched_nodes(self, obj, parent: int | None) -> int:
         """Auto stretch deforms along the world velocity, which no single TRS node can
-        hold under rotation or non-uniform scale: an outer node (translation,
-        rotation, scale) and an inner one (rotation) reproduce the local matrix."""
+        hold: an outer node (translation, stretch rotation and scale) and an inner
+        one (the rest of the rotation, the object's own scale) reproduce it."""
         name, base = obj.name, f"{obj.name}/"
-        split = StretchSplit(lambda f, o=obj: self.local_matrices(o, f), self.start, self.end)
+        frames = np.linspace(self.start - 1, self.end + 1,
+                             int((self.end - self.start + 2) * REFERENCE_SAMPLES_PER_FRAME) + 1)
+        if not obj.parent or VelocityStretch.applies(self.world_many(frames)[obj.parent]):
+            def world(f, o=obj):
+                worlds = self.world_many(f)
+                parent_world = worlds[o.parent] if o.parent else np.broadcast_to(
+                    np.eye(3), (len(f), 3, 3))
+                return worlds[o.name], parent_world
+
+            def own(f, o=obj):
+                return self.object_rotation(o, f), self.object_scale(o, f)
+
+            split = VelocityStretch(world, own, self.start, self.end)
+        else:
+            split = StretchSplit(lambda f, o=obj: self.local_matrices(o, f), self.start, self.end)
         f0 = np.array([self.start])
-        outer_rot, outer_scale, inner_rot = split(f0)
+        outer_rot, outer_scale, inner_rot, inner_scale = split(f0)
         x, y = self.object_translation(obj, f0)[0, :2]
         outer = self.add_node(name, parent, ((x, y), float(outer_rot[0]), tuple(outer_scale[0])),
                               {"inbetween": {"object": name, "kind": obj.kind}})
-        inner = self.add_node(f"{name}.stretch", outer, ((0.0, 0.0), float(inner_rot[0]), (1, 1)),
+        inner = self.add_node(f"{name}.stretch", outer,
+                              ((0.0, 0.0), float(inner_rot[0]), tuple(inner_scale[0])),
                               {"inbetween": {"stretch_of": name}})
         p = obj.props
         follow = obj.follow_path is not None
@@ -709,11 +780,12 @@ class _Exporter:
                                      lambda f, o=obj: self.object_translation(o, f), comps,
                                      curves))
         if self.evaluator.is_moving(name):
+            inner_name = f"{name}.stretch"
             self.channels += [
                 Channel(outer, name, "rotation", lambda f: split(f)[0], None, curves),
                 Channel(outer, name, "scale", lambda f: split(f)[1], None, curves),
-                Channel(inner, f"{name}.stretch", "rotation", lambda f: split(f)[2], None,
-                        curves),
+                Channel(inner, inner_name, "rotation", lambda f: split(f)[2], None, curves),
+                Channel(inner, inner_name, "scale", lambda f: split(f)[3], None, curves),
             ]
         return inner
 

@@ -8,12 +8,15 @@ same code serves translations, scales and quaternions.
 Why cubic Hermite keys rather than linear ones: with a tolerance of 1e-4 of
 the value range, linear keys need a spacing of about ``sqrt(8 tol / |f''|)``,
 which for an ordinary ease over 24 frames is *several keys per frame*, worse
-than baking. Hermite keys whose tangents are the curve's own one-sided
-derivatives err by ``h⁴ |f''''| / 384``, so the same tolerance is met with a
-key every few frames; glTF's CUBICSPLINE sampler is exactly this
-interpolant, with separate in- and out-tangents, so kinks at breakpoints are
-kept sharp. Linear fitting is kept for channels whose players interpolate
-linearly.
+than baking. Cubic Hermite segments err by ``O(h⁴ |f''''|)`` (``h⁴/384`` with
+the curve's own derivatives as tangents), so the same tolerance is met with
+a key every few frames; glTF's CUBICSPLINE sampler is exactly this
+interpolant, with separate in- and out-tangents per key. By default each
+segment's two tangents are least-squares fitted to its samples (then
+reweighted towards the minimax fit), which reaches about 1.7 times further
+than derivative tangents on the demos, at the price of velocity steps of
+tolerance size at the keys; ``tangents="derivative"`` keeps C1 instead.
+Linear fitting is kept for channels whose players interpolate linearly.
 
 Algorithm: candidate key times lie on a grid (``grid`` frames apart) plus the
 given ``breakpoints`` (key frames of the source curves, where derivatives may
@@ -21,8 +24,11 @@ jump). Each key reaches as far as possible: from key ``i`` the furthest
 candidate ``j`` whose segment stays within tolerance at every check sample
 (``checks`` per grid step, so sub-frame motion is seen, since players
 evaluate continuously) is found by exponential then binary search. A grid
-step that cannot be met at all (a jump, or a kink between grid points) is
-split where the samples bend most until it fits or is ``min_width`` frames wide.
+step that cannot be met at all holds a kink or a jump between grid points: a
+kink is located from the ratio of second differences and gets one key on it
+(in- and out-tangents differ), a jump is located by bisection and gets a ramp
+of ``min_width`` frames ending on it; anything else is split where the samples
+bend most, recursively.
 """
 
 from __future__ import annotations
@@ -49,6 +55,10 @@ LAWSON_ITERATIONS = 6
 LAWSON_HOPELESS = 2.0
 # Bisected segments are checked this many times more densely than grid steps.
 BISECTION_CHECKS = 4
+# Zooms locating a kink: each narrows the bracket to 4 sample spacings of 32.
+KINK_ZOOMS = 6
+# Zooms locating a jump: each narrows the bracket 32-fold (to 1e-9 frame after 6).
+JUMP_ZOOMS = 6
 
 ErrorFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
@@ -142,6 +152,7 @@ class _Fitter:
                  min_width):
         self.f, self.tol, self.error, self.mode = f, tolerance, error, mode
         self.min_width, self.checks = min_width, checks
+        self.last_worst = np.inf  # sample error of the last segment tried
         n_steps = max(1, int(np.ceil((end - start) / grid - 1e-9)))
         cand = np.linspace(start, end, n_steps + 1)
         if breakpoints is not None:
@@ -184,7 +195,8 @@ class _Fitter:
                 return self._fitted(true, base, h10, h11, t0, t1, v0, v1)
             b0, a1 = d0, d1
             approx = base + h10 * b0 + h11 * a1
-        if np.all(self.error(true, approx) <= self.tol):
+        self.last_worst = float(np.max(self.error(true, approx)))
+        if self.last_worst <= self.tol:
             return _Segment(t0, t1, v0, v1, np.asarray(b0), np.asarray(a1))
         return None
 
@@ -195,15 +207,19 @@ class _Fitter:
         residual = true - base
         weights = np.ones(len(true))
         for _ in range(LAWSON_ITERATIONS + 1):
+            # The 2×2 weighted normal equations, solved in closed form (this runs
+            # thousands of times per export; numpy.linalg's overhead would dominate).
             aw = a * weights[:, None]
-            gram = aw.T @ a
-            if abs(np.linalg.det(gram)) <= 1e-300:  # too few samples: a straight segment
-                b0 = a1 = (v1 - v0) / (t1 - t0)
-                coef = np.stack([b0, a1])
+            g00, g01, g11 = aw[:, 0] @ a[:, 0], aw[:, 0] @ a[:, 1], aw[:, 1] @ a[:, 1]
+            det = g00 * g11 - g01 * g01
+            if not abs(det) > 1e-300:  # too few samples: a straight segment
+                slope = (v1 - v0) / (t1 - t0)
+                coef = np.stack([slope, slope])
             else:
-                coef = np.linalg.solve(gram, aw.T @ residual)
+                r0, r1 = aw[:, 0] @ residual, aw[:, 1] @ residual
+                coef = np.stack([g11 * r0 - g01 * r1, g00 * r1 - g01 * r0]) / det
             err = self.error(true, base + a @ coef)
-            worst = float(np.max(err))
+            worst = self.last_worst = float(np.max(err))
             if worst <= self.tol:
                 return _Segment(t0, t1, v0, v1, coef[0], coef[1])
             if worst > LAWSON_HOPELESS * self.tol:
@@ -241,20 +257,98 @@ class _Fitter:
         return seg, float(t[1 + int(np.argmax(bend))])
 
     def bisect(self, t0: float, t1: float) -> list[_Segment]:
-        """Segments covering ``[t0, t1]``, split until each fits or is ``min_width`` wide."""
+        """Segments covering ``[t0, t1]``, split until each fits or is ``min_width`` wide.
+
+        A single kink is met exactly by one key placed on it (a key's in- and
+        out-tangents may differ); otherwise the interval is split where the
+        samples bend most and each part is treated alike.
+        """
         seg, split = self.free_segment(t0, t1)
         if seg is not None:
             return [seg]
-        if t1 - t0 <= self.min_width:
-            # A jump (or a kink off the grid) cannot be met by any cubic: keep the
-            # shortest segment through the true end values.
+        if t1 - t0 <= 2 * self.min_width:
+            # A jump cannot be met by any cubic: keep the shortest segment through
+            # the true end values.
             self.tol_backup, self.tol = self.tol, np.inf
             seg, _ = self.free_segment(t0, t1)
             self.tol = self.tol_backup
             return [seg]
-        if not t0 + 0.5 * self.min_width < split < t1 - 0.5 * self.min_width:
+        best = self.kink_split(t0, t1)
+        if best is None:
+            best = self.jump_split(t0, t1)
+        if best is not None:
+            return best
+        lo, hi = t0 + self.min_width, t1 - self.min_width
+        if not lo <= split <= hi:
             split = 0.5 * (t0 + t1)
         return self.bisect(t0, split) + self.bisect(split, t1)
+
+    def kink_split(self, t0: float, t1: float) -> list[_Segment] | None:
+        """Two segments meeting at a kink of ``f`` inside ``(t0, t1)``, if both then fit.
+
+        For a kink at p between samples t_i < p < t_{i+1} (spacing h, slope jump
+        J) the second differences there are J·(t_{i+1} − p) and J·(p − t_i), so
+        their ratio places p; zooming in around the estimate a few times pins it
+        to rounding level even when the pieces on either side are curved.
+        """
+        lo, hi = t0, t1
+        p = None
+        for _ in range(KINK_ZOOMS):
+            t = np.linspace(lo, hi, BISECTION_CHECKS * self.checks + 1)
+            y = _call(self.f, t)
+            bend = y[2:] - 2 * y[1:-1] + y[:-2]  # (m - 2, d), bend[k] is at sample k + 1
+            size = np.max(np.abs(bend), axis=1)
+            k = int(np.argmax(size))
+            comp = int(np.argmax(np.abs(bend[k])))
+            # The kink lies between the peak sample and its larger neighbour.
+            left_k = k - 1 if k > 0 and (k == len(size) - 1 or size[k - 1] > size[k + 1]) else k
+            b_a, b_b = bend[left_k, comp], bend[min(left_k + 1, len(size) - 1), comp]
+            if left_k + 1 >= len(size) or b_a * b_b < 0 or b_a + b_b == 0:
+                return None  # no single kink (a jump flips the sign of the bends)
+            h = t[1] - t[0]
+            p = t[left_k + 1] + h * b_b / (b_a + b_b)
+            lo, hi = max(t0, p - 2 * h), min(t1, p + 2 * h)
+        if p is None or not t0 + self.min_width <= p <= t1 - self.min_width:
+            return None
+        left, _ = self.free_segment(t0, p)
+        right, _ = self.free_segment(p, t1)
+        return [left, right] if left is not None and right is not None else None
+
+    def jump_split(self, t0: float, t1: float) -> list[_Segment] | None:
+        """Segments around a jump of ``f`` inside ``(t0, t1)``: smooth up to
+        ``min_width`` before it, a ramp of ``min_width``, smooth from the jump on."""
+        lo, hi = t0, t1
+        first = None
+        for _ in range(JUMP_ZOOMS):  # zoom in on the largest step between samples
+            t = np.linspace(lo, hi, BISECTION_CHECKS * self.checks + 1)
+            steps = np.max(np.abs(np.diff(_call(self.f, t), axis=0)), axis=1)
+            k = int(np.argmax(steps))
+            first = steps[k] if first is None else first
+            if steps[k] < 0.5 * first:
+                return None  # the step shrinks with the spacing: steep, not a jump
+            lo, hi = t[k], t[k + 1]
+        p = hi  # the first time that has the value after the jump (to 1e-9 frame)
+        if not t0 + 2 * self.min_width <= p <= t1 - self.min_width:
+            return None
+        left, _ = self.free_segment(t0, p - self.min_width)
+        right, _ = self.free_segment(p, t1)
+        if left is None or right is None:
+            return None
+        saved, self.tol = self.tol, np.inf
+        try:
+            ramp, _ = self.free_segment(p - self.min_width, p)
+        finally:
+            self.tol = saved
+        return [left, ramp, right]
+
+    def _worst_error(self, t0: float, t1: float) -> float:
+        """Largest sample error of the best segment from t0 to t1 (fitting or not)."""
+        saved, self.tol = self.tol, np.inf
+        try:
+            self.free_segment(t0, t1)
+        finally:
+            self.tol = saved
+        return self.last_worst
 
     # -- the greedy sweep ----------------------------------------------------
 
@@ -309,7 +403,7 @@ def fit_keys(
     grid: float = 0.25,
     checks: int = 8,
     tangents: str = "fit",
-    min_width: float = 1.0 / 2048.0,
+    min_width: float = 1.0 / 64.0,
 ) -> Keys:
     """Fewest keys (greedy) reproducing ``f`` on ``[start, end]`` within ``tolerance``.
 

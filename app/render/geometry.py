@@ -94,3 +94,33 @@ def _any_inside(points: np.ndarray, a, b, c) -> bool:
 
     inside = (side(a, b) >= 0) & (side(b, c) >= 0) & (side(c, a) >= 0)
     return bool(inside.any())
+
+
+def outline_edges(vertices, triangles) -> np.ndarray:
+    """Which edges of each triangle lie on the outline of the mesh.
+
+    An edge is on the outline when no other triangle shares it. Vertices at the same
+    position count as one (meshes split at texture seams stay seamless).
+
+    Parameters
+    ----------
+    vertices : (n, 2) array
+    triangles : (m, 3) int array
+
+    Returns
+    -------
+    (m,) uint8 array of bit masks: bit 0 edge v0-v1, bit 1 edge v1-v2, bit 2 edge v2-v0.
+    """
+    tris = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
+    if len(tris) == 0:
+        return np.zeros(0, np.uint8)
+    pts = np.asarray(vertices, dtype=np.float64).reshape(-1, 2)
+    _, canonical = np.unique(np.round(pts, 9), axis=0, return_inverse=True)
+    ids = canonical.reshape(-1)[tris]  # (m, 3)
+    a = ids
+    b = np.roll(ids, -1, axis=1)  # edge i goes from corner i to corner i + 1
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    keys = (lo * (int(ids.max()) + 1) + hi).reshape(-1)
+    _, inverse, counts = np.unique(keys, return_inverse=True, return_counts=True)
+    single = (counts[inverse] == 1).reshape(-1, 3)
+    return (single * np.array([1, 2, 4])).sum(axis=1).astype(np.uint8)

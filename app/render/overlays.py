@@ -33,6 +33,7 @@ TICK_COLOR = (1.0, 0.84, 0.5, 0.9)
 KEY_TICK_COLOR = (1.0, 0.5, 0.28, 1.0)
 CURRENT_COLOR = (1.0, 0.62, 0.15, 1.0)
 BONE_COLOR = (0.86, 0.89, 0.97, 0.95)
+BONE_HALO_COLOR = (0.05, 0.05, 0.08, 0.55)
 JOINT_COLOR = (0.86, 0.89, 0.97, 1.0)
 
 FLATTEN_PIXELS = 0.2       # flattening tolerance, in pixels of the document camera at 720 p
@@ -105,12 +106,22 @@ def tick_marks(positions: np.ndarray, half_length: float) -> np.ndarray:
     moving = speed > 1e-9
     if not moving.any():
         return np.zeros((0, 2, 2))
-    idx = np.arange(len(p))
-    moving_idx = idx[moving]
-    nearest = moving_idx[np.abs(idx[:, None] - moving_idx[None, :]).argmin(axis=1)]
+    nearest = _nearest_true(moving)
     direction = velocity[nearest] / speed[nearest][:, None]
     normal = np.stack([-direction[:, 1], direction[:, 0]], axis=1) * half_length
     return np.stack([p - normal, p + normal], axis=1)
+
+
+def _nearest_true(flags: np.ndarray) -> np.ndarray:
+    """For every index, the nearest index where ``flags`` is True (ties: the earlier one)."""
+    idx = np.arange(len(flags))
+    last = np.maximum.accumulate(np.where(flags, idx, -1))  # nearest True at or before
+    following = np.where(flags, idx, len(flags))
+    next_ = np.minimum.accumulate(following[::-1])[::-1]  # nearest True at or after
+    before_ok = last >= 0
+    after_ok = next_ < len(flags)
+    use_after = after_ok & (~before_ok | (next_ - idx < idx - last))
+    return np.where(use_after, next_, last)
 
 
 def _stack(arrays: list) -> np.ndarray:
@@ -138,29 +149,48 @@ class Overlays:
         self.scene = scene
         self.lines = lines
         self.markers = markers
-        self._batches: dict[str, tuple] = {}
+        self._batches: dict[str, list] = {}
+        self._stale: set[str] = set()
         self._trails: dict[str, np.ndarray] = {}
         self._doc_camera = Camera.from_document(doc, (1280, 720))
 
     def invalidate(self) -> None:
-        for batch in self._batches.values():
-            for part in batch:
-                part.release()
-        self._batches.clear()
+        """The document changed: rebuild each overlay when next drawn, reusing its buffers."""
+        self._stale = set(self._batches)
         self._trails = {}
         self._doc_camera = Camera.from_document(self.doc, (1280, 720))
 
     # -- static batches ------------------------------------------------------
 
+    def _batch(self, name: str, build) -> list:
+        """The GPU batches of overlay ``name``; ``build()`` gives one spec per batch:
+        ``("lines", polylines, colors)`` or ``("markers", positions, style_dict)``."""
+        if name in self._batches and name not in self._stale:
+            return self._batches[name]
+        specs = build()
+        batches = self._batches.get(name)
+        if batches is None:
+            batches = [LineBatch(self.ctx) if kind == "lines" else MarkerBatch(self.ctx)
+                       for kind, *_ in specs]
+            self._batches[name] = batches
+        for batch, (kind, data, style) in zip(batches, specs, strict=True):
+            if kind == "lines":
+                batch.update(data, style)
+            else:
+                batch.update(data, **style)
+        self._stale.discard(name)
+        return batches
+
     def _paths(self):
-        if "paths" not in self._batches:
+        def build():
             tolerance = FLATTEN_PIXELS / self._doc_camera.pixels_per_unit
             curves = [np.asarray(path2d(p).flatten(tolerance)) for p in self._doc_paths()]
-            self._batches["paths"] = (LineBatch(self.ctx, curves, PATH_COLOR),)
-        return self._batches["paths"]
+            return [("lines", curves, PATH_COLOR)]
+
+        return self._batch("paths", build)
 
     def _handles(self):
-        if "handles" not in self._batches:
+        def build():
             polygons, handle_lines, knots, handles = [], [], [], []
             for p in self._doc_paths():
                 curve = path2d(p)
@@ -172,17 +202,19 @@ class Overlays:
                 knots.append(k)
                 handles.append(h)
                 handle_lines.extend(lines)
-            self._batches["handles"] = (
-                LineBatch(self.ctx, polygons, POLYGON_COLOR),
-                LineBatch(self.ctx, handle_lines, HANDLE_LINE_COLOR),
-                MarkerBatch(self.ctx, _stack(handles), shape="circle", size=7.0,
-                            color=HANDLE_COLOR),
-                MarkerBatch(self.ctx, _stack(knots), shape="square", size=9.0, color=KNOT_COLOR),
-            )
-        return self._batches["handles"]
+            return [
+                ("lines", polygons, POLYGON_COLOR),
+                ("lines", handle_lines, HANDLE_LINE_COLOR),
+                ("markers", _stack(handles), {"shape": "circle", "size": 7.0,
+                                              "color": HANDLE_COLOR}),
+                ("markers", _stack(knots), {"shape": "square", "size": 9.0,
+                                            "color": KNOT_COLOR}),
+            ]
+
+        return self._batch("handles", build)
 
     def _ticks(self):
-        if "ticks" not in self._batches:
+        def build():
             start = math.ceil(float(field(self.doc, "frame_start", 1.0)))
             end = math.floor(float(field(self.doc, "frame_end", start)))
             frames = np.arange(start, end + 1, dtype=np.float64)
@@ -190,6 +222,7 @@ class Overlays:
             moving = [n for n in self.scene.object_order if self.scene.is_moving(n)]
             height = self._doc_camera.height
             trails, ticks, key_ticks = [], [], []
+            self._trails = {}
             if moving and end > start:
                 per_frame = self.scene.evaluate_many(frames)
                 per_sample = self.scene.evaluate_many(fine)
@@ -197,17 +230,13 @@ class Overlays:
                     positions = per_frame[name]
                     trails.append(per_sample[name])
                     keyed = np.isin(frames, sorted(_key_frames(self.doc, name)))
-                    marks = tick_marks(positions, TICK_HALF * height)
-                    long_marks = tick_marks(positions, KEY_TICK_HALF * height)
-                    ticks.extend(marks[~keyed])
-                    key_ticks.extend(long_marks[keyed])
+                    ticks.extend(tick_marks(positions, TICK_HALF * height)[~keyed])
+                    key_ticks.extend(tick_marks(positions, KEY_TICK_HALF * height)[keyed])
                     self._trails[name] = positions
-            self._batches["ticks"] = (
-                LineBatch(self.ctx, trails, TRAIL_COLOR),
-                LineBatch(self.ctx, ticks, TICK_COLOR),
-                LineBatch(self.ctx, key_ticks, KEY_TICK_COLOR),
-            )
-        return self._batches["ticks"]
+            return [("lines", trails, TRAIL_COLOR), ("lines", ticks, TICK_COLOR),
+                    ("lines", key_ticks, KEY_TICK_COLOR)]
+
+        return self._batch("ticks", build)
 
     def _charted(self, moving: list[str], per_frame: dict[str, np.ndarray]) -> list[str]:
         """Objects whose spacing is charted: they travel, and no ancestor of theirs does.
@@ -266,9 +295,14 @@ class Overlays:
         side_a = heads + 0.2 * axis + 0.1 * across
         side_b = heads + 0.2 * axis - 0.1 * across
         outlines = np.stack([heads, side_a, tails, side_b, heads], axis=1)
+        # A dark halo under the light outline keeps bones readable over light shapes.
+        self.lines.draw(list(outlines), BONE_HALO_COLOR, 4.5, camera=camera)
         self.lines.draw(list(outlines), BONE_COLOR, 2.0, camera=camera)
         self.markers.draw(heads, "circle", 8.0, JOINT_COLOR, camera=camera)
         self.markers.draw(tails, "circle", 5.0, JOINT_COLOR, camera=camera)
 
     def release(self) -> None:
-        self.invalidate()
+        for batches in self._batches.values():
+            for batch in batches:
+                batch.release()
+        self._batches.clear()

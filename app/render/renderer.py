@@ -8,10 +8,11 @@
     renderer.markers.draw(points, shape="diamond", size=9, selected=True)
 
 Order of a frame: background, grid, onion skins, objects (``z`` then list order),
-then overlays (paths, ticks, handles, bones). Objects are drawn multisampled
-(``samples``, 4 by default) and resolved into the target; overlays are analytically
-anti-aliased and drawn straight into the target. Colours are blended as
-premultiplied alpha everywhere.
+then overlays (paths, ticks, handles, bones). Everything is anti-aliased
+analytically in its shader (outline edges of meshes, distance to lines and marker
+shapes), which on a software rasterizer is several times cheaper than
+multisampling; ``samples > 1`` adds multisampling of the scene on top. Colours are
+blended as premultiplied alpha everywhere.
 
 Per frame the scene evaluator computes transforms and skin matrices and the
 renderer only writes uniforms: geometry, paths and ticks are uploaded once. After
@@ -53,11 +54,12 @@ class Renderer:
     base_dir : path, optional
         Folder of the document file, where textures are looked up before ``assets/``.
     samples : int
-        Multisampling of the scene (1 disables it).
+        Extra multisampling of the scene (1, the default, relies on the shaders' own
+        anti-aliasing alone).
     """
 
     def __init__(self, ctx: moderngl.Context, doc, base_dir: str | Path | None = None,
-                 samples: int = 4):
+                 samples: int = 1):
         self.ctx = ctx
         self.doc = doc
         self.base_dir = Path(base_dir) if base_dir is not None else None

@@ -5,6 +5,10 @@ rectangles, polygons and meshes keep local-space vertices and get their 3×3 wor
 matrix as ``u_model``; skinned meshes keep rest vertices and get their skin matrices
 through the ``Bones`` uniform block. A frame therefore writes a few uniforms per
 object and one small uniform buffer per skin: no per-vertex work on the CPU.
+
+Triangles are stored unindexed (three vertices each) so that every vertex can carry
+its triangle's outline mask (:func:`app.render.geometry.outline_edges`): the mesh
+programs anti-alias the outline analytically from it.
 """
 
 from __future__ import annotations
@@ -95,12 +99,10 @@ class SceneLayer:
 
     def _flat_item(self, name, color, vertices, triangles) -> DrawItem:
         program = load_program(self.ctx, "mesh_flat")
-        vbo = self.ctx.buffer(np.asarray(vertices, np.float32).tobytes())
-        ibo = self.ctx.buffer(np.asarray(triangles, np.uint32).tobytes())
-        vao = self.ctx.vertex_array(
-            program, [(vbo, "2f", "in_pos")], index_buffer=ibo, index_element_size=4
-        )
-        return DrawItem(name, "flat", program, vao, color, buffers=(vbo, ibo))
+        data = unindexed([np.asarray(vertices)], triangles)
+        vbo = self.ctx.buffer(data.tobytes())
+        vao = self.ctx.vertex_array(program, [(vbo, "2f 1f", "in_pos", "in_edges")])
+        return DrawItem(name, "flat", program, vao, color, buffers=(vbo,))
 
     def _build_mesh(self, obj, name, color, bone_counts) -> DrawItem:
         vertices = np.asarray(field(obj, "vertices", []), dtype=np.float32).reshape(-1, 2)
@@ -143,16 +145,11 @@ class SceneLayer:
         else:
             program = load_program(self.ctx, "mesh_textured" if texture else "mesh_flat")
             kind = "textured" if texture else "flat"
-        interleaved = np.hstack(columns).astype(np.float32)
-        vbo = self.ctx.buffer(interleaved.tobytes())
-        ibo = self.ctx.buffer(triangles.astype(np.uint32).tobytes())
+        vbo = self.ctx.buffer(unindexed(columns, triangles).tobytes())
         vao = self.ctx.vertex_array(
-            program,
-            [(vbo, " ".join(layout), *attributes)],
-            index_buffer=ibo,
-            index_element_size=4,
+            program, [(vbo, " ".join(layout) + " 1f", *attributes, "in_edges")]
         )
-        item = DrawItem(name, kind, program, vao, color, buffers=(vbo, ibo), texture=texture)
+        item = DrawItem(name, kind, program, vao, color, buffers=(vbo,), texture=texture)
         if skin:
             item.armature = str(field(skin, "armature"))
             item.bones = self.ctx.buffer(reserve=32 * defines["MAX_BONES"], dynamic=True)
@@ -211,13 +208,15 @@ class SceneLayer:
         """Draw every object at ``pose``; ``tint``/``alpha`` for onion skins, ``only`` a subset."""
         use_premultiplied_blend(self.ctx)
         view = mat3_bytes(camera.view_matrix())
+        viewport = (float(camera.size[0]), float(camera.size[1]))
         for item in self.items:
             if only is not None and item.name not in only:
                 continue
             opacity = float(pose.opacity.get(item.name, 1.0)) * alpha
             if opacity <= 0.0:
                 continue
-            uniforms = {"u_view": view, "u_color": (*item.color, opacity), "u_tint": tuple(tint)}
+            uniforms = {"u_view": view, "u_viewport": viewport, "u_color": (*item.color, opacity),
+                        "u_tint": tuple(tint)}
             if item.kind == "skinned":
                 matrices = pose.skin_matrices.get(item.name)
                 if matrices is None:
@@ -246,6 +245,27 @@ class SceneLayer:
             texture.release()
         self.items.clear()
         self._textures.clear()
+
+
+def unindexed(columns: list[np.ndarray], triangles) -> np.ndarray:
+    """Per-corner vertex rows: the columns (first one = positions) then the outline mask.
+
+    Parameters
+    ----------
+    columns : list of (n, k_i) arrays, per-vertex attributes; ``columns[0]`` (n, 2) positions
+    triangles : (m, 3) int array
+
+    Returns
+    -------
+    (3m, sum k_i + 1) float32 array, three rows per triangle in corner order.
+    """
+    tris = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
+    mask = geometry.outline_edges(columns[0], tris)
+    corners = tris.reshape(-1)
+    parts = [np.asarray(c, dtype=np.float64).reshape(len(columns[0]), -1)[corners]
+             for c in columns]
+    parts.append(np.repeat(mask, 3).astype(np.float64)[:, None])
+    return np.hstack(parts).astype(np.float32)
 
 
 def bone_rows(matrices: np.ndarray) -> bytes:

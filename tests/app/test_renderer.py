@@ -156,8 +156,23 @@ def test_opacity_blends_over_what_is_below(gl_ctx):
 def test_edges_are_antialiased(gl_ctx):
     doc = document([{"name": "ball", "kind": "circle", "radius": 3.0, "color": WHITE}])
     values = np.unique(render(gl_ctx, doc)[..., 0])
-    # 4x multisampling: edge pixels take the levels between black and white.
-    assert len(values) >= 5
+    assert len(values) > 30  # edge pixels take many levels between black and white
+
+
+def test_edge_coverage_is_the_covered_fraction_of_the_pixel(gl_ctx):
+    # One world unit per pixel; the rectangle spans x in [39.7, 60.3] px, y in [30.25, 69.75].
+    doc = document([{"name": "bar", "kind": "rectangle", "width": 20.6, "height": 39.5,
+                     "color": WHITE}], camera={"center": [0, 0], "height": 100})
+    image = coverage(render(gl_ctx, doc, 1, (100, 100)))
+    row = image[50]
+    assert row[39] == pytest.approx(0.3, abs=1.5 / 255)
+    assert row[60] == pytest.approx(0.3, abs=1.5 / 255)
+    assert np.all(row[40:60] == 1.0) and row[38] == 0.0 and row[61] == 0.0
+    column = image[:, 50]
+    assert column[30] == pytest.approx(0.75, abs=1.5 / 255)
+    assert column[69] == pytest.approx(0.75, abs=1.5 / 255)
+    # A corner pixel is covered by the product of both fractions.
+    assert image[30, 39] == pytest.approx(0.3 * 0.75, abs=1.5 / 255)
 
 
 def test_polygon_is_filled_by_ear_clipping(gl_ctx):
@@ -593,3 +608,25 @@ def test_reference_image_overlays(gl_ctx, tmp_path):
     image = render(gl_ctx, _animated_document(), 10, (480, 270),
                    ("grid", "onion", "paths", "handles", "ticks", "bones"), base_dir=tmp_path)
     assert_matches_reference(image, "overlays")
+
+
+def test_spacing_ticks_cross_the_motion_at_every_frame():
+    from app.render.overlays import tick_marks
+
+    # Moving along +x, holding still for three frames, then moving along +y.
+    positions = np.array([[0, 0], [1, 0], [3, 0], [3, 0], [3, 0], [3, 0], [3, 2], [3, 5]],
+                         dtype=float)
+    marks = tick_marks(positions, 0.5)
+    assert marks.shape == (8, 2, 2)
+    np.testing.assert_allclose(marks.mean(axis=1), positions)  # centred on the positions
+    directions = marks[:, 1] - marks[:, 0]
+    np.testing.assert_allclose(np.hypot(*directions.T), 1.0)
+    velocity = np.gradient(positions, axis=0)
+    moving = np.hypot(*velocity.T) > 0
+    # Perpendicular to the motion where it moves...
+    np.testing.assert_allclose((directions * velocity).sum(axis=1)[moving], 0.0, atol=1e-12)
+    # ...and a held frame borrows the direction of its nearest moving frame.
+    assert np.flatnonzero(~moving).tolist() == [3, 4]
+    np.testing.assert_allclose(directions[3], directions[2])  # 1 frame back vs 2 ahead
+    np.testing.assert_allclose(directions[4], directions[5])  # 2 frames back vs 1 ahead
+    assert tick_marks(np.zeros((5, 2)), 0.5).shape == (0, 2, 2)  # never moves: no chart

@@ -182,7 +182,8 @@ def test_auto_stretch_along_the_velocity_keeps_area():
     d = np.array([0.6, 0.8])
     n = np.array([-0.8, 0.6])
     expected = (a * np.outer(d, d) + np.outer(n, n) / a) @ np.diag([1.2, 1.0])
-    np.testing.assert_allclose(m[:2, :2], expected, atol=1e-9)
+    # f-curves evaluate in float32 as Blender does, so the sampled velocity carries ~1e-6 error
+    np.testing.assert_allclose(m[:2, :2], expected, atol=1e-5)
     assert np.linalg.det(m[:2, :2]) == pytest.approx(1.2)
 
 

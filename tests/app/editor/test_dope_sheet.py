@@ -139,6 +139,13 @@ def test_box_select_covers_rows_and_frames(ui):
     y_b = whole(ds.row_center(state, 3) + 4)
     ui.drag((whole(view.frame_to_x(6)), y_a), (whole(view.frame_to_x(30)), y_b))
     assert state.selection.keys == {(0, 1), (0, 2)}
+    # Shift adds, Ctrl removes.
+    ui.drag((whole(view.frame_to_x(30)), y_a), (whole(view.frame_to_x(45)), y_b),
+            mods=("shift",))
+    assert state.selection.keys == {(0, 1), (0, 2), (0, 3), (1, 1)}
+    ui.drag((whole(view.frame_to_x(20)), y_a), (whole(view.frame_to_x(38)), y_b),
+            mods=("ctrl",))
+    assert state.selection.keys == {(0, 1), (1, 1)}
 
 
 def test_summary_diamond_selects_every_key_at_its_frame(ui):
@@ -206,3 +213,19 @@ def test_g_then_escape_puts_the_keys_back(ui):
     ui.key("escape")
     assert frames_of(ui, 0) == [1, 12, 24, 36]
     assert state.text() == original
+
+
+def test_wheel_zooms_time_about_the_mouse_when_the_rows_fit(ui):
+    state = ui.state
+    ds.ui_for(state).collapsed.add("ball")  # three rows: nothing to scroll
+    ui.frames(1)
+    view = ds.view_for(state)
+    x = whole(view.frame_to_x(20))
+    y = whole(ds.row_center(state, 1))
+    ui.move_mouse(x, y)
+    before_frame, before_scale = float(view.x_to_frame(x)), view.px_per_frame
+    ui.scroll(2.0)
+    assert view.px_per_frame == pytest.approx(before_scale * 1.15**2)
+    assert float(view.x_to_frame(x)) == pytest.approx(before_frame)
+    ui.key("home")
+    assert view.px_per_frame == pytest.approx(before_scale)

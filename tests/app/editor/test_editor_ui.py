@@ -99,14 +99,21 @@ def test_rotating_a_bone_by_dragging_around_its_head(open_editor, scene_file):
     ui = open_editor(scene_file)
     ui.state.auto_key = True
     head = np.array([0.0, -3.0])
-    ui.drag(ui.world_to_screen(head + [1.5, 0.0]), ui.world_to_screen(head + [0.0, 1.5]),
-            steps=8)
+    # Whole-pixel mouse positions (ImGui floors them) a quarter turn apart around the head.
+    start = np.floor(ui.world_to_screen(head + [1.5, 0.0]))
+    end = np.floor(ui.world_to_screen(head + [0.0, 1.5]))
+    ui.drag(tuple(start), tuple(end), steps=8)
+    vp = ui.app.viewport
+    a, b = (vp.camera.pixel_to_world(vp.screen_to_pixel(*p)) - head for p in (start, end))
+    expected = np.degrees(np.arctan2(a[0] * b[1] - a[1] * b[0], a @ b))
+    assert 89 < expected < 91
     index = ui.state.track_index("arm/upper/rotation")
     assert index is not None
     (key,) = ui.state.fcurve(index).keys
-    assert abs(key.value - 90.0) < 0.5           # a quarter turn counter-clockwise
+    assert abs(key.value - expected) < 1e-6
     tail = ui.state.pose.bones[("arm", "upper")].tail
-    assert np.allclose(tail, head + [0.0, 2.0], atol=0.03)
+    turn = np.radians(expected)
+    assert np.allclose(tail, head + 2.0 * np.array([np.cos(turn), np.sin(turn)]), atol=1e-9)
 
 
 def test_insert_key_from_properties(open_editor, scene_file):
@@ -260,3 +267,105 @@ def test_playback_advances_with_the_frame_clock(open_editor, scene_file):
     assert not ui.state.playing
     # The two key frames themselves (1/60 s each) also counted.
     assert ui.state.frame == 1 + int(32 / 60 * 24)
+
+
+def test_render_runs_in_the_background_while_the_ui_goes_on(open_editor, scene_file,
+                                                            tmp_path):
+    ui = open_editor(scene_file)
+    ui.menu("File", "Render...")
+    settings = ui.app.dialogs.render_settings
+    settings.directory = str(tmp_path / "frames")
+    settings.first, settings.last = 3, 5
+    settings.width, settings.height = 160, 90
+    ui.click("button:Render")
+    job = ui.app.dialogs.render_job
+    assert job is not None
+    frames_while_rendering = 0
+    while not job.finished:
+        ui.frames(1)                  # the UI keeps drawing while the worker renders
+        frames_while_rendering += 1
+        assert frames_while_rendering < 2000
+    assert job.error is None and not job.cancelled
+    written = sorted(p.name for p in (tmp_path / "frames").iterdir())
+    assert written == ["frame_0003.png", "frame_0004.png", "frame_0005.png"]
+    img = np.asarray(Image.open(tmp_path / "frames" / "frame_0004.png").convert("RGB"))
+    assert img.shape == (90, 160, 3)
+    # The document's background colour fills most of the render.
+    bg = np.round(np.array([0.1, 0.2, 0.3]) * 255)
+    assert np.all(np.abs(img.astype(int) - bg) <= 3, axis=2).mean() > 0.5
+
+
+def test_render_can_be_cancelled(open_editor, scene_file, tmp_path):
+    ui = open_editor(scene_file)
+    ui.menu("File", "Render...")
+    settings = ui.app.dialogs.render_settings
+    settings.directory = str(tmp_path / "frames")
+    settings.first, settings.last = 1, 400
+    settings.width, settings.height = 64, 64
+    ui.click("button:Render")
+    job = ui.app.dialogs.render_job
+    ui.click("button:Cancel")
+    job.join(30)
+    assert job.finished and job.cancelled and job.done < 400
+
+
+def test_export_keyframe_json_from_the_menu(open_editor, scene_file, tmp_path):
+    import json
+
+    from app.interchange.baked import bake_document
+
+    ui = open_editor(scene_file)
+    out = tmp_path / "baked.json"
+    ui.menu("File", "Export Keyframe JSON...")
+    ui.click("dialog:file/name")
+    ui.key("a", mods=("ctrl",))
+    ui.type_text(str(out))
+    ui.key("enter")
+    assert json.loads(out.read_text()) == json.loads(json.dumps(bake_document(ui.state.doc)))
+
+
+def test_help_window_lists_the_shortcuts(open_editor, scene_file):
+    from app.editor.shortcuts import SHORTCUTS
+
+    ui = open_editor(scene_file, size=(1280, 2000))   # tall enough to show every row
+    assert "panel:Keyboard Shortcuts" not in ui.state.ui_rects
+    ui.key("f1")
+    ui.frames(2)
+    x0, y0, x1, y1 = ui.rect("panel:Keyboard Shortcuts")
+    rows = [ui.rect(f"help:{s.action}") for s in SHORTCUTS]
+    assert len({r[1] for r in rows}) == len(SHORTCUTS)      # one row each
+    ui.key("f1")
+    assert "panel:Keyboard Shortcuts" not in ui.state.ui_rects
+
+
+def test_parenting_from_properties_keeps_the_hierarchy_valid(open_editor, scene_file):
+    ui = open_editor(scene_file)
+    ui.click("outliner:object:dot")
+    ui.click("combo:parent")
+    ui.click("combo:parent/box")
+    assert ui.state.doc.object("dot").parent == "box"
+    # The child now moves with its parent: world = parent world · own local.
+    box = ui.state.pose.world["box"]
+    local = np.array([-3.0, ui.state.pose.values["dot/location.y"], 1.0])
+    assert np.allclose(ui.state.pose.world["dot"][:, 2], box @ local)
+    # The box cannot become a child of its own child: it is not offered.
+    ui.click("outliner:object:box")
+    ui.click("combo:parent")
+    assert "combo:parent/dot" not in ui.state.ui_rects
+    assert "combo:parent/arm" in ui.state.ui_rects
+
+
+def test_key_interpolation_from_properties(open_editor, scene_file):
+    ui = open_editor(scene_file)
+    ui.state.selection.keys = {(0, 0)}
+    ui.frames(1)
+    ui.click("combo:interp")
+    ui.click("combo:interp/elastic")
+    key = ui.state.fcurve(0).keys[0]
+    assert key.interpolation == "elastic"
+    # Elastic shows its parameters and the easing; the curve now overshoots its end value.
+    assert "combo:easing" in ui.state.ui_rects
+    values = ui.state.fcurve(0).evaluate(np.linspace(1, 24, 200))
+    assert values.max() > 2.5 + 1e-3
+    ui.key("z", mods=("ctrl",))
+    assert ui.state.fcurve(0).keys[0].interpolation == "bezier"

@@ -363,3 +363,85 @@ def test_shift_d_duplicates_and_moves_the_copies(ui):
     assert state.selection.keys == {(0, 2)}
     state.undo()
     assert [k.frame for k in state.fcurve(0).keys] == [1, 12, 24, 36]
+
+
+def test_clicking_a_curve_selects_its_keys_and_channel(ui):
+    state = ui.state
+    view = ge.view_for(state)
+    fc = state.fcurve(1)  # location.x: -1 at 1 to 3 at 40
+    frame = 30.0
+    x = whole((float(view.frame_to_x(frame)), 0))[0]
+    y = float(view.value_to_y(float(fc.evaluate(view.x_to_frame(x)))))
+    ui.click((x, whole((0, y))[1]))
+    assert state.selection.keys == {(1, 0), (1, 1)}
+    assert state.selection.active_track == 1
+    ui.click((x, whole((0, y))[1] - 40))  # well away from any curve: nothing
+    assert state.selection.keys == set()
+
+
+def test_context_menu_easing_parameter_drag_is_one_undo_step(ui):
+    state = ui.state
+    p = key_px(ui, 0, 1)
+    ui.click(p)
+    ui.move_mouse(p[0] + 3, p[1] + 3)
+    ui.mouse_down(1)
+    ui.mouse_up(1)
+    ui.move_mouse(*ui.center("graph:context:Easing Mode"), frames=4)
+    x0, y0, x1, y1 = ui.rect("graph:menu:param:back")
+    at = (whole(((x0 + x1) / 2, 0))[0], whole((0, (y0 + y1) / 2))[1])
+    ui.drag(at, (at[0] + 40, at[1]))
+    assert state.fcurve(0).keys[1].back > 1.70158 + 0.1
+    assert state.history.labels == ["Easing back"]
+    state.undo()
+    assert state.fcurve(0).keys[1].back == pytest.approx(1.70158)
+
+
+# -- the view transform on its own ------------------------------------------------------
+def test_view_maps_frames_and_values_both_ways():
+    from app.editor.graph_view import GraphView
+
+    v = GraphView(x0=100, y0=50, width=400, height=200, frame_min=0, frame_max=40,
+                  value_min=-1, value_max=3)
+    assert v.point(0, 3) == (100, 50)  # top left: first frame, highest value
+    assert v.point(40, -1) == (500, 250)
+    f = np.array([3.5, 17.0, 39.9])
+    val = np.array([-0.5, 2.25, 1.0])
+    back_f, back_v = v.to_data(*v.to_screen(f, val))
+    assert np.allclose(back_f, f) and np.allclose(back_v, val)
+
+
+def test_zoom_keeps_the_point_under_the_mouse_and_pan_moves_by_pixels():
+    from app.editor.graph_view import GraphView
+
+    v = GraphView(x0=0, y0=0, width=500, height=300, frame_min=0, frame_max=50,
+                  value_min=0, value_max=10)
+    before = v.to_data(123.0, 77.0)
+    v.zoom(1.5, 2.0, 123.0, 77.0)
+    assert np.allclose(v.to_data(123.0, 77.0), before)
+    assert v.frame_max - v.frame_min == pytest.approx(50 / 1.5)
+    assert v.value_max - v.value_min == pytest.approx(10 / 2.0)
+    x, y = v.point(20.0, 4.0)
+    v.pan_pixels(30.0, -12.0)
+    assert np.allclose(v.point(20.0, 4.0), (x + 30.0, y - 12.0))
+
+
+def test_fit_shows_the_box_inside_the_margins():
+    from app.editor.graph_view import GraphView
+
+    v = GraphView(x0=10, y0=20, width=600, height=300)
+    v.fit(5.0, 25.0, -2.0, 8.0, margin_px=30.0)
+    assert np.allclose(v.point(5.0, 8.0), (40.0, 50.0))
+    assert np.allclose(v.point(25.0, -2.0), (580.0, 290.0))
+    v.fit(12.0, 12.0, 3.0, 3.0)  # one key: still a readable, centred view
+    x, y = v.point(12.0, 3.0)
+    assert x == pytest.approx(310.0) and y == pytest.approx(170.0)
+
+
+def test_grid_steps_are_one_two_five_and_labels_fit_the_step():
+    from app.editor.graph_view import format_tick, nice_step
+
+    assert [nice_step(r) for r in (0.7, 1.0, 1.3, 3.0, 7.0, 42.0)] == [1, 1, 2, 5, 10, 50]
+    assert nice_step(0.03) == pytest.approx(0.05)
+    assert nice_step(0.2, minimum=1.0) == 1.0
+    assert format_tick(2.5, 0.5) == "2.5" and format_tick(-0.0, 0.1) == "0"
+    assert format_tick(30.0, 10.0) == "30"

@@ -120,3 +120,18 @@ def test_overlay_toggle_buttons(open_editor, scene_file):
     pts = np.array(ui.state.doc.path("arc").points)
     ui.click(ui.world_to_screen(pts[3]))
     assert ui.state.selection.paths == set()
+
+
+def test_joint_type_from_properties_makes_a_corner(open_editor, scene_file):
+    ui = open_editor(scene_file)
+    pts = np.array(ui.state.doc.path("arc").points)
+    ui.click(ui.world_to_screen(pts[3]))          # select the interior knot
+    assert ui.state.selection.paths == {("arc", 3)}
+    ui.click("combo:joint")
+    ui.click("combo:joint/corner")
+    assert ui.state.doc.path("arc").joints == ["corner"]
+    # A corner lets one handle move alone.
+    start = ui.world_to_screen(pts[4])
+    ui.drag(start, (start[0] + 25, start[1] + 25))
+    after = np.array(ui.state.doc.path("arc").points)
+    assert np.allclose(after[2], pts[2]) and not np.allclose(after[4], pts[4])

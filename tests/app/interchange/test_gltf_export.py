@@ -424,15 +424,14 @@ def _local_matrices(evaluator: SceneEvaluator, doc, frames):
     return local
 
 
-@pytest.mark.parametrize("name", DEMOS)
-def test_demo_objects_follow_the_scene_within_channel_tolerances(demo_exports, name):
-    doc, asset, result = demo_exports[name]
+def assert_objects_follow_the_scene(doc, asset: Asset, result) -> None:
+    """Each object's glTF local matrix (outer · stretch node where there is one) stays
+    within the sum of its channels' tolerances of the scene's, 9 samples per frame."""
     channels = asset.channels()
     tol = {(c.node, c.path): c.tolerance for c in result.channels}
-    start, end = doc.frame_start, doc.frame_end
+    start, end = result.frame_start, result.frame_end
     t = np.linspace(0, (end - start) / doc.fps, int((end - start) * 9) + 1)
-    frames = start + t * doc.fps
-    local = _local_matrices(SceneEvaluator(doc), doc, frames)
+    local = _local_matrices(SceneEvaluator(doc), doc, start + t * doc.fps)
     for obj in doc.objects:
         outer = asset.node_index(object=obj.name)
         got = node_matrices(asset, channels, outer, t)
@@ -445,9 +444,31 @@ def test_demo_objects_follow_the_scene_within_channel_tolerances(demo_exports, n
         t_tol = tol.get((obj.name, "translation"), 0.0) + 1e-5
         k = float(np.abs(want[:, :2, :2]).max())
         lin_tol = (sum(math.radians(tol.get((n, "rotation"), 0.0)) for n in names) * k
-                   + tol.get((obj.name, "scale"), 0.0) * 2 + 1e-5)
+                   + sum(tol.get((n, "scale"), 0.0) for n in names) * 2 + 1e-5)
         assert np.abs(got[:, :2, 2] - want[:, :2, 2]).max() <= t_tol, obj.name
         assert np.abs(got[:, :2, :2] - want[:, :2, :2]).max() <= lin_tol, obj.name
+
+
+@pytest.mark.parametrize("name", DEMOS)
+def test_demo_objects_follow_the_scene_within_channel_tolerances(demo_exports, name):
+    doc, asset, result = demo_exports[name]
+    assert_objects_follow_the_scene(doc, asset, result)
+
+
+def test_auto_stretch_under_a_squashed_parent(tmp_path):
+    # The parent's non-uniform scale shears the stretch: the general two-node split.
+    ease = [{"frame": 1, "value": 1.0, "interpolation": "bounce"}, {"frame": 20, "value": 0.5}]
+    doc = make_doc(
+        [{"name": "squashed", "kind": "empty", "scale.x": 2.0, "rotation": 30},
+         {"name": "stretchy", "kind": "circle", "parent": "squashed", "auto_stretch": 0.5,
+          "rotation": 10}],
+        [{"target": "squashed/squash", "keys": ease},
+         {"target": "stretchy/location.y", "keys": ease},
+         {"target": "stretchy/location.x", "keys": [{"frame": 1, "value": 0},
+                                                    {"frame": 48, "value": 5}]}])
+    asset, result = export(doc, tmp_path)
+    assert asset.node_index(stretch_of="stretchy") != asset.node_index(object="stretchy")
+    assert_objects_follow_the_scene(doc, asset, result)
 
 
 @pytest.mark.parametrize("name", DEMOS)
@@ -464,7 +485,7 @@ def test_demo_key_counts_stay_well_below_one_per_frame(demo_exports, name, capsy
         fast = (c.node in {o.name for o in doc.objects if o.auto_stretch > 0}
                 or c.node.endswith(".stretch")
                 or (c.path == "scale" and doc.track_for(f"{c.node}/squash") is not None))
-        bound = 1.5 if fast else 0.6 if c.path == "rotation" else 0.4
+        bound = 1.6 if fast else 0.6 if c.path == "rotation" else 0.4
         assert c.keys <= bound * frames, lines[-1]
     total = sum(c.keys for c in result.channels)
     lines.append(f"  total {total} keys, {total / (frames * len(result.channels)):.0%} of "

@@ -73,15 +73,15 @@ def test_a_cubic_needs_only_its_end_keys():
     np.testing.assert_allclose(evaluate_keys(keys, t), cubic(t), atol=1e-9)
 
 
-def test_kinks_off_the_grid_are_homed_in_on():
+def test_a_kink_off_the_grid_gets_a_key_on_it():
     def kink(t):
         return np.abs(t - 20.37)[:, None]
 
     keys = fit_keys(kink, 1, 48, 1e-4)
     t = dense(1, 48, per_frame=200)
     assert np.abs(evaluate_keys(keys, t) - kink(t)).max() <= 1e-4
-    assert len(keys.frames) <= 8
-    assert np.min(np.abs(keys.frames - 20.37)) < 0.01
+    assert len(keys.frames) <= 6
+    assert np.min(np.abs(keys.frames - 20.37)) < 1e-6  # one key right on the kink
 
 
 def test_breakpoints_become_keys_and_keep_kinks_exact():
@@ -94,15 +94,17 @@ def test_breakpoints_become_keys_and_keep_kinks_exact():
     np.testing.assert_allclose(keys.out_tangents[1], [-2.0])
 
 
-def test_a_jump_costs_a_few_keys_and_nothing_else():
+def test_a_jump_becomes_a_ramp_of_min_width_just_before_it():
     def step(t):
-        return np.where(t < 10.3, 0.0, 1.0)[:, None]
+        return np.where(t < 10.3, 0.0, 1.0)[:, None] + 0.01 * t[:, None]
 
-    keys = fit_keys(step, 1, 48, 1e-4)
-    assert len(keys.frames) <= 12
-    t = dense(1, 48)
-    far = np.abs(t - 10.3) > 0.01
-    assert np.abs(evaluate_keys(keys, t[far]) - step(t[far])).max() <= 1e-4
+    keys = fit_keys(step, 1, 48, 1e-4, min_width=1 / 64)
+    assert len(keys.frames) <= 6
+    assert np.any(np.abs(keys.frames - 10.3) < 1e-9)
+    assert np.any(np.abs(keys.frames - (10.3 - 1 / 64)) < 1e-9)
+    t = dense(1, 48, per_frame=320)
+    outside = (t <= 10.3 - 1 / 64) | (t >= 10.3)
+    assert np.abs(evaluate_keys(keys, t[outside]) - step(t[outside])).max() <= 1e-4
 
 
 def test_custom_error_metric_is_what_is_bounded():

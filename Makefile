@@ -7,6 +7,9 @@ STAMP  := $(VENV)/.installed
 
 .PHONY: run test lint format bench clean
 
+# The Khronos glTF validator (npm) checks every exported file in the suite.
+VALIDATOR := tests/app/interchange/node_modules/gltf-validator
+
 # The stamp is remade whenever pyproject.toml changes, so both targets stay idempotent.
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -24,7 +27,11 @@ run: $(STAMP)
 			--overlays paths,ticks && echo "Frames and GIF written to out/demo/"; \
 	fi
 
-test: $(STAMP)
+$(VALIDATOR): tests/app/interchange/package.json tests/app/interchange/package-lock.json
+	npm --prefix tests/app/interchange ci --no-audit --no-fund
+	touch $(VALIDATOR)
+
+test: $(STAMP) $(VALIDATOR)
 	$(PY) -m pytest -n 2
 
 lint: $(STAMP)
@@ -37,4 +44,4 @@ bench: $(STAMP)
 	for b in bench/bench_*.py; do $(PY) $$b || exit 1; done
 
 clean:
-	rm -rf $(VENV) build dist *.egg-info out .pytest_cache .ruff_cache
+	rm -rf $(VENV) build dist *.egg-info out .pytest_cache .ruff_cache tests/app/interchange/node_modules

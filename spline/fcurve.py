@@ -708,6 +708,17 @@ def count_segments(pack: CurvePack, t32: np.ndarray) -> np.ndarray:
     return np.clip(pack.key0 + counts - 1, pack.key0, pack.derived("last_segment"))
 
 
+def _quiet(fn):
+    """Run a kernel with floating-point warnings off: non-finite frames just give NaN."""
+    def wrapper(*args, **kwargs):
+        with np.errstate(all="ignore"):
+            return fn(*args, **kwargs)
+    wrapper.__doc__ = fn.__doc__
+    wrapper.__name__ = fn.__name__
+    return wrapper
+
+
+@_quiet
 def evaluate_pack(pack: CurvePack, c: np.ndarray, frames: np.ndarray,
                   derivative: bool = False, search=None, one_per_curve: bool = False) -> np.ndarray:
     """Evaluate packed curves: sample i is curve ``c[i]`` at ``frames[i]``.
@@ -770,6 +781,7 @@ def evaluate_pack(pack: CurvePack, c: np.ndarray, frames: np.ndarray,
 _CHUNK = 1 << 15  # samples per pass of the sorted path: the temporaries stay in cache
 
 
+@_quiet
 def evaluate_sorted(pack: CurvePack, frames: np.ndarray) -> np.ndarray:
     """Values of a one-curve pack without cycles at sorted frames, same result as evaluate_pack.
 
@@ -790,7 +802,7 @@ def evaluate_sorted(pack: CurvePack, frames: np.ndarray) -> np.ndarray:
     ndarray of float64, shape (m,)
     """
     t32 = frames.astype(_F32)  # rounding keeps the order
-    out = np.empty(t32.shape, dtype=_F32)
+    out = np.empty(t32.shape, dtype=np.float64)
     x0f, x1f = pack.x0f[0], pack.x1f[0]
     i_left = int(np.searchsorted(t32, x0f, side="right"))
     i_right = max(int(np.searchsorted(t32, x1f, side="left")), i_left)
@@ -803,6 +815,7 @@ def evaluate_sorted(pack: CurvePack, frames: np.ndarray) -> np.ndarray:
         n_seg = pack.kxf.shape[0] - 1
         fast = (pack.kind[:n_seg] == K_BEZIER) & (pack.solver[:n_seg] == S_CUBIC)
         res = out[i_left:i_right]
+        buf = np.empty(min(_CHUNK, inner.size), dtype=_F32)
         for a in range(0, inner.size, _CHUNK):
             b = min(a + _CHUNK, inner.size)
             k0 = int(np.searchsorted(starts[:n_seg], a, side="right")) - 1
@@ -810,12 +823,13 @@ def evaluate_sorted(pack: CurvePack, frames: np.ndarray) -> np.ndarray:
             counts = np.diff(np.concatenate([[a], np.clip(starts[k0 + 1:k1], a, b), [b]]))
             tc = inner[a:b]
             if fast[k0:k1].all():
-                _bezier_run(_Repeat(pack, k0, k1, counts), tc, res[a:b])
+                _bezier_run(_Repeat(pack, k0, k1, counts), tc, buf[:b - a])
+                res[a:b] = buf[:b - a]
             else:
                 seg = np.repeat(np.arange(k0, k1), counts)
                 res[a:b] = _evaluate_inner(pack, seg, tc, False)
         _snap_sorted(pack, inner, res)
-    return out.astype(np.float64)
+    return out
 
 
 def _bezier_run(get, t32, out):
@@ -1110,7 +1124,6 @@ class FCurve:
         pack = self._prepared()
         arr = np.asarray(frames, dtype=np.float64)
         flat = arr.reshape(-1)
-        c = np.zeros(flat.shape[0], dtype=np.int64)
         kx = pack.kxf
         last_seg = max(kx.shape[0] - 2, 0)
 
@@ -1121,6 +1134,7 @@ class FCurve:
         if (not derivative and not pack.any_cycles and flat.shape[0] >= 4096
                 and pack.nkeys[0] > 0 and bool(np.all(flat[1:] >= flat[:-1]))):
             return evaluate_sorted(pack, flat).reshape(arr.shape)
+        c = np.zeros(flat.shape[0], dtype=np.intp)
         out = evaluate_pack(pack, c, flat, derivative=derivative, search=search)
         return out.reshape(arr.shape)
 

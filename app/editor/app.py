@@ -276,7 +276,6 @@ class EditorApp:
         self.autosave = autosave.Autosave(state, interval, cache_directory=cache_directory)
         self.services = PanelServices(ctx, self.renderer, self)
         self.show = {name: True for name in PANELS}
-        self.show["History"] = True
         self.show_help = False
         self.show_metrics = False
         self.quit_requested = False
@@ -315,7 +314,7 @@ class EditorApp:
             draw(self.state)
 
     # -- one frame --------------------------------------------------------
-    def frame(self, dt: float, framebuffer) -> bool:
+    def frame(self, dt: float, framebuffer, force: bool = False) -> bool:
         """Run one UI frame and draw it into ``framebuffer``.
 
         Returns False when the picture is exactly the previous one and was not
@@ -339,7 +338,7 @@ class EditorApp:
             self.show_metrics = imgui.show_metrics_window(self.show_metrics) or False
         imgui.render()
         bg = imgui.get_style().color_(imgui.Col_.docking_empty_bg)
-        drawn = self.renderer.render(imgui.get_draw_data(), framebuffer,
+        drawn = self.renderer.render(imgui.get_draw_data(), framebuffer, force=force,
                                      clear=(bg.x, bg.y, bg.z))
         self.frame_count += 1
         return drawn
@@ -463,6 +462,13 @@ class EditorApp:
                 if state.auto_key:
                     imgui.separator()
                     imgui.text_colored(imgui.ImVec4(0.95, 0.35, 0.3, 1), "Auto-key")
+                job = self.dialogs.render_job
+                if job is not None and not job.finished:
+                    imgui.separator()
+                    imgui.text(f"Rendering {job.done}/{job.total}")
+                    imgui.set_next_item_width(imgui.get_font_size() * 6)
+                    imgui.progress_bar(job.done / max(job.total, 1),
+                                       imgui.ImVec2(imgui.get_font_size() * 6, 0), "")
                 status = self.autosave.status_text()
                 if status:
                     imgui.separator()
@@ -695,7 +701,7 @@ def _launch_window(args, state: EditorState) -> int:
         if window.should_close:
             window.cancel_close()
             app.request_quit()
-        window.needs_swap = app.frame(dt, window.framebuffer)
+        window.needs_swap = app.frame(dt, window.framebuffer, force=window.take_damage())
         window.set_title(state.title)
         if not script_done[0] and app.frame_count >= SETTLE_FRAMES:
             script_done[0] = True

@@ -234,6 +234,7 @@ class RenderJob:
         self.done = 0
         self.error: str | None = None
         self.finished = False
+        self.reported = False
         self.written: list[Path] = []
         self._cancel = threading.Event()
         self._thread = threading.Thread(target=self._run, name="inbetween-render", daemon=True)
@@ -320,6 +321,7 @@ class Dialogs:
         self.app = app
         self.queue: list[Dialog] = []
         self._opened: Dialog | None = None
+        self._shown = False
         self._serial = 0
         self._ids: dict[int, str] = {}
         self.render_settings = RenderSettings()
@@ -393,7 +395,8 @@ class Dialogs:
         s = self.render_settings
         if self.render_job is None:
             s.first, s.last = int(doc.frame_start), int(doc.frame_end)
-            s.overlays = {k: v for k, v in self.app.state.overlays.items()}
+            # A render is the finished picture unless overlays are asked for.
+            s.overlays = {k: False for k in self.app.state.overlays}
             if self.app.state.path is not None:
                 s.directory = str(Path("out") / self.app.state.path.stem)
         self.show_render = True
@@ -406,10 +409,17 @@ class Dialogs:
         self.render_job.start()
 
     def poll_background(self) -> None:
+        """Report a render that ended since the last frame (once)."""
         job = self.render_job
-        if job is not None and job.finished and job.error and not getattr(job, "_told", False):
-            job._told = True
+        if job is None or not job.finished or job.reported:
+            return
+        job.reported = True
+        if job.error:
             self.message("Render failed", job.error)
+        elif job.cancelled:
+            self.app.state.notify(f"Render cancelled after {job.done} frame(s)")
+        else:
+            self.app.state.notify(f"Rendered {job.done} frame(s) to {job.settings.directory}")
 
     def cancel_background(self) -> None:
         if self.render_job is not None:
@@ -434,10 +444,12 @@ class Dialogs:
         if self._opened is not dialog:
             imgui.open_popup(popup)
             self._opened = dialog
+            self._shown = False
         vp = imgui.get_main_viewport()
         imgui.set_next_window_pos(vp.get_center(), imgui.Cond_.appearing, imgui.ImVec2(0.5, 0.5))
         flags = int(imgui.WindowFlags_.always_auto_resize | imgui.WindowFlags_.no_saved_settings)
         if imgui.begin_popup_modal(popup, None, flags)[0]:
+            self._shown = True
             pos, size = imgui.get_window_pos(), imgui.get_window_size()
             self.app.state.record_rect("dialog", pos.x, pos.y, pos.x + size.x, pos.y + size.y)
             finished = dialog.draw(self)
@@ -447,10 +459,12 @@ class Dialogs:
                     self.queue.pop(0)
                 self._opened = None
             imgui.end_popup()
-        else:
+        elif self._shown:
             # Closed by ImGui itself (never expected with no close button): drop it.
             self.queue.pop(0)
             self._opened = None
+        else:
+            self._opened = None  # the open request did not take (a menu was closing): retry
 
     def _draw_render_window(self) -> None:
         s = self.render_settings

@@ -21,6 +21,8 @@ INDEX_SIZE = imgui.INDEX_SIZE
 _VERT_DTYPE = np.dtype([("pos", np.float32, 2), ("uv", np.float32, 2), ("col", np.uint8, 4)])
 # Solid triangles smaller than this (pixels²) stay blended: a state change costs more.
 OPAQUE_MIN_AREA = 600.0
+# Solid triangles at least this big (pixels²) skip the texture fetch (flat program).
+FLAT_MIN_AREA = 40.0
 
 _VERTEX_SHADER = """
 #version 330
@@ -36,6 +38,17 @@ void main() {
     v_col = in_col;
     vec2 p = (in_pos - u_offset) * u_scale;
     gl_Position = vec4(p.x - 1.0, 1.0 - p.y, 0.0, 1.0);
+}
+"""
+
+# Solid shapes (the atlas's white texel) need no texture fetch: on a software
+# rasterizer the fetch is most of the cost of a pixel, so they get this program.
+_FLAT_FRAGMENT_SHADER = """
+#version 330
+in vec4 v_col;
+out vec4 f_color;
+void main() {
+    f_color = v_col;
 }
 """
 
@@ -66,11 +79,14 @@ class ImGuiRenderer:
         io.backend_flags |= imgui.BackendFlags_.renderer_has_textures.value
         self.program = ctx.program(vertex_shader=_VERTEX_SHADER, fragment_shader=_FRAGMENT_SHADER)
         self.program["u_texture"].value = 0
+        self.flat_program = ctx.program(vertex_shader=_VERTEX_SHADER,
+                                        fragment_shader=_FLAT_FRAGMENT_SHADER)
         self._vbo_capacity = 1 << 16
         self._ibo_capacity = 1 << 16
         self.vbo = ctx.buffer(reserve=self._vbo_capacity, dynamic=True)
         self.ibo = ctx.buffer(reserve=self._ibo_capacity, dynamic=True)
-        self.vao = self._make_vao()
+        self.vao = self._make_vao(self.program)
+        self.flat_vao = self._make_vao(self.flat_program, flat=True)
         self._textures: dict[int, moderngl.Texture] = {}
         self._atlas_ids: set[int] = set()
         self._textures_version = 0
@@ -80,10 +96,13 @@ class ImGuiRenderer:
         self.frames_drawn = 0
         self.frames_skipped = 0
 
-    def _make_vao(self) -> moderngl.VertexArray:
+    def _make_vao(self, program: moderngl.Program, flat: bool = False) -> moderngl.VertexArray:
+        # The flat program has no texture coordinates: skip those 8 bytes of each vertex.
+        layout = (self.vbo, "2f 8x 4f1", "in_pos", "in_col") if flat else \
+            (self.vbo, "2f 2f 4f1", "in_pos", "in_uv", "in_col")
         return self.ctx.vertex_array(
-            self.program,
-            [(self.vbo, "2f 2f 4f1", "in_pos", "in_uv", "in_col")],
+            program,
+            [layout],
             index_buffer=self.ibo,
             index_element_size=INDEX_SIZE,
         )
@@ -218,8 +237,9 @@ class ImGuiRenderer:
         sx, sy = draw_data.framebuffer_scale.x, draw_data.framebuffer_scale.y
         framebuffer.use()
         ctx.viewport = (0, 0, fb_w, fb_h)
-        self.program["u_offset"].value = (dx, dy)
-        self.program["u_scale"].value = (2.0 / dw, 2.0 / dh)
+        for program in (self.program, self.flat_program):
+            program["u_offset"].value = (dx, dy)
+            program["u_scale"].value = (2.0 / dw, 2.0 / dh)
         ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
         ctx.blend_func = (
             moderngl.SRC_ALPHA,
@@ -238,9 +258,9 @@ class ImGuiRenderer:
         self._ensure_capacity(vertices.nbytes, indices.nbytes)
         self.vbo.write(vertices)
         self.ibo.write(indices)
-        opaque = self._opaque_triangles(vertices, indices, commands)
+        classes = self._triangle_classes(vertices, indices, commands)
         try:
-            self._draw_commands(commands, opaque, (dx, dy), (sx, sy), fb_h)
+            self._draw_commands(commands, classes, (dx, dy), (sx, sy), fb_h)
         finally:
             ctx.scissor = None
             ctx.disable(moderngl.BLEND)
@@ -265,13 +285,14 @@ class ImGuiRenderer:
             return None, None, []
         return np.concatenate(vtx_parts), np.concatenate(idx_parts), commands
 
-    def _opaque_triangles(self, verts: np.ndarray, indices: np.ndarray, cmds) -> np.ndarray:
-        """Per triangle: True where blending cannot change the result and it is big.
+    def _triangle_classes(self, verts: np.ndarray, indices: np.ndarray, cmds) -> np.ndarray:
+        """Per triangle: bit 0 = may be drawn without blending, bit 1 = solid colour.
 
-        Blending is a large part of the fill cost of a software rasterizer. A
-        triangle of solid colour (alpha 255, the atlas's white texel) or of an
-        opaque user image (the viewport) gives the same pixels without
-        blending; only large ones are worth a state change.
+        On a software rasterizer, blending and texture fetches are most of the
+        cost of a pixel. A triangle of solid colour (every vertex on the atlas's
+        white texel) needs no fetch, and with alpha 255, or as an opaque user
+        image (the viewport), gives the same pixels without blending. Small
+        triangles keep the general path: a state change costs more than they do.
         """
         raw = verts.view(np.float32).reshape(-1, 5)       # x, y, u, v, colour bits
         alpha = verts.view(np.uint8).reshape(-1, VERTEX_SIZE)[:, 19]
@@ -288,9 +309,12 @@ class ImGuiRenderer:
         for count, offset, tex_id, *_ in cmds:
             if tex_id in self._textures and tex_id not in self._atlas_ids:
                 user_image[offset // 3:(offset + count) // 3] = True
-        return (solid & (white | user_image)) & (area >= OPAQUE_MIN_AREA)
+        white &= ~user_image
+        opaque = solid & (white | user_image) & (area >= OPAQUE_MIN_AREA)
+        flat = white & (area >= FLAT_MIN_AREA)
+        return opaque.astype(np.int8) | (flat.astype(np.int8) << 1)
 
-    def _draw_commands(self, cmds, opaque: np.ndarray, origin, scale, fb_h: int) -> None:
+    def _draw_commands(self, cmds, classes: np.ndarray, origin, scale, fb_h: int) -> None:
         dx, dy = origin
         sx, sy = scale
         ctx = self.ctx
@@ -310,22 +334,26 @@ class ImGuiRenderer:
                     continue
                 gl_tex.use(0)
                 current_tex = tex_id
-            # Runs of consecutive triangles with the same blending, in their order.
-            flags = opaque[offset // 3:(offset + count) // 3]
-            cuts = np.flatnonzero(np.diff(flags.astype(np.int8))) + 1
-            bounds = [0, *cuts.tolist(), len(flags)]
+            # Runs of consecutive triangles of one class, drawn in their order.
+            codes = classes[offset // 3:(offset + count) // 3]
+            cuts = np.flatnonzero(np.diff(codes)) + 1
+            bounds = [0, *cuts.tolist(), len(codes)]
             for a, b in zip(bounds[:-1], bounds[1:], strict=False):
-                blend = not flags[a]
+                code = int(codes[a])
+                blend = not code & 1
                 if blend != blending:
                     (ctx.enable if blend else ctx.disable)(moderngl.BLEND)
                     blending = blend
-                self.vao.render(moderngl.TRIANGLES, vertices=(b - a) * 3, first=offset + a * 3)
+                vao = self.flat_vao if code & 2 else self.vao
+                vao.render(moderngl.TRIANGLES, vertices=(b - a) * 3, first=offset + a * 3)
 
     def release(self) -> None:
         for tex in self._textures.values():
             tex.release()
         self._textures.clear()
         self.vao.release()
+        self.flat_vao.release()
+        self.flat_program.release()
         self.vbo.release()
         self.ibo.release()
         self.program.release()

@@ -54,6 +54,7 @@ def _item(app: EditorApp, label: str, action: str, enabled: bool = True) -> None
 
 def draw_main_menu(app: EditorApp) -> None:
     state = app.state
+    _current_menu.clear()  # never inherit a half-walked menu path from a failed frame
     if not imgui.begin_main_menu_bar():
         return
     pos, size = imgui.get_window_pos(), imgui.get_window_size()

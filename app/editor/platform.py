@@ -93,6 +93,9 @@ class GlfwWindow:
         self._cursors: dict[int, object] = {}
         self._last_time = time.perf_counter()
         self.needs_swap = True
+        self.damaged = True
+        self._framebuffer = None
+        self._framebuffer_size = (0, 0)
         self._install_callbacks()
 
     # -- callbacks --------------------------------------------------------
@@ -105,6 +108,16 @@ class GlfwWindow:
         glfw.set_char_callback(w, self._on_char)
         glfw.set_window_focus_callback(w, self._on_focus)
         glfw.set_cursor_enter_callback(w, self._on_enter)
+        glfw.set_window_refresh_callback(w, self._on_refresh)
+
+    def _on_refresh(self, _w) -> None:
+        # The window system lost our pixels (uncovered, restored): draw the next frame
+        # even if it is unchanged.
+        self.damaged = True
+
+    def take_damage(self) -> bool:
+        damaged, self.damaged = self.damaged, False
+        return damaged
 
     def _on_cursor(self, _w, x: float, y: float) -> None:
         imgui.get_io().add_mouse_pos_event(float(x), float(y))
@@ -199,7 +212,13 @@ class GlfwWindow:
 
     @property
     def framebuffer(self) -> moderngl.Framebuffer:
-        return self.ctx.detect_framebuffer()
+        """The window's framebuffer, one object while its size stays the same (so an
+        unchanged frame is recognised as such)."""
+        size = tuple(glfw.get_framebuffer_size(self.window))
+        if self._framebuffer is None or self._framebuffer_size != size:
+            self._framebuffer = self.ctx.detect_framebuffer()
+            self._framebuffer_size = size
+        return self._framebuffer
 
     def end_frame(self) -> None:
         # An unchanged frame was not drawn: the back buffer holds stale pixels, keep

@@ -70,7 +70,7 @@ def _combo(label: str, current: str, options: tuple[str, ...],
     """
     picked = None
     show = _pretty if pretty else str
-    opened = imgui.begin_combo(label, show(current))
+    opened = imgui.begin_combo(label, show(current), imgui.ComboFlags_.height_largest.value)
     name = f"combo:{label.lstrip('#')}"
     if state is not None:
         state.record_item(name)

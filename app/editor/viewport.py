@@ -49,7 +49,8 @@ class _Drag:
     start_px: np.ndarray            # mouse position at press, canvas pixels
     start_world: np.ndarray
     start_values: dict[str, float] = field(default_factory=dict)
-    inverse_parent: np.ndarray | None = None
+    # Objects moved by an object drag: name → (start values, inverse parent linear part).
+    movers: dict[str, tuple[dict[str, float], np.ndarray | None]] = field(default_factory=dict)
     pivot: np.ndarray | None = None  # bone head (world)
     started: bool = False
     refused: bool = False
@@ -492,10 +493,11 @@ class Viewport:
                 sel.clear_scene()
             return
         if hit.kind == "object":
-            if not (shift and hit.name in sel.objects):
+            # Pressing on a selected object keeps the selection: the drag moves them all.
+            if shift or hit.name not in sel.objects or sel.bones:
                 sel.select_object(hit.name, extend=shift)
-            elif shift:
-                sel.select_object(hit.name, extend=True)
+            else:
+                sel.active_object = hit.name
         elif hit.kind == "bone":
             sel.select_bone(hit.name, hit.bone, extend=shift)
         else:
@@ -520,12 +522,24 @@ class Viewport:
         values = state.pose.values
         pose = state.pose
         if hit.kind == "object":
-            obj = state.doc.object(hit.name)
-            for p in ("location.x", "location.y", "path_offset"):
-                drag.start_values[p] = float(values.get(f"{hit.name}/{p}", obj.props[p]))
-            parent = obj.parent
-            if parent is not None and parent in pose.world:
-                drag.inverse_parent = np.linalg.inv(pose.world[parent][:2, :2])
+            movers = sorted(state.selection.objects | {hit.name}) \
+                if hit.name in state.selection.objects else [hit.name]
+            chosen = set(movers)
+            for name in movers:
+                obj = state.doc.object(name)
+                if obj.follow_path is not None and name != hit.name:
+                    continue  # rides its own path: only the grabbed one slides along it
+                if chosen & set(commands.ancestors(state.doc, obj.parent)):
+                    continue  # follows a moved ancestor already (as in Blender)
+                start = {p: float(values.get(f"{name}/{p}", obj.props[p]))
+                         for p in ("location.x", "location.y", "path_offset")}
+                parent = obj.parent
+                inverse = None
+                if parent is not None and parent in pose.world:
+                    # Location is in the parent's space: world deltas map through its inverse.
+                    inverse = np.linalg.inv(pose.world[parent][:2, :2])
+                drag.movers[name] = (start, inverse)
+            drag.start_values = drag.movers[hit.name][0]
         elif hit.kind == "bone":
             bp = pose.bones[(hit.name, hit.bone)]
             drag.pivot = np.asarray(bp.head, float)
@@ -541,14 +555,17 @@ class Viewport:
         delta = world - drag.start_world
         if hit.kind == "object":
             obj = state.doc.object(hit.name)
-            if obj.follow_path is not None:
+            if obj.follow_path is not None and len(drag.movers) == 1:
                 self._drag_along_path(state, obj, world, drag)
                 return
-            if drag.inverse_parent is not None:
-                delta = drag.inverse_parent @ delta
-            values = {f"{hit.name}/location.x": drag.start_values["location.x"] + delta[0],
-                      f"{hit.name}/location.y": drag.start_values["location.y"] + delta[1]}
-            drag.refused = not commands.set_values(state, values, f"Move {hit.name}")
+            values = {}
+            for name, (start, inverse) in drag.movers.items():
+                if state.doc.object(name).follow_path is not None:
+                    continue
+                local = inverse @ delta if inverse is not None else delta
+                values[f"{name}/location.x"] = start["location.x"] + local[0]
+                values[f"{name}/location.y"] = start["location.y"] + local[1]
+            drag.refused = not commands.set_values(state, values, _drag_label(hit))
         elif hit.kind == "bone":
             a0 = drag.start_world - drag.pivot
             a1 = world - drag.pivot

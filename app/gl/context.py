@@ -37,3 +37,15 @@ def create_headless_context(require: int = 330):
             "install Mesa's EGL and GL drivers (e.g. libegl1 libgl1-mesa-dri) or run on a "
             "machine with a GPU driver"
         ) from None
+
+
+
+def make_current(ctx) -> None:
+    """Make ``ctx`` the current GL context of this thread.
+
+    moderngl sends every call to whichever context is current, and creating or
+    releasing another context (a second renderer, a headless export, a test) changes
+    that; drawing entry points call this first. (moderngl's ``with ctx:`` does not
+    reliably restore the previous EGL context on exit, so the context stays current.)
+    """
+    ctx.__enter__()

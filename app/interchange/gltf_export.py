@@ -17,9 +17,8 @@ Sampling, per channel (one node property, x and y tracks combined):
   is linear in the angle; segments are split below 180°).
 * **resampled** otherwise (easings, other handles, cycles or extrapolation
   past the keys, follow-path, animated squash, auto stretch, rotations that
-  are not linear): :func:`app.interchange.resample.fit_keys` places
-  CUBICSPLINE keys with the curve's own one-sided derivatives as tangents,
-  as few as keep every sub-frame sample within the tolerance.
+  are not linear): :func:`app.interchange.resample.fit_keys` places as few
+  CUBICSPLINE keys as keep every sub-frame sample within the tolerance.
 """
 
 from __future__ import annotations
@@ -92,6 +91,8 @@ class ChannelReport:
 
 @dataclass
 class ExportResult:
+    """What :func:`export_gltf` wrote: the files and how each channel was sampled."""
+
     files: list[Path]
     channels: list[ChannelReport]
     frame_start: float
@@ -932,6 +933,8 @@ class _Exporter:
         attributes = {"POSITION": b.add_accessor(positions, FLOAT, "VEC3",
                                                  target=ARRAY_BUFFER, bounds=True)}
         texture = self.add_texture(obj) if obj.kind == "mesh" and obj.texture else None
+        if texture is not None and uvs is None:
+            raise ExportError(f"object {obj.name!r}: a texture needs 'uvs'")
         if texture is not None:
             # Document UVs have v = 0 at the bottom of the image, glTF at the top.
             tex = np.column_stack([uvs[:, 0], 1.0 - uvs[:, 1]])
@@ -973,11 +976,13 @@ class _Exporter:
         return joints, w32
 
     def add_skin(self, obj, skin) -> int:
+        from app.scene import trs_matrices
+
         arm = self.objects[skin.armature]
         rest = np.zeros((len(arm.bones), 3, 3))
         index = {b.name: i for i, b in enumerate(arm.bones)}
         for i, bone in enumerate(arm.bones):
-            local = _trs3(bone.head[0], bone.head[1], bone.rest_rotation)
+            local = trs_matrices(bone.head[0], bone.head[1], bone.rest_rotation, 1.0, 1.0)
             rest[i] = local if bone.parent is None else rest[index[bone.parent]] @ local
         inverse = np.linalg.inv(rest)
         ibm = np.zeros((len(arm.bones), 4, 4))
@@ -1055,9 +1060,8 @@ class _Exporter:
     def output_values(self, channel: Channel, keys: SampledKeys) -> np.ndarray:
         values = keys.values
         if channel.path == "rotation" and values.shape[1] == 1:
-            if keys.interpolation == "CUBICSPLINE":
-                raise AssertionError("cubic rotations are fitted on quaternions")
-            return quaternions(values[:, 0])
+            return quaternions(values[:, 0])  # exact STEP / LINEAR angles (cubic ones are
+            # fitted on quaternions and arrive with four components)
         if keys.interpolation != "CUBICSPLINE":
             return values
         # Tangents are per second in glTF: d/dt = fps · d/dframe.
@@ -1070,7 +1074,7 @@ class _Exporter:
     def camera(self) -> None:
         cam = self.doc.camera
         half = float(cam.height) / 2
-        aspect = 16.0 / 9.0  # documents have no aspect of their own; the editor's default
+        aspect = 16.0 / 9.0  # documents store only the view's height
         index = self.b.append("cameras", {
             "name": "camera",
             "type": "orthographic",
@@ -1095,12 +1099,6 @@ class _Exporter:
         self.b.gltf["asset"]["extras"] = {"inbetween": {
             "fps": self.fps, "frame_start": self.start, "frame_end": self.end}}
         return self.b
-
-
-def _trs3(x: float, y: float, degrees: float) -> np.ndarray:
-    r = np.radians(degrees)
-    c, s = np.cos(r), np.sin(r)
-    return np.array([[c, -s, x], [s, c, y], [0.0, 0.0, 1.0]])
 
 
 def build_gltf(

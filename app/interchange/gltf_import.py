@@ -24,7 +24,14 @@ from pathlib import Path
 import numpy as np
 
 from app.interchange import DEFAULT_TOLERANCE
-from app.interchange.gltf_io import GltfAsset, GltfError, entity, read_accessor, read_gltf
+from app.interchange.gltf_io import (
+    GltfAsset,
+    GltfError,
+    entity,
+    is_finite_number,
+    read_accessor,
+    read_gltf,
+)
 from app.interchange.resample import fit_keys
 
 # A rotation quaternion whose x or y part exceeds this (relative to its norm)
@@ -81,10 +88,20 @@ class _Importer:
         self.gltf = asset.gltf
         self.tolerance = tolerance
         self.animation_index = animation
-        extras = (self.gltf.get("asset", {}).get("extras") or {}).get("inbetween", {})
-        self.fps = float(fps or extras.get("fps") or DEFAULT_FPS)
-        self.frame_start = float(extras.get("frame_start", DEFAULT_FRAME_START))
-        self.frame_end_hint = extras.get("frame_end")
+        # Timing recorded by our exporter; anything unusable there is ignored.
+        asset_info = self.gltf.get("asset")
+        extras = asset_info.get("extras") if isinstance(asset_info, dict) else None
+        extras = extras.get("inbetween") if isinstance(extras, dict) else None
+        extras = extras if isinstance(extras, dict) else {}
+
+        def recorded(key, ok):
+            value = extras.get(key)
+            return float(value) if is_finite_number(value) and ok(value) else None
+
+        self.fps = float(fps or recorded("fps", lambda v: v > 0) or DEFAULT_FPS)
+        start = recorded("frame_start", lambda v: True)
+        self.frame_start = DEFAULT_FRAME_START if start is None else start
+        self.frame_end_hint = recorded("frame_end", lambda v: v >= self.frame_start)
         self.objects: list[dict] = []
         self.object_of_node: dict[int, dict] = {}
         self.tracks: list[dict] = []
@@ -416,7 +433,7 @@ class _Importer:
 
     def document_dict(self) -> dict:
         end = self.frame_start + self.last_time * self.fps
-        if isinstance(self.frame_end_hint, (int, float)) and self.frame_end_hint >= end - 1e-6:
+        if self.frame_end_hint is not None and self.frame_end_hint >= end - 1e-6:
             frame_end = float(self.frame_end_hint)
         else:
             frame_end = float(np.ceil(end - 1e-6))

@@ -157,20 +157,23 @@ def write_gltf(builder: GltfBuilder, out: str | Path, *, separate_bin: bool = Fa
         gltf["buffers"] = [{"byteLength": len(blob)}]
     else:
         gltf.pop("buffers", None)
+    from app.atomic import atomic_write_bytes
+
     written = [out]
     if out.suffix.lower() == ".glb":
-        out.write_bytes(_glb_bytes(gltf, blob))
+        atomic_write_bytes(out, _glb_bytes(gltf, blob))
         return written
     if blob:
         if separate_bin:
             bin_path = out.with_suffix(".bin")
-            bin_path.write_bytes(blob)
+            atomic_write_bytes(bin_path, blob)  # before the .gltf that refers to it
             gltf["buffers"][0]["uri"] = urllib.parse.quote(bin_path.name)
             written.append(bin_path)
         else:
             encoded = base64.b64encode(blob).decode("ascii")
             gltf["buffers"][0]["uri"] = "data:application/octet-stream;base64," + encoded
-    out.write_text(json.dumps(gltf, indent=1, allow_nan=False) + "\n", encoding="utf-8")
+    text = json.dumps(gltf, indent=1, allow_nan=False) + "\n"
+    atomic_write_bytes(out, text.encode("utf-8"))
     return written
 
 
@@ -396,29 +399,6 @@ def _read_view_elements(
         raw[a_off:], shape=(count, elem), strides=(stride, 1), writeable=False
     )
     return np.ascontiguousarray(rows).view(dtype).reshape(count, n_comp).astype(np.float64)
-
-
-def read_image_bytes(asset: GltfAsset, index: int, path: str) -> tuple[bytes, str]:
-    """The encoded bytes and MIME type of image ``index`` (buffer view or URI)."""
-    image = entity(asset, "images", index, path)
-    ipath = f"images[{index}]"
-    if "bufferView" in image:
-        view = entity(asset, "bufferViews", image["bufferView"], ipath + ".bufferView")
-        buf = asset.buffers[view.get("buffer", 0)]
-        off = view.get("byteOffset", 0)
-        return buf[off : off + view["byteLength"]], image.get("mimeType", "")
-    uri = image.get("uri")
-    if not isinstance(uri, str):
-        raise asset.error(ipath, "has neither a bufferView nor a uri")
-    if uri.startswith("data:"):
-        head, _, payload = uri.partition(",")
-        return base64.b64decode(payload), head[5:].split(";")[0]
-    try:
-        data = (asset.base_dir / urllib.parse.unquote(uri)).read_bytes()
-    except OSError:
-        raise asset.error(ipath + ".uri", f"image file '{uri}' not found") from None
-    mime = "image/png" if data[:8] == b"\x89PNG\r\n\x1a\n" else "image/jpeg"
-    return data, mime
 
 
 def is_finite_number(value) -> bool:

@@ -9,7 +9,7 @@ from PIL import Image
 from app.cli import main
 from app.commands.render import frame_range, frame_size
 from app.gl import context
-from app.gl.context import GLUnavailable, create_headless_context
+from app.gl.context import GLUnavailable, create_headless_context, make_current
 
 DOC = {
     "format": "inbetween", "version": 1, "fps": 12, "frame_start": 1, "frame_end": 16,
@@ -22,6 +22,14 @@ DOC = {
     "tracks": [{"target": "ball/location.x",
                 "keys": [{"frame": 1, "value": -5.0}, {"frame": 16, "value": 5.0}]}],
 }
+
+
+@pytest.fixture(autouse=True)
+def _shared_context_back(gl_ctx):
+    """The command makes and releases its own context, which leaves none current:
+    make the session's shared context current again for the tests that follow."""
+    yield
+    make_current(gl_ctx)
 
 
 @pytest.fixture

@@ -9,6 +9,7 @@ from image_compare import assert_matches_reference, read_rgb
 from PIL import Image
 
 from app.document import Document
+from app.gl.context import make_current
 from app.gl.shaders import load_program
 from app.render import Camera, Renderer, RenderError
 from app.render.geometry import ear_clip, signed_area
@@ -17,6 +18,13 @@ from app.render.markers import MarkerDrawer
 from app.render.scene_layer import bone_rows
 from app.scene import SceneEvaluator
 from app.skinning import skin_vertices
+
+
+@pytest.fixture(autouse=True)
+def _gl_current(gl_ctx):
+    """Other tests create and release contexts; draw and read on the shared one."""
+    make_current(gl_ctx)
+
 
 BLACK = [0.0, 0.0, 0.0]
 WHITE = [1.0, 1.0, 1.0]

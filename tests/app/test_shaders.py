@@ -4,7 +4,15 @@ import moderngl
 import pytest
 
 from app.gl import shaders
+from app.gl.context import make_current
 from app.gl.shaders import ShaderError, load_program, program_from_source, program_names
+
+
+@pytest.fixture(autouse=True)
+def _gl_current(gl_ctx):
+    """Other tests create and release contexts; compile on the shared one."""
+    make_current(gl_ctx)
+
 
 EXPECTED_PROGRAMS = {"lines", "markers", "grid", "mesh_flat", "mesh_textured", "mesh_skinned"}
 
@@ -44,6 +52,7 @@ def test_programs_are_cached_per_context(gl_ctx):
         assert load_program(other, "lines").ctx is other
     finally:
         other.release()
+        make_current(gl_ctx)
 
 
 def _with_error_at(source: str, marker: str, bad: str) -> tuple[str, int]:

@@ -23,7 +23,7 @@ import pytest
 from spline import FCurve, Key, TrackSet
 
 DATA = Path(__file__).parent / "data"
-GROUPS = ("easing", "handles", "order", "cycles", "stress")
+GROUPS = ("easing", "handles", "order", "cycles", "stress", "edge", "stress2")
 RTOL = 1e-5
 
 

@@ -369,3 +369,86 @@ def test_key_interpolation_from_properties(open_editor, scene_file):
     assert values.max() > 2.5 + 1e-3
     ui.key("z", mods=("ctrl",))
     assert ui.state.fcurve(0).keys[0].interpolation == "bezier"
+
+
+def test_save_as_then_reopen_gives_the_same_animation(open_editor, scene_file, tmp_path):
+    ui = open_editor(scene_file)
+    ui.click("outliner:object:box")
+    ui.click("properties:key:box/rotation")
+    edited = ui.state.text()
+    target = tmp_path / "copy.json"
+    ui.key("s", mods=("ctrl", "shift"))
+    ui.frames(2)
+    ui.click("dialog:file/name")
+    ui.key("a", mods=("ctrl",))
+    ui.type_text(str(tmp_path / "copy"))         # ".json" is added
+    ui.key("enter")
+    assert ui.state.path == target and not ui.state.dirty
+    assert ui.state.title == "copy.json - Inbetween"
+    # Reopen from the menu: the same document, byte for byte.
+    ui.menu("File", "Open...")
+    ui.click("dialog:file/name")
+    ui.key("a", mods=("ctrl",))
+    ui.type_text(str(target))
+    ui.key("enter")
+    assert ui.state.text() == edited and ui.state.history.labels == []
+
+
+def test_quitting_an_untitled_document_offers_to_save_it_first(open_editor, scene_doc,
+                                                               tmp_path):
+    ui = open_editor(scene_doc)
+    ui.click("outliner:object:box")
+    ui.click("properties:key:box/rotation")
+    ui.key("q", mods=("ctrl",))
+    assert ui.app.dialogs.current.title == "Unsaved changes" and not ui.app.quit_requested
+    ui.click("button:Save")
+    ui.frames(2)
+    assert ui.app.dialogs.current.title == "Save Document As"
+    ui.click("dialog:file/name")
+    ui.key("a", mods=("ctrl",))
+    ui.type_text(str(tmp_path / "kept.json"))
+    ui.key("enter")
+    assert ui.app.quit_requested
+    assert load(tmp_path / "kept.json").track_for("box/rotation") is not None
+
+
+def test_imgui_fast_paths_draw_the_same_pixels(open_editor, scene_file):
+    """Solid shapes drawn without texture fetch / blending give exactly the pixels of
+    the general textured, blended path."""
+    from imgui_bundle import imgui
+
+    ui = open_editor(scene_file)
+    ui.click("outliner:object:box")          # a full UI: outliner, properties, curves
+    renderer = ui.app.renderer
+    draw_data = imgui.get_draw_data()
+    renderer.render(draw_data, ui.runner.fbo, force=True, clear=(0.3, 0.1, 0.1))
+    fast = ui.runner.read_rgb()
+    classify = renderer._triangle_classes
+    classes = []
+
+    def general_only(*args):
+        found = classify(*args)
+        classes.append(found)
+        return np.zeros_like(found)
+
+    renderer._triangle_classes = general_only
+    renderer.render(draw_data, ui.runner.fbo, force=True, clear=(0.3, 0.1, 0.1))
+    renderer._triangle_classes = classify
+    general = ui.runner.read_rgb()
+    assert (classes[0] & 1).any() and (classes[0] & 2).any()   # both fast paths were used
+    assert np.array_equal(fast, general)
+
+
+def test_dragging_one_of_several_selected_objects_moves_them_all(open_editor, scene_file):
+    ui = open_editor(scene_file)
+    ui.state.auto_key = True
+    ui.click(ui.world_to_screen(ui.world_position("box")))
+    ui.click(ui.world_to_screen(ui.world_position("dot")), mods=("shift",))
+    assert ui.state.selection.objects == {"box", "dot"}
+    before = {n: ui.world_position(n) for n in ("box", "dot")}
+    start = ui.world_to_screen(before["box"])
+    ui.drag(start, (start[0] + 50, start[1]))
+    shift = np.array([50 / ui.pixels_per_unit, 0.0])
+    for name in ("box", "dot"):
+        assert np.allclose(ui.world_position(name), before[name] + shift, atol=1e-9)
+    assert ui.state.history.labels == ["Move box"]

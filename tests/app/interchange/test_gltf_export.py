@@ -311,6 +311,35 @@ def test_keys_outside_the_range_are_cut_at_its_ends(tmp_path):
     np.testing.assert_allclose(spec_sample(ch, t)[:, 0], want, atol=2e-5)
 
 
+def test_bone_channels_are_exact_with_head_and_rest_rotation_added(tmp_path):
+    arm = {"name": "rig", "kind": "armature", "bones": [
+        {"name": "root", "head": [1.0, 2.0], "length": 2.0, "rest_rotation": 30.0},
+        {"name": "tip", "parent": "root", "head": [2.0, 0.0], "length": 1.0}]}
+    loc = third_keys([(1, 0.0, 0, 0.5), (20, 3.0, -0.2, 0.1), (48, 1.0, 0.0, 0)])
+    rot = [{"frame": 1, "value": 0.0, "interpolation": "linear"},
+           {"frame": 48, "value": 90.0, "interpolation": "linear"}]
+    doc = make_doc([arm], [{"target": "rig/root/location.x", "keys": loc},
+                           {"target": "rig/tip/rotation", "keys": rot}])
+    asset, result = export(doc, tmp_path)
+    assert all(c.exact for c in result.channels) and len(result.channels) == 2
+    channels = asset.channels()
+    root = asset.node_index(armature="rig", bone="root")
+    tip = asset.node_index(armature="rig", bone="tip")
+    assert asset.json["nodes"][root]["children"] == [tip]
+    t = np.linspace(0, 47 / FPS, 1500)
+    frames = 1 + t * FPS
+    tr = spec_sample(channels[(root, "translation")], t)
+    np.testing.assert_allclose(tr[:, 0], 1.0 + doc.track_for("rig/root/location.x").fcurve
+                               .evaluate(frames), atol=2e-5)
+    np.testing.assert_allclose(tr[:, 1], 2.0)
+    deg = quat_degrees(spec_sample(channels[(tip, "rotation")], t, rotation=True))
+    assert angle_diff(deg, (frames - 1) * 90 / 47).max() < 1e-4
+    # The bone chain's global matrices are the scene's bone matrices.
+    g = global_matrices(asset, channels, t[::100])
+    pose = SceneEvaluator(doc).evaluate(frames[::100][3])
+    np.testing.assert_allclose(g[tip][3], pose.bones[("rig", "tip")].matrix, atol=1e-5)
+
+
 # -- resampled channels ---------------------------------------------------------------
 
 
@@ -619,7 +648,7 @@ def test_texture_is_embedded_with_flipped_v(tmp_path):
 
 
 def test_separate_bin_and_embedded_buffers_hold_the_same_data(tmp_path):
-    doc = load(ASSETS / "ball.json")
+    doc = load(ASSETS / "lamp.json")
     a = export(doc, tmp_path, name="embedded.gltf")[0]
     b = export(doc, tmp_path, name="split.gltf", separate_bin=True)[0]
     assert (tmp_path / "split.bin").is_file()
@@ -665,3 +694,23 @@ def test_cli_export_reports_a_bad_document_in_one_line(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "bad.json: fps: must be > 0" in err and err.count("\n") == 1
     assert not (tmp_path / "o.glb").exists()
+
+
+def test_export_and_import_never_load_gl(tmp_path):
+    # The command line contract: export and import run on machines without OpenGL.
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "from app.cli import main\n"
+        f"assert main(['export', {str(ASSETS / 'lamp.json')!r}, '--gltf', "
+        f"{str(tmp_path / 'l.glb')!r}, '--baked', {str(tmp_path / 'l.json')!r}]) == 0\n"
+        f"assert main(['import', {str(tmp_path / 'l.glb')!r}, '-o', "
+        f"{str(tmp_path / 'back.json')!r}]) == 0\n"
+        "loaded = [m for m in ('moderngl', 'glfw', 'imgui_bundle', 'PIL') if m in sys.modules]\n"
+        "assert not loaded, loaded\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          cwd=Path(__file__).resolve().parents[3], timeout=120)
+    assert proc.returncode == 0, proc.stderr

@@ -417,3 +417,28 @@ def test_malformed_files_are_refused_with_file_path_and_reason(tmp_path, capsys,
 def test_an_unreadable_file_is_a_clean_error(tmp_path, capsys):
     assert main(["import", str(tmp_path / "none.gltf"), "-o", str(tmp_path / "o.json")]) == 2
     assert "none.gltf: cannot read file" in capsys.readouterr().err
+
+
+def test_strided_and_normalized_accessors_are_decoded(tmp_path):
+    from app.interchange.gltf_io import read_accessor, read_gltf
+
+    # Two VEC3 float positions interleaved with 4 bytes of padding (stride 16), then
+    # normalised unsigned bytes.
+    rows = [struct.pack("<3f4x", *p) for p in ([1, 2, 3], [4, 5, 6])]
+    data = b"".join(rows) + bytes([0, 51, 255, 0])
+    gltf = {
+        "asset": {"version": "2.0"},
+        "buffers": [{"byteLength": len(data), "uri": "data:application/octet-stream;base64,"
+                     + base64.b64encode(data).decode()}],
+        "bufferViews": [{"buffer": 0, "byteLength": 32, "byteStride": 16},
+                        {"buffer": 0, "byteOffset": 32, "byteLength": 4}],
+        "accessors": [{"bufferView": 0, "componentType": 5126, "count": 2, "type": "VEC3"},
+                      {"bufferView": 1, "componentType": 5121, "count": 1, "type": "VEC4",
+                       "normalized": True}],
+    }
+    asset = read_gltf(write(tmp_path, gltf, "strided.gltf"))
+    np.testing.assert_array_equal(read_accessor(asset, 0, "x"), [[1, 2, 3], [4, 5, 6]])
+    np.testing.assert_allclose(read_accessor(asset, 1, "x"), [[0, 0.2, 1, 0]])
+    gltf["bufferViews"][0]["byteStride"] = 8  # shorter than an element
+    with pytest.raises(GltfError, match=r"bufferViews\[0\]\.byteStride"):
+        read_accessor(read_gltf(write(tmp_path, gltf, "bad.gltf")), 0, "x")

@@ -15,7 +15,8 @@ from pathlib import Path
 import pytest
 
 from app.document import Document, load
-from app.interchange.gltf_export import export_gltf
+from app.interchange.gltf_export import build_gltf, export_gltf
+from app.interchange.gltf_io import write_gltf
 
 HERE = Path(__file__).resolve().parent
 ASSETS = HERE.parents[2] / "assets"
@@ -83,10 +84,10 @@ def exported(tmp_path_factory) -> list[Path]:
     Image.new("RGBA", (8, 8), (20, 200, 90, 128)).save(out / "t.png")
     files = []
     for name in ("ball", "lamp", "pendulum"):
-        doc = load(ASSETS / f"{name}.json")
+        builder, _, _ = build_gltf(load(ASSETS / f"{name}.json"), base_dir=ASSETS)
         for suffix, separate in ((".glb", False), (".gltf", False), ("_bin.gltf", True)):
             path = out / f"{name}{suffix}"
-            export_gltf(doc, path, base_dir=ASSETS, separate_bin=separate)
+            write_gltf(builder, path, separate_bin=separate)  # one asset, every container
             files.append(path)
     sink = kitchen_sink()
     for path in (out / "sink.glb", out / "sink.gltf"):

@@ -357,8 +357,83 @@ def group_stress(rng):
     return cases
 
 
+def group_edge(rng):
+    """Boundaries of the rules: thresholds, tiny and huge numbers, degenerate handles."""
+    cases = []
+    for a, b in ((10.0, 10.01), (10.5, 10.51), (10.51, 10.5), (3.0, 3.0099), (7.25, 7.2601)):
+        keys = [key(0, 0), key(a, 4), key(b, 6), key(20, 1)]
+        cases.append((f"merge-threshold-{a}-{b}", track(keys)))
+    for scale in (1000.0, 25000.0):
+        keys = [key(scale + 0.5 * i * i, (-1) ** i * scale / 7 + i) for i in range(6)]
+        for smoothing in ("none", "cont_accel"):
+            cases.append((f"large-{scale}-{smoothing}", track(keys, "linear", smoothing=smoothing)))
+    keys = [key(0, 0), key(0.02, 1), key(0.05, -1), key(0.09, 0.5)]
+    cases.append(("tiny-intervals", track(keys, "linear")))
+    cases.append(("tiny-intervals-cont", track(keys, "linear", smoothing="cont_accel")))
+    keys = [key(0, 0, hl_type="free", hr_type="free", hl=(0, 0), hr=(0, 3)),
+            key(10, 2, hl_type="free", hr_type="free", hl=(10, -2), hr=(10, 2))]
+    cases.append(("free-zero-length", track(keys, "linear")))
+    keys = [key(0, 0), key(10, 3, hl_type="aligned", hr_type="aligned", hl=(10, 3), hr=(10, 3)),
+            key(20, 0)]
+    cases.append(("aligned-both-zero", track(keys)))
+    for before in CYCLE_MODES:
+        for after in CYCLE_MODES:
+            cyc = {"before": before, "after": after}
+            cases.append((f"single-key-cycles-{before}-{after}",
+                          track([key(4, 2, hl=(3, 1), hr=(6, 2.5))], "linear", cyc)))
+            for smoothing in ("none", "cont_accel"):
+                cases.append((f"two-keys-cycles-{before}-{after}-{smoothing}",
+                              track([key(1, 0), key(9, 3)], "linear", cyc, smoothing)))
+    cases.append(("all-flat", track([key(0, 2), key(5, 2), key(9, 2), key(20, 2)], "linear")))
+    cases.append(("partly-flat", track([key(0, 2), key(5, 2), key(9, 4), key(20, 4)])))
+    for ipo in INTERPOLATIONS[3:]:
+        for easing in EASINGS:
+            keys = [key(0, 3, ipo=ipo, easing=easing, amplitude=2.0, period=0.0),
+                    key(6, 1, ipo=ipo, easing=easing, amplitude=2.0),  # amplitude == |change|
+                    key(9, 1, ipo=ipo, easing=easing),  # no change
+                    key(14, 6, ipo=ipo, easing=easing, back=0.0, amplitude=0.0, period=0.0),
+                    key(15.5, 5.5)]
+            cases.append((f"edge-easing-{ipo}-{easing}", track(keys, "linear")))
+    cases.append(("all-constant", track([key(0, 1, ipo="constant"), key(4, 3, ipo="constant"),
+                                        key(9, 0, ipo="constant")], "linear")))
+    # cont_accel next to fixed handles whose x size is not 1/3 (and longer than the interval)
+    for hx in (0.5, 3.0, 9.0, 30.0):
+        keys = [key(0, 0), key(5, 2), key(10, 4, hl_type="free", hr_type="free", hl=(10 - hx, 1),
+                                             hr=(10 + hx, 7)), key(15, 3), key(22, 6)]
+        for extrap in ("constant", "linear"):
+            cases.append((f"cont-fixed-{hx}-{extrap}",
+                          track(keys, extrap, smoothing="cont_accel")))
+    # cyclic cont_accel: full cycle and cycles broken by a fixed key
+    for n in (2, 3, 4, 6):
+        pts = [(i * 3.0 + (i % 2), math.sin(i * 1.7) * 4) for i in range(n)]
+        for ht in ("auto", "auto_clamped"):
+            for mode in ("repeat", "repeat_offset"):
+                keys = [key(x, y, hl_type=ht, hr_type=ht) for x, y in pts]
+                cases.append((f"cyc-cont-{n}-{ht}-{mode}",
+                              track(keys, "constant", {"before": mode, "after": mode},
+                                    "cont_accel")))
+        keys = [key(x, y, hl_type="auto", hr_type="auto") for x, y in pts]
+        if n >= 3:
+            keys[n // 2]["handle_left_type"] = "vector"
+            cases.append((f"cyc-cont-broken-{n}", track(keys, "constant",
+                                                       {"before": "repeat", "after": "repeat"},
+                                                       "cont_accel")))
+    keys = [key(0, 0, hl_type="auto", hr_type="auto"), key(4, 3), key(9, 1),
+            key(12, 5, hl_type="auto", hr_type="auto")]
+    cases.append(("cont-linear-ends", track(keys, "linear", smoothing="cont_accel")))
+    return cases
+
+
+def group_stress2(rng):
+    cases = group_stress(rng) + group_stress(rng) + group_stress(rng)
+    return [(f"stress2-{i}", tr) for i, (_, tr) in enumerate(cases)]
+
+
 GROUPS = {"easing": group_easing, "handles": group_handles, "order": group_order,
-          "cycles": group_cycles, "stress": group_stress}
+          "cycles": group_cycles, "stress": group_stress, "edge": group_edge,
+          "stress2": group_stress2}
+# groups sampled at fewer frames to keep the files small
+SPARSE = {"stress2"}
 
 
 def main() -> None:
@@ -367,6 +442,8 @@ def main() -> None:
         out = []
         for name, tr in build(rng):
             frames = frames_for(tr, rng)
+            if group in SPARSE:
+                frames = sorted(rng.sample(frames, min(len(frames), 40)))
             after, values = run_blender(tr, frames)
             bad = [v for v in values if not math.isfinite(v)]
             if bad:

@@ -4,7 +4,8 @@
     frames, against ``scipy.interpolate.CubicHermiteSpline`` on the same keys
     (slopes taken from our recalculated handles) in the same run;
 (b) 10,000 tracks x 8 keys evaluated at one frame through ``TrackSet``;
-(c) baking those tracks over 100 frames, and preparing them.
+    (default keys, and a mix of interpolations, cycles and smoothing modes);
+    also baking them over 100 frames, updating and packing them.
 
 Run: ``.venv/bin/python bench/bench_fcurve.py`` (scipy comes with the dev extras).
 """
@@ -55,13 +56,18 @@ def bench_one_curve(repeat=7):
           "(goal <= 1.0)")
 
 
-def _tracks(n_tracks=10_000, n_keys=8, seed=2):
+def _tracks(n_tracks=10_000, n_keys=8, mixed=False, seed=2):
+    """Tracks of 8 keys: default keys (Bézier, auto-clamped) or a mix of everything."""
     rng = np.random.default_rng(seed)
     interps = ["bezier"] * 6 + ["linear", "constant", "sine", "back", "elastic", "bounce"]
     curves = []
     for i in range(n_tracks):
         frames = np.cumsum(rng.uniform(1.0, 12.0, n_keys))
         values = rng.normal(0.0, 3.0, n_keys)
+        if not mixed:
+            curves.append(FCurve([Key(float(f), float(v))
+                                  for f, v in zip(frames, values, strict=True)]))
+            continue
         keys = [Key(float(f), float(v), interpolation=interps[(i + j) % len(interps)])
                 for j, (f, v) in enumerate(zip(frames, values, strict=True))]
         cycles = {"before": "repeat", "after": "mirror"} if i % 5 == 0 else None
@@ -70,8 +76,8 @@ def _tracks(n_tracks=10_000, n_keys=8, seed=2):
     return curves
 
 
-def bench_trackset(repeat=51):
-    curves = _tracks()
+def bench_trackset(mixed, repeat=51):
+    curves = _tracks(mixed=mixed)
     t0 = time.perf_counter()
     for c in curves:
         c.update()
@@ -79,17 +85,22 @@ def bench_trackset(repeat=51):
     t0 = time.perf_counter()
     ts = TrackSet(curves)
     t_pack = time.perf_counter() - t0
-    frames = iter(np.linspace(-20.0, 120.0, repeat * 2))
+    # frames inside (nearly) every track, the costly case: all tracks start before
+    # frame 12 and 99 % end after frame 30
+    frames = iter(np.linspace(12.0, 30.0, repeat * 2))
     ts.evaluate_at(next(frames))  # warm-up
     at = _median_time(lambda: ts.evaluate_at(next(frames)), repeat)
-    print(f"(b) {len(curves)} tracks x 8 keys at one frame (TrackSet.evaluate_at): "
-          f"{at * 1e3:.3f} ms (goal <= 1 ms)")
+    kind = ("mixed interpolations, cycles, both smoothing modes" if mixed
+            else "default keys: Bezier, auto-clamped")
+    print(f"(b) {len(curves)} tracks x 8 keys at one frame, {kind}: {at * 1e3:.3f} ms "
+          "(goal <= 1 ms)")
     bake_frames = np.arange(0.0, 100.0)
-    bake = _median_time(lambda: ts.bake(bake_frames), 5)
-    print(f"(c) bake {len(curves)} tracks x {bake_frames.size} frames: {bake * 1e3:.1f} ms; "
-          f"update() of all curves {t_update * 1e3:.0f} ms, packing {t_pack * 1e3:.0f} ms")
+    bake = _median_time(lambda: ts.bake(bake_frames), 3)
+    print(f"    bake x {bake_frames.size} frames: {bake * 1e3:.0f} ms; update() of every curve "
+          f"{t_update * 1e3:.0f} ms; packing into the TrackSet {t_pack * 1e3:.0f} ms")
 
 
 if __name__ == "__main__":
     bench_one_curve()
-    bench_trackset()
+    bench_trackset(mixed=False)
+    bench_trackset(mixed=True)

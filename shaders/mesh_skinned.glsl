@@ -69,7 +69,7 @@ void main() {
 uniform vec4 u_color;       // straight RGB, alpha = opacity
 uniform vec4 u_tint;
 #ifdef TEXTURED
-uniform sampler2D u_texture;    // premultiplied RGBA
+uniform sampler2D u_texture;    // premultiplied RGBA, multiplied by u_color.rgb
 in vec2 v_uv;
 #endif
 
@@ -80,7 +80,7 @@ out vec4 frag_color;
 void main() {
     float coverage = edge_aa_coverage();
 #ifdef TEXTURED
-    vec4 texel = texture(u_texture, v_uv);
+    vec4 texel = texture(u_texture, v_uv) * vec4(u_color.rgb, 1.0);
     vec3 rgb = mix(texel.rgb, u_tint.rgb * texel.a, u_tint.a);
     frag_color = vec4(rgb, texel.a) * (u_color.a * coverage);
 #else

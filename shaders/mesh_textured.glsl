@@ -1,7 +1,7 @@
 // Textured 2-D mesh. UV (0, 0) is the bottom-left of the image (the image is uploaded
 // bottom row first), so a UV equal to the normalized vertex position shows it upright.
-// The texture is the colour, stored premultiplied (clean filtered edges); u_color.a
-// carries the opacity. The outline is anti-aliased analytically (see _edge_aa.glsl).
+// The texture, stored premultiplied (clean filtered edges), is multiplied by the
+// object's colour (u_color.rgb); u_color.a carries the opacity. The outline is anti-aliased analytically (see _edge_aa.glsl).
 // The onion-skin tint is a mode: u_tint.a > 0 mixes towards u_tint.rgb. Output is
 // premultiplied alpha.
 
@@ -52,7 +52,7 @@ out vec4 frag_color;
 #include "_edge_aa.glsl"
 
 void main() {
-    vec4 texel = texture(u_texture, v_uv);
+    vec4 texel = texture(u_texture, v_uv) * vec4(u_color.rgb, 1.0);
     vec3 rgb = mix(texel.rgb, u_tint.rgb * texel.a, u_tint.a);
     frag_color = vec4(rgb, texel.a) * (u_color.a * edge_aa_coverage());
 }

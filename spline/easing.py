@@ -18,6 +18,12 @@ Blender departs from the textbook formulas in three places, and we follow it:
 
 ``resolve_easing`` maps Blender's ``auto`` easing to the concrete direction:
 ease-out for back, bounce and elastic, ease-in for everything else.
+
+Precision: float32 inputs are evaluated in float32 with the operation order
+of Blender's C code (transcendentals in double, rounded, like the C
+library's correctly rounded ``sinf``/``powf``), which reproduces Blender's
+values bit for bit almost always; float64 inputs give the same formulas in
+double precision.
 """
 
 from __future__ import annotations

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import easing as _easing
-from .handles import ALIGNED, FREE, HANDLE_TYPES, recalc_handles
+from .handles import HANDLE_TYPES, recalc_handles
 
 INTERPOLATIONS = ("constant", "linear", "bezier") + _easing.EASING_TYPES
 EXTRAPOLATIONS = ("constant", "linear")
@@ -66,7 +66,9 @@ class Key:
     back: float = 1.70158
     amplitude: float = 0.8
     period: float = 4.1
-    select_left_handle: bool = False
+    # Blender's keys are created fully selected, so by default the left handle wins the
+    # aligned + aligned tie-break (its right handle is turned to oppose the left one).
+    select_left_handle: bool = True
 
     def to_dict(self) -> dict:
         """The key as a track-JSON dict (runtime selection is not saved)."""
@@ -146,7 +148,7 @@ _KEY_FIELDS = {"kxf": _F32, "kyf": _F32, "kind": np.int8, "direction": np.int8, 
 
 @dataclass
 class CurvePack:
-    """Prepared arrays of one or many curves, concatenated.
+    """Prepared arrays of one or many curves, laid end to end.
 
     Blender keeps keys and handles in float32 and evaluates in float32
     arithmetic (the cubic solve excepted); the pack holds the float32 images
@@ -164,7 +166,11 @@ class CurvePack:
     coefficients of x(t) ``bx0..bx3`` (``bx0`` is the start frame) and of
     y(t) ``by0..by3``, computed in float32 as Blender's ``findzero`` and
     ``berekeny``, the solver class ``solver`` and the double constants
-    ``ca, cb, ck, cp, cp3`` of Blender's ``solve_cubic``.
+    ``ca, cb, ck, cp, cp3`` of Blender's ``solve_cubic`` (see
+    :func:`_cardano_constants`), plus ``cinv = 1/(2 c3)`` and ``ckh = k/2``
+    for the sorted-frames path.
+
+    ``cache`` holds arrays derived once from the others (see :meth:`derived`).
     """
 
     key0: np.ndarray
@@ -224,26 +230,15 @@ class CurvePack:
         """Names of the per-key arrays (the per-segment data)."""
         return list(_KEY_FIELDS) + ["bez"]
 
-    @classmethod
-    def concatenate(cls, packs: list[CurvePack]) -> CurvePack:
-        """Pack several prepared curves into one (key indices are re-based)."""
-        if not packs:
-            return cls.empty(0, 0)
-        offsets = np.cumsum([0] + [p.kxf.shape[0] for p in packs[:-1]])
-        arrays = {}
-        for name in list(_CURVE_FIELDS) + list(_KEY_FIELDS) + ["bez"]:
-            parts = [getattr(p, name) for p in packs]
-            if name == "key0":
-                parts = [part + off for part, off in zip(parts, offsets, strict=True)]
-            arrays[name] = np.concatenate(parts)
-        return cls(**arrays, kinds_present=frozenset().union(*(p.kinds_present for p in packs)),
-                   any_cycles=any(p.any_cycles for p in packs))
-
     def derived(self, name: str):
         """Arrays derived from the pack once and reused by every evaluation."""
         if name not in self.cache:
             self.cache[name] = getattr(self, f"_derive_{name}")()
         return self.cache[name]
+
+    def _derive_group_code(self):
+        """Segment kind and easing direction in one number: kind * 4 + direction."""
+        return self.kind.astype(np.int16) * 4 + self.direction
 
     def _derive_curve_of_key(self):
         return np.repeat(np.arange(self.n_curves), self.nkeys)
@@ -908,7 +903,7 @@ def _evaluate_inner(pack, s, t32, derivative):
     if len(pack.kinds_present) == 1 and K_BEZIER in pack.kinds_present:
         groups = [(K_BEZIER * 4, slice(None))]
     else:
-        groups = _groups(pack.kind[s].astype(np.int16) * 4 + pack.direction[s])
+        groups = _groups(pack.derived("group_code")[s])
     for group, m in groups:
         k, direction = divmod(group, 4)
         sm = s[m]
@@ -960,9 +955,11 @@ def _ease(pack, s, time, name, direction, dtype):
     y0 = pack.kyf[s]
     change = pack.kyf[s + 1] - y0
     duration = pack.kxf[s + 1] - pack.kxf[s]
-    return _easing.ease(name, direction, time.astype(dtype), y0.astype(dtype),
-                        change.astype(dtype), duration.astype(dtype), pack.back[s].astype(dtype),
-                        pack.amp[s].astype(dtype), pack.per[s].astype(dtype))
+    def cast(a):
+        return a.astype(dtype, copy=False)
+
+    return _easing.ease(name, direction, cast(time), cast(y0), cast(change), cast(duration),
+                        cast(pack.back[s]), cast(pack.amp[s]), cast(pack.per[s]))
 
 
 def _ease_derivative(pack, s, time, name, direction):
@@ -1049,8 +1046,15 @@ class FCurve:
     def update(self) -> None:
         """Sort keys, swap/clamp handles, merge near-duplicate keys, recalculate handles.
 
-        Writes the recalculated handles into the keys and rebuilds the
-        prepared evaluation arrays.
+        Writes the recalculated handles into the keys (Blender's float32
+        values) and marks the evaluation arrays for rebuilding, which happens
+        once, on the next evaluation (or for many curves at once in a
+        :class:`spline.batch.TrackSet`).
+
+        Raises
+        ------
+        ValueError
+            For an unknown setting or key field, naming it.
         """
         self._check_settings()
         for i, k in enumerate(self.keys):
@@ -1140,7 +1144,8 @@ class FCurve:
 
     def handles(self) -> np.ndarray:
         """Handles after recalculation, shape (n_keys, 2, 2): [[lx, ly], [rx, ry]] per key."""
-        self._prepared()
+        if self.is_stale():
+            self.update()
         n = len(self.keys)
         out = np.empty((n, 2, 2))
         for i, k in enumerate(self.keys):
@@ -1255,5 +1260,5 @@ def evaluate(track, frames) -> np.ndarray:
     return fc.evaluate(frames)
 
 
-__all__ = ["Key", "FCurve", "CurvePack", "evaluate", "INTERPOLATIONS", "EXTRAPOLATIONS",
-           "CYCLE_MODES", "SMOOTHING_MODES", "ALIGNED", "FREE"]
+__all__ = ["Key", "FCurve", "CurvePack", "evaluate", "evaluate_pack", "prepare_curves",
+           "INTERPOLATIONS", "EXTRAPOLATIONS", "CYCLE_MODES", "SMOOTHING_MODES"]

@@ -26,10 +26,15 @@ class HeadlessRunner:
 
     def __init__(self, size: tuple[int, int], ctx: moderngl.Context | None = None,
                  scale: float = 1.0) -> None:
+        self.owns_context = ctx is None
         if ctx is None:
             from app.gl.context import create_headless_context
 
             ctx = create_headless_context()
+        else:
+            from app.gl.context import make_current
+
+            make_current(ctx)  # moderngl talks to whichever context is current
         self.ctx = ctx
         self.size = (int(size[0]), int(size[1]))
         self.scale = float(scale)
@@ -69,6 +74,8 @@ class HeadlessRunner:
     def release(self) -> None:
         self.fbo.release()
         self.color.release()
+        if self.owns_context:
+            self.ctx.release()
 
 
 # ---------------------------------------------------------------------------

@@ -43,9 +43,10 @@ def create_headless_context(require: int = 330):
 def make_current(ctx) -> None:
     """Make ``ctx`` the current GL context of this thread.
 
-    moderngl sends every call to whichever context is current, and creating or
-    releasing another context (a second renderer, a headless export, a test) changes
-    that; drawing entry points call this first. (moderngl's ``with ctx:`` does not
-    reliably restore the previous EGL context on exit, so the context stays current.)
+    moderngl sends every call (object creation included) to whichever context is
+    current, and creating or releasing another context (a headless export, a test)
+    changes that: whoever owns several contexts calls this before using one.
+    (moderngl's ``with ctx:`` does not reliably restore the previous EGL context on
+    exit, so the context simply stays current.)
     """
     ctx.__enter__()

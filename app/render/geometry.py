@@ -97,30 +97,65 @@ def _any_inside(points: np.ndarray, a, b, c) -> bool:
 
 
 def outline_edges(vertices, triangles) -> np.ndarray:
-    """Which edges of each triangle lie on the outline of the mesh.
+    """Which edges of each triangle lie on the outline of the mesh, and its reflex corners.
 
     An edge is on the outline when no other triangle shares it. Vertices at the same
-    position count as one (meshes split at texture seams stay seamless).
+    position count as one (meshes split at texture seams stay seamless). An outline
+    vertex is reflex when the outline turns away from the inside there (the inner
+    corner of an L): the anti-aliasing must not fade the edges that meet at it beyond
+    their ends, where the shape goes on.
 
     Parameters
     ----------
     vertices : (n, 2) array
-    triangles : (m, 3) int array
+    triangles : (m, 3) int array, either winding
 
     Returns
     -------
-    (m,) uint8 array of bit masks: bit 0 edge v0-v1, bit 1 edge v1-v2, bit 2 edge v2-v0.
+    (m,) uint16 array of bit masks, for edge i from corner i to corner (i + 1) % 3:
+    bit i: edge i is on the outline; bit 3 + i: its start corner is a reflex outline
+    vertex; bit 6 + i: its end corner is.
     """
     tris = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
     if len(tris) == 0:
-        return np.zeros(0, np.uint8)
+        return np.zeros(0, np.uint16)
     pts = np.asarray(vertices, dtype=np.float64).reshape(-1, 2)
-    _, canonical = np.unique(np.round(pts, 9), axis=0, return_inverse=True)
+    unique_points, canonical = np.unique(np.round(pts, 9), axis=0, return_inverse=True)
     ids = canonical.reshape(-1)[tris]  # (m, 3)
-    a = ids
-    b = np.roll(ids, -1, axis=1)  # edge i goes from corner i to corner i + 1
-    lo, hi = np.minimum(a, b), np.maximum(a, b)
-    keys = (lo * (int(ids.max()) + 1) + hi).reshape(-1)
+    start, end = ids, np.roll(ids, -1, axis=1)  # edge i: corner i -> corner i + 1
+    n_ids = int(ids.max()) + 1
+    keys = (np.minimum(start, end) * n_ids + np.maximum(start, end)).reshape(-1)
     _, inverse, counts = np.unique(keys, return_inverse=True, return_counts=True)
-    single = (counts[inverse] == 1).reshape(-1, 3)
-    return (single * np.array([1, 2, 4])).sum(axis=1).astype(np.uint8)
+    outline = (counts[inverse] == 1).reshape(-1, 3)
+    mask = (outline * np.array([1, 2, 4])).sum(axis=1)
+
+    # Outline edges directed with the inside on their left (counter-clockwise triangles
+    # keep their order), then each vertex's incoming and outgoing outline edge.
+    corners = unique_points[ids]
+    e1, e2 = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]
+    ccw = (e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]) >= 0
+    tri_index, edge_index = np.nonzero(outline)
+    a, b = start[tri_index, edge_index], end[tri_index, edge_index]
+    flip = ~ccw[tri_index]
+    tail, head = np.where(flip, b, a), np.where(flip, a, b)
+    outgoing = np.full(n_ids, -1)
+    incoming = np.full(n_ids, -1)
+    # A vertex where the outline touches itself (more than one way out) stays convex.
+    single_out = np.bincount(tail, minlength=n_ids) == 1
+    single_in = np.bincount(head, minlength=n_ids) == 1
+    outgoing[tail] = head
+    incoming[head] = tail
+    reflex = np.zeros(n_ids, bool)
+    ok = single_out & single_in & (outgoing >= 0) & (incoming >= 0)
+    v = np.flatnonzero(ok)
+    if len(v):
+        before = unique_points[v] - unique_points[incoming[v]]
+        after = unique_points[outgoing[v]] - unique_points[v]
+        turn = before[:, 0] * after[:, 1] - before[:, 1] * after[:, 0]
+        scale = np.hypot(*before.T) * np.hypot(*after.T)
+        reflex[v] = turn < -1e-9 * scale
+    start_reflex = reflex[start] & outline
+    end_reflex = reflex[end] & outline
+    mask = mask + (start_reflex * np.array([8, 16, 32])).sum(axis=1)
+    mask = mask + (end_reflex * np.array([64, 128, 256])).sum(axis=1)
+    return mask.astype(np.uint16)

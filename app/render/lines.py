@@ -22,7 +22,6 @@ from collections.abc import Sequence
 import moderngl
 import numpy as np
 
-from app.gl.context import make_current
 from app.gl.shaders import load_program, set_uniforms
 from app.render.camera import Camera, mat3_bytes
 from app.render.gpu import RESTART_INDEX, GrowingBuffer, use_premultiplied_blend
@@ -153,7 +152,6 @@ class LineDrawer:
         camera = camera or self.camera
         if camera is None:
             raise ValueError("LineDrawer.draw needs a camera (render once or pass camera=)")
-        make_current(self.ctx)
         self._batch.update(polylines, color)
         self._batch.draw(view_for(camera, space), camera.size, width)
 

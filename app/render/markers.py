@@ -15,7 +15,6 @@ from __future__ import annotations
 import moderngl
 import numpy as np
 
-from app.gl.context import make_current
 from app.gl.shaders import load_program, set_uniforms
 from app.render.camera import Camera, mat3_bytes
 from app.render.gpu import GrowingBuffer, use_premultiplied_blend
@@ -136,7 +135,6 @@ class MarkerDrawer:
         camera = camera or self.camera
         if camera is None:
             raise ValueError("MarkerDrawer.draw needs a camera (render once or pass camera=)")
-        make_current(self._batch.ctx)
         self._batch.update(positions, shape=shape, size=size, color=color, selected=selected)
         self._batch.draw(view_for(camera, space), camera.size)
 

@@ -27,7 +27,6 @@ from pathlib import Path
 
 import moderngl
 
-from app.gl.context import make_current
 from app.render import OVERLAY_NAMES
 from app.render.camera import Camera
 from app.render.grid import GridPass
@@ -120,7 +119,6 @@ class Renderer:
         if unknown:
             raise ValueError(f"unknown overlay(s) {', '.join(sorted(unknown))}; "
                              f"choose from {', '.join(OVERLAY_NAMES)}")
-        make_current(self.ctx)
         revision = getattr(self.doc, "revision", None)
         if revision != self._revision:
             self._revision = revision

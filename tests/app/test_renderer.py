@@ -183,6 +183,47 @@ def test_edge_coverage_is_the_covered_fraction_of_the_pixel(gl_ctx):
     assert image[30, 39] == pytest.approx(0.3 * 0.75, abs=1.5 / 255)
 
 
+@pytest.mark.parametrize("opacity", [1.0, 0.5])
+def test_concave_corners_stay_solid_and_blend_once(gl_ctx, opacity):
+    # An L whose inner (reflex) corner sits mid-pixel; 20 px per world unit.
+    size = (120, 120)
+    points = [[-2, -2], [2, -2], [2, -0.49], [-0.51, -0.49], [-0.51, 2], [-2, 2]]
+    doc = document([{"name": "ell", "kind": "polygon", "points": points, "color": WHITE,
+                     "opacity": opacity, "rotation": 0.0}],
+                   camera={"center": [0, 0], "height": 6})
+    image = coverage(render(gl_ctx, doc, 1, size))
+    camera = Camera((0.0, 0.0), 6.0, size)
+    corner = camera.world_to_pixel((-0.51, -0.49))
+    # Pixels inside the L within 3 px of its inner corner are fully covered...
+    rows, cols = np.indices(image.shape)
+    world = camera.pixel_to_world(np.stack([cols + 0.5, rows + 0.5], axis=-1))
+    inside = (world[..., 0] < -0.51 - 0.05) | (world[..., 1] < -0.49 - 0.05)
+    near = np.hypot(cols + 0.5 - corner[0], rows + 0.5 - corner[1]) < 3
+    np.testing.assert_allclose(image[inside & near], opacity, atol=1 / 255)
+    # ...nothing is blended twice, and the area is the polygon's.
+    assert image.max() <= opacity + 1.5 / 255
+    area = image.sum() / opacity / camera.pixels_per_unit**2
+    assert area == pytest.approx(signed_area(np.array(points)), rel=0.005)
+
+
+def test_outline_edges_and_reflex_corners():
+    from app.render.geometry import outline_edges
+
+    ell = np.array([[0, 0], [2, 0], [2, 1], [1, 1], [1, 2], [0, 2]], float)
+    triangles = np.array([[0, 1, 2], [0, 2, 3], [5, 0, 3], [3, 4, 5]])
+    masks = outline_edges(ell, triangles)
+    # Outline edges by hand: 0-1, 1-2, 2-3, 3-4, 4-5, 5-0; vertex 3 (1, 1) is reflex.
+    assert masks.tolist() == [0b011, 0b010 | 1 << (6 + 1), 0b001, 0b011 | 1 << 3]
+    # Clockwise triangles give the same outline and the same reflex corner.
+    flipped = outline_edges(ell, triangles[:, ::-1])
+    # [5, 4, 3]: edges 5-4 and 4-3 on the outline, the second ends at the reflex vertex.
+    assert flipped[3] == 0b011 | 1 << (6 + 1)
+    # A quad split along its diagonal, with its vertices duplicated (a UV seam): the
+    # diagonal is still shared.
+    quad = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0, 0], [1, 1]], float)
+    assert outline_edges(quad, [[0, 1, 2], [4, 5, 3]]).tolist() == [0b011, 0b110]
+
+
 def test_polygon_is_filled_by_ear_clipping(gl_ctx):
     size = (400, 400)
     arrow = [[-3, -1], [1, -1], [1, -2.5], [3.5, 0], [1, 2.5], [1, 1], [-3, 1]]
@@ -408,7 +449,8 @@ def test_markers_shapes_sizes_and_selection(gl_ctx):
 
 
 def _quad_mesh(texture):
-    return {"name": "card", "kind": "mesh", "vertices": [[-4, -4], [4, -4], [4, 4], [-4, 4]],
+    return {"name": "card", "kind": "mesh", "color": WHITE,
+            "vertices": [[-4, -4], [4, -4], [4, 4], [-4, 4]],
             "triangles": [[0, 1, 2], [0, 2, 3]], "uvs": [[0, 0], [1, 0], [1, 1], [0, 1]],
             "texture": texture}
 
@@ -424,6 +466,15 @@ def test_textured_mesh_shows_the_image_upright(gl_ctx, tmp_path):
     assert tuple(out[50, 40]) == (255, 0, 0)
     assert tuple(out[50, 140]) == (0, 255, 0)
     assert tuple(out[130, 60]) == (0, 0, 255)
+
+
+def test_textured_mesh_is_tinted_by_its_colour_and_opacity(gl_ctx, tmp_path):
+    Image.new("RGBA", (16, 16), (200, 100, 50, 255)).save(tmp_path / "flat.png")
+    mesh = {**_quad_mesh("flat.png"), "color": [0.5, 1.0, 0.2], "opacity": 0.5}
+    out = render(gl_ctx, document([mesh], background=[0, 0, 1]), 1, (180, 180),
+                 base_dir=tmp_path)
+    expected = np.array([200 * 0.5, 100 * 1.0, 50 * 0.2]) * 0.5 + np.array([0, 0, 255]) * 0.5
+    np.testing.assert_allclose(out[90, 90], expected, atol=1.5)
 
 
 def test_missing_texture_is_a_clear_error(gl_ctx, tmp_path):

@@ -27,8 +27,25 @@ GROUPS = ("easing", "handles", "order", "cycles", "stress", "edge", "stress2")
 RTOL = 1e-5
 
 
+def _as_float32(obj):
+    """The files hold float32 values as short decimals: round them back to float32."""
+    if isinstance(obj, float):
+        return float(np.float32(obj))
+    if isinstance(obj, list):
+        return [_as_float32(v) for v in obj]
+    if isinstance(obj, dict):
+        return {k: _as_float32(v) for k, v in obj.items()}
+    return obj
+
+
+_CACHE: dict[str, list] = {}
+
+
 def _load(group):
-    return json.loads((DATA / f"blender_{group}.json").read_text())["cases"]
+    if group not in _CACHE:
+        raw = json.loads((DATA / f"blender_{group}.json").read_text())["cases"]
+        _CACHE[group] = _as_float32(raw)
+    return _CACHE[group]
 
 
 def _build(track: dict) -> FCurve:

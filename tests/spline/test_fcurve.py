@@ -304,3 +304,27 @@ def test_spline_evaluate_accepts_curves_objects_and_dicts():
     np.testing.assert_array_equal(spline.evaluate(TRACK, frames), expected)
     with pytest.raises(TypeError, match="cannot evaluate"):
         spline.evaluate(42, frames)
+
+
+def test_back_and_elastic_parameters_only_affect_their_own_easing():
+    def values(**params):
+        keys = [Key(0, 0, interpolation="back", easing="ease_in", **params),
+                Key(5, 3, interpolation="elastic", easing="ease_out", **params), Key(9, 1)]
+        return FCurve(keys).evaluate(np.linspace(0.5, 8.5, 17))
+
+    base = values(back=1.70158, amplitude=0.8, period=4.1)
+    changed_elastic_params = values(back=1.70158, amplitude=3.0, period=1.0)
+    changed_back = values(back=3.0, amplitude=0.8, period=4.1)
+    np.testing.assert_array_equal(base[:9], changed_elastic_params[:9])  # back segment
+    np.testing.assert_array_equal(base[10:], changed_back[10:])  # elastic segment
+    assert not np.array_equal(base[:9], changed_back[:9])
+    assert not np.array_equal(base[10:], changed_elastic_params[10:])
+
+
+def test_zero_length_outer_handle_extrapolates_flat():
+    # a single key is not recalculated, so its handles may sit on the key
+    key = Key(3, 2, handle_left_type="free", handle_right_type="free", handle_left=(3, 9),
+              handle_right=(5, 3))
+    fc = FCurve([key], extrapolation="linear")
+    assert fc.evaluate(-10.0) == 2.0  # zero x-length left handle: constant
+    assert fc.evaluate(7.0) == pytest.approx(2 + 0.5 * 4)  # right handle slope

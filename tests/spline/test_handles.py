@@ -142,7 +142,7 @@ def _lengths_and_cross(h, key):
 
 def test_aligned_left_turns_to_oppose_right_when_left_not_selected():
     key = Key(10, 2, handle_left_type="aligned", handle_right_type="aligned",
-              handle_left=(8, 5), handle_right=(13, 3))
+              handle_left=(8, 5), handle_right=(13, 3), select_left_handle=False)
     fc = FCurve([Key(0, 0), key, Key(20, 0)])
     fc.update()
     h = fc.handles()[1]

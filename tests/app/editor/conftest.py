@@ -30,6 +30,15 @@ sys.path.insert(0, str(Path(__file__).parent))  # the harness module beside this
 from harness import EditorHarness  # noqa: E402
 
 from app.document import Document, save  # noqa: E402
+from app.gl.context import make_current  # noqa: E402
+
+
+@pytest.fixture(autouse=True)
+def shared_context_current(gl_ctx):
+    """Commands run in-process (``inbetween edit --headless``) make and release their own
+    GL context, which leaves none current: make the session's current again after."""
+    yield
+    make_current(gl_ctx)
 
 
 @pytest.fixture(autouse=True)

@@ -13,7 +13,8 @@ writes ``blender_<group>.json`` next to itself; ``test_blender_reference.py``
 replays the same inputs through our engine and compares.
 
 Every input number is rounded to float32 first, because Blender stores
-float32: both engines then start from the same values.
+float32: both engines then start from the same values.  Numbers are written
+as their shortest float32 decimal; round them to float32 when reading.
 
 Blender API traps handled here: actions are layered (the F-curve lives in
 ``action.layers[0].strips[0].channelbag(slot).fcurves``); ``fcurve.update()``
@@ -32,6 +33,7 @@ import struct
 from pathlib import Path
 
 import bpy
+import numpy as np  # comes with bpy
 
 OUT_DIR = Path(__file__).resolve().parent
 
@@ -44,6 +46,21 @@ CYCLE_MODES = ["none", "repeat", "repeat_offset", "mirror"]
 
 def f32(x: float) -> float:
     return struct.unpack("<f", struct.pack("<f", float(x)))[0]
+
+
+def compact(obj):
+    """Floats (all float32 values here) written as their shortest float32 decimal.
+
+    Readers round them back to float32 to get the exact values; the files
+    stay about half as large as with 17-digit doubles.
+    """
+    if isinstance(obj, float):
+        return float(str(np.float32(obj)))
+    if isinstance(obj, list):
+        return [compact(v) for v in obj]
+    if isinstance(obj, dict):
+        return {k: compact(v) for k, v in obj.items()}
+    return obj
 
 
 # --------------------------------------------------------------------------
@@ -453,7 +470,7 @@ def main() -> None:
         path = OUT_DIR / f"blender_{group}.json"
         doc = {"generator": "make_blender_reference.py", "blender": bpy.app.version_string,
                "cases": out}
-        path.write_text(json.dumps(doc, separators=(",", ":")) + "\n")
+        path.write_text(json.dumps(compact(doc), separators=(",", ":")) + "\n")
         print(f"{path.name}: {len(out)} cases")
 
 

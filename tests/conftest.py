@@ -10,3 +10,11 @@ def gl_ctx():
     ctx = moderngl.create_standalone_context(backend="egl")
     yield ctx
     ctx.release()
+
+
+@pytest.fixture(autouse=True)
+def _gl_ctx_current(request):
+    """moderngl sends calls to the current context: tests that create or release another
+    context (in-process renders, the headless editor) leave none current, so re-make it."""
+    if "gl_ctx" in request.fixturenames:
+        request.getfixturevalue("gl_ctx").__enter__()

@@ -441,7 +441,13 @@ class EditorApp:
             import traceback
 
             traceback.print_exc()
-            imgui.internal.error_recovery_try_to_recover_window_state(saved)
+            io = imgui.get_io()
+            asserting = io.config_error_recovery_enable_assert
+            io.config_error_recovery_enable_assert = False  # repair quietly, don't raise
+            try:
+                imgui.internal.error_recovery_try_to_recover_state(saved)
+            finally:
+                io.config_error_recovery_enable_assert = asserting
             if self.state.dragging:
                 self.state.cancel_drag()
             self.state.notify(f"{name}: internal error ({type(exc).__name__}: {exc})")

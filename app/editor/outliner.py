@@ -79,6 +79,7 @@ def draw(state: EditorState) -> None:
 
     scene_open = imgui.tree_node_ex("Scene", int(imgui.TreeNodeFlags_.default_open
                                                  | imgui.TreeNodeFlags_.span_avail_width))
+    state.record_item("outliner:scene")
     _drop_target(state, None)
     if scene_open:
         for obj in children.get(None, []):
@@ -167,6 +168,10 @@ def _object_row(state: EditorState, obj, children: dict, base: int) -> None:
         sel.select_object(obj.name, extend=imgui.get_io().key_shift)
     if imgui.is_item_hovered() and imgui.is_mouse_double_clicked(0):
         _start_rename(ref, obj.name)
+    if imgui.is_item_hovered(imgui.HoveredFlags_.delay_normal.value):
+        n_tracks = sum(1 for t in state.doc.tracks if t.target.startswith(obj.name + "/"))
+        imgui.set_tooltip(f"{obj.kind}, {n_tracks} track(s)\n"
+                          "Double-click to rename, drag onto another object to parent")
     _drag_source(obj.name)
     _drop_target(state, obj.name)
     _object_context(state, obj)

@@ -173,8 +173,17 @@ class GlfwWindow:
 
     @property
     def content_scale(self) -> float:
+        """How much bigger the UI should be drawn, in ImGui units.
+
+        Where the framebuffer is larger than the window (macOS Retina) ImGui's units
+        are points and the extra pixels come from ``display_framebuffer_scale``;
+        where it is not (Windows, X11 at 150 %) the content scale enlarges the UI.
+        """
         sx, _sy = glfw.get_window_content_scale(self.window)
-        return float(sx) or 1.0
+        w, _h = glfw.get_window_size(self.window)
+        fw, _fh = glfw.get_framebuffer_size(self.window)
+        framebuffer_scale = fw / w if w > 0 else 1.0
+        return max(float(sx or 1.0) / max(framebuffer_scale, 1e-6), 0.5)
 
     def geometry(self) -> dict:
         """Window position, size and maximized flag (remembered in the config file)."""

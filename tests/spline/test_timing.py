@@ -73,7 +73,12 @@ def test_solver_inverts_the_polynomial(x1, y1, x2, y2, t):
     ts = f.solve_t(np.array([x]))[0]
     xs, ys = bernstein_xy((x1, y1, x2, y2), ts)
     assert abs(xs - x) <= 1e-14
-    assert f(x) == pytest.approx(float(ys), abs=1e-14)
+    if x in (0.0, 1.0):
+        # the end points are pinned (progress 0 -> 0, 1 -> 1), even where x(t) is so flat
+        # near the end that a parameter short of it rounds to the same x
+        assert f(x) == x
+    else:
+        assert f(x) == pytest.approx(float(ys), abs=1e-14)
     # where x(t) is well conditioned, the parameter itself is recovered
     dx = 3 * (1 - t) ** 2 * x1 + 6 * t * (1 - t) * (x2 - x1) + 3 * t**2 * (1 - x2)
     if dx > 1e-2:

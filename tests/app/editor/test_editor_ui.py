@@ -452,3 +452,36 @@ def test_dragging_one_of_several_selected_objects_moves_them_all(open_editor, sc
     for name in ("box", "dot"):
         assert np.allclose(ui.world_position(name), before[name] + shift, atol=1e-9)
     assert ui.state.history.labels == ["Move box"]
+
+
+def test_outliner_drag_and_drop_parents(open_editor, scene_file):
+    ui = open_editor(scene_file)
+    ui.drag("outliner:object:dot", "outliner:object:box", steps=8)
+    assert ui.state.doc.object("dot").parent == "box"
+    assert ui.state.history.labels == ["Parent dot to box"]
+    # Dropped on the "Scene" row it goes back to the top level.
+    ui.drag("outliner:object:dot", "outliner:scene", steps=8)
+    assert ui.state.doc.object("dot").parent is None
+
+
+def test_a_failing_panel_costs_a_frame_not_the_session(open_editor, scene_file, monkeypatch,
+                                                       capsys):
+    from imgui_bundle import imgui
+
+    from app.editor import properties
+
+    ui = open_editor(scene_file)
+    ui.app.raise_errors = False
+    real = properties.draw
+
+    def broken(state):
+        imgui.begin_child("##half_drawn")        # left open: the stack must be repaired
+        raise RuntimeError("panel bug")
+
+    monkeypatch.setattr(properties, "draw", broken)
+    ui.frames(2)
+    assert "Properties: internal error (RuntimeError: panel bug)" in ui.state.messages[-1]
+    assert "panel bug" in capsys.readouterr().err
+    monkeypatch.setattr(properties, "draw", real)
+    ui.click("outliner:object:box")
+    assert "properties:key:box/rotation" in ui.state.ui_rects

@@ -112,8 +112,38 @@ def editor_frames() -> None:
           f"({created_changing} while the frame changed; goal 0)")
     print(f"viewport renders: {ui.app.viewport.renders}, ImGui buffer growths: "
           f"{ui.app.renderer.buffer_reallocations}")
+    parts(ui)
     ui.app.shutdown()
     ui.runner.release()
+
+
+def parts(ui) -> None:
+    """Where a frame's time goes: the scene render, the UI draw, the rest (Python)."""
+    from imgui_bundle import imgui
+
+    ctx = ui.runner.ctx
+    vp = ui.app.viewport
+    state = ui.state
+    overlays = vp._overlay_set(state)
+
+    def timed(work, n=40) -> list[float]:
+        out = []
+        for i in range(n):
+            ctx.finish()
+            t0 = time.perf_counter()
+            work(i)
+            ctx.finish()
+            out.append(time.perf_counter() - t0)
+        return out
+
+    for samples in (1, 4):
+        vp.renderer.samples = samples
+        scene = timed(lambda i: vp.renderer.render(float(1 + i % 70), vp.fbo, vp.size,
+                                                   overlays, camera=vp.camera))
+        print(f"  viewport scene {vp.size[0]}x{vp.size[1]}, {samples}x MSAA    : {_ms(scene)}")
+    draw_data = imgui.get_draw_data()
+    gui = timed(lambda i: ui.app.renderer.render(draw_data, ui.runner.fbo, force=True))
+    print(f"  UI draw (ImGui, whole window, forced)       : {_ms(gui)}")
 
 
 def key_drag_1000() -> None:

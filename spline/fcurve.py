@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from itertools import chain
+from operator import attrgetter
 
 import numpy as np
 
@@ -42,6 +44,7 @@ _F32 = np.float32
 _FLT_EPSILON = float(np.finfo(np.float32).eps)
 _EXACT_THRESHOLD = _F32(0.0001)  # a frame this close to a key takes the key's value
 _MERGE_THRESHOLD = _F32(0.01)  # BEZT_BINARYSEARCH_THRESH
+_SMALL_CURVE = 16  # up to this many keys, update() works key by key (numpy calls cost more)
 _ROOT_LO, _ROOT_HI = -1.0e-10, 1.000001  # Blender's accepted root window
 
 
@@ -1057,34 +1060,37 @@ class FCurve:
             For an unknown setting or key field, naming it.
         """
         self._check_settings()
-        for i, k in enumerate(self.keys):
-            if k.interpolation not in _KIND:
-                raise ValueError(f"keys[{i}].interpolation: {k.interpolation!r} is not one of "
-                                 f"{', '.join(INTERPOLATIONS)}")
-            if k.easing not in _easing.EASING_MODES:
-                raise ValueError(f"keys[{i}].easing: {k.easing!r} is not one of "
-                                 f"{', '.join(_easing.EASING_MODES)}")
-            for side in ("handle_left_type", "handle_right_type"):
-                if getattr(k, side) not in HANDLE_TYPES:
-                    raise ValueError(f"keys[{i}].{side}: {getattr(k, side)!r} is not one of "
-                                     f"{', '.join(HANDLE_TYPES)}")
-        keys = _sort_and_clamp(self.keys)
-        keys = _merge_duplicates(keys)
+        _check_keys(self.keys)
+        keys = sorted(self.keys, key=_FRAME)  # stable, as Blender's sort_time_fcurve
+        n = len(keys)
+        frames = np.fromiter(map(_FRAME, keys), dtype=np.float64, count=n)
+        f32 = frames.astype(_F32)
+        if n <= _SMALL_CURVE or bool(np.any(f32[1:] - f32[:-1] <= _MERGE_THRESHOLD)):
+            # short curves (cheaper in Python than in numpy calls) and near-duplicate
+            # keys (rare): sort, clamp and merge key by key, on the Key objects
+            keys = _merge_duplicates(_sort_and_clamp(keys))
+            n = len(keys)
+            frames = np.fromiter(map(_FRAME, keys), dtype=np.float64, count=n)
+            hl = np.array([k.handle_left for k in keys], dtype=np.float64).reshape(n, 2)
+            hr = np.array([k.handle_right for k in keys], dtype=np.float64).reshape(n, 2)
+        else:
+            hl, hr = _swap_and_clamp(keys, frames)
         self.keys[:] = keys
-        if len(keys) >= 2:
-            stored_l = [k.handle_left for k in keys]
-            stored_r = [k.handle_right for k in keys]
+        if n >= 2:
             new_l, new_r = recalc_handles(
-                [k.frame for k in keys], [k.value for k in keys], stored_l, stored_r,
-                [HANDLE_TYPES[k.handle_left_type] for k in keys],
-                [HANDLE_TYPES[k.handle_right_type] for k in keys],
-                [k.select_left_handle for k in keys],
+                frames, np.fromiter(map(_VALUE, keys), dtype=np.float64, count=n), hl, hr,
+                [HANDLE_TYPES[t] for t in map(_LEFT_TYPE, keys)],
+                [HANDLE_TYPES[t] for t in map(_RIGHT_TYPE, keys)],
+                list(map(_SELECT_LEFT, keys)),
                 extrapolation=self.extrapolation, cyclic=self.is_cyclic(),
                 smoothing=self.auto_smoothing)
-            for k, ol, orr, nl, nr in zip(keys, stored_l, stored_r, new_l.tolist(),
-                                          new_r.tolist(), strict=True):
-                k.handle_left = _keep_if_same(ol, nl)
-                k.handle_right = _keep_if_same(orr, nr)
+            kept_l = _keep_if_same(hl, new_l)
+            kept_r = _keep_if_same(hr, new_r)
+            lefts = zip(kept_l[:, 0].tolist(), kept_l[:, 1].tolist(), strict=True)
+            rights = zip(kept_r[:, 0].tolist(), kept_r[:, 1].tolist(), strict=True)
+            for k, left, right in zip(keys, lefts, rights, strict=True):
+                k.handle_left = left
+                k.handle_right = right
         # the evaluation arrays are rebuilt on first use (TrackSet packs many at once)
         self._pack = None
         self._signature = self._settings_signature()
@@ -1187,19 +1193,75 @@ class FCurve:
         return fc
 
 
-def _keep_if_same(old, new):
-    """Keep the stored handle when recalculation reproduces it to rounding.
+_FRAME = attrgetter("frame")
+_VALUE = attrgetter("value")
+_LEFT_TYPE = attrgetter("handle_left_type")
+_RIGHT_TYPE = attrgetter("handle_right_type")
+_SELECT_LEFT = attrgetter("select_left_handle")
+_CHOICES = attrgetter("interpolation", "easing", "handle_left_type", "handle_right_type")
+
+
+def _check_keys(keys: list[Key]) -> None:
+    """Raise ValueError naming the first key field with an unknown choice."""
+    allowed = (_KIND, _easing.EASING_MODES, HANDLE_TYPES, HANDLE_TYPES)
+    if all(all(v in ok for v, ok in zip(combo, allowed, strict=True))
+           for combo in set(map(_CHOICES, keys))):
+        return
+    for i, k in enumerate(keys):
+        if k.interpolation not in _KIND:
+            raise ValueError(f"keys[{i}].interpolation: {k.interpolation!r} is not one of "
+                             f"{', '.join(INTERPOLATIONS)}")
+        if k.easing not in _easing.EASING_MODES:
+            raise ValueError(f"keys[{i}].easing: {k.easing!r} is not one of "
+                             f"{', '.join(_easing.EASING_MODES)}")
+        for side in ("handle_left_type", "handle_right_type"):
+            if getattr(k, side) not in HANDLE_TYPES:
+                raise ValueError(f"keys[{i}].{side}: {getattr(k, side)!r} is not one of "
+                                 f"{', '.join(HANDLE_TYPES)}")
+
+
+def _keep_if_same(old: np.ndarray, new: np.ndarray) -> np.ndarray:
+    """Keep the stored handles (n, 2) where recalculation reproduces them to rounding.
 
     Recalculation is idempotent up to the last bit or so (aligned handles are
     re-rotated by a length ratio); keeping the stored bits makes
     load -> save -> load exactly lossless.
     """
-    nx, ny = new
-    if old is not None:
-        ox, oy = old
-        if abs(ox - nx) <= 1e-12 * (1.0 + abs(nx)) and abs(oy - ny) <= 1e-12 * (1.0 + abs(ny)):
-            return (ox, oy)
-    return (nx, ny)
+    same = (np.abs(old - new) <= 1e-12 * (1.0 + np.abs(new))).all(axis=1)
+    return np.where(same[:, None], old, new)
+
+
+def _points(points: list) -> np.ndarray:
+    """(n, 2) float64 array of (frame, value) pairs."""
+    flat = np.fromiter(chain.from_iterable(points), dtype=np.float64)
+    if flat.shape[0] != 2 * len(points):  # some point is not a pair: let numpy say which
+        return np.array(points, dtype=np.float64).reshape(len(points), 2)
+    return flat.reshape(-1, 2)
+
+
+def _swap_and_clamp(keys: list[Key], frames: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The handle part of :func:`_sort_and_clamp` for sorted keys, as (n, 2) arrays.
+
+    A key without a handle gets a flat one a frame away; handles on the wrong
+    side of their key are swapped when both are, else moved onto the key.
+    """
+    hl = [k.handle_left for k in keys]
+    hr = [k.handle_right for k in keys]
+    if None in hl or None in hr:
+        for i, k in enumerate(keys):
+            if hl[i] is None:
+                hl[i] = (k.frame - 1.0, k.value)
+            if hr[i] is None:
+                hr[i] = (k.frame + 1.0, k.value)
+    left = _points(hl)
+    right = _points(hr)
+    swap = (left[:, 0] > frames) & (right[:, 0] < frames)
+    if swap.any():
+        left[swap], right[swap] = right[swap], left[swap].copy()
+    keep = ~swap
+    left[:, 0] = np.where(keep & (left[:, 0] > frames), frames, left[:, 0])
+    right[:, 0] = np.where(keep & (right[:, 0] < frames), frames, right[:, 0])
+    return left, right
 
 
 def _sort_and_clamp(keys: list[Key]) -> list[Key]:

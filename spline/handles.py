@@ -22,8 +22,10 @@ symmetric flattening and the ``cont_accel`` pass.
 Blender does all of this in float32 arithmetic and the results show it
 (aligned handles next to a tiny handle, steep keys a hundredth of a frame
 apart), so the arithmetic here is float32 too, operation for operation; only
-the tridiagonal solve runs in double, as Blender's does.  The work is per
-curve and per edit, never per frame, so it is a plain loop over the keys.
+the tridiagonal solve runs in double, as Blender's does.  The per-key rules
+run on float32 arrays over all keys at once (the editor recalculates a long
+curve on every mouse move); the ``cont_accel`` solve is a scalar pass over
+the runs of free auto keys.
 """
 
 from __future__ import annotations
@@ -48,6 +50,8 @@ _CONT_LEN = (_F32(6.0) / _LEGACY_LEN) * _LEGACY_LEN  # makes cont_accel handles 
 _FIVE = _F32(5.0)
 _ALIGN_EPS = _F32(1e-5)
 _FLT_MAX = _F32(np.finfo(np.float32).max)
+# Up to this many keys the key-by-key loop beats ~100 numpy calls on tiny arrays.
+_SCALAR_MAX_KEYS = 16
 
 
 def time_clamp_bounds(x: float) -> tuple[float, float]:
@@ -86,19 +90,20 @@ def recalc_handles(
     extrapolation: str = "constant",
     cyclic: bool = False,
     smoothing: str = "none",
+    method: str = "auto",
 ) -> tuple[np.ndarray, np.ndarray]:
     """Recalculate the handles of sorted, de-duplicated keys as Blender does.
 
     Parameters
     ----------
-    x, y : sequence of float, shape (n,)
+    x, y : array_like of float, shape (n,)
         Key frames (strictly increasing) and values.
-    left, right : sequence, shape (n, 2)
+    left, right : array_like, shape (n, 2)
         Current handles, absolute ``(frame, value)``, already swapped/clamped
         by the sort step.
-    h1, h2 : sequence of int, shape (n,)
+    h1, h2 : array_like of int, shape (n,)
         Left / right handle types (``HANDLE_TYPES`` codes).
-    select_left : sequence of bool, shape (n,), optional
+    select_left : array_like of bool, shape (n,), optional
         Selection of the left handle: Blender's tie-break for aligned+aligned.
     extrapolation : {"constant", "linear"}
         The curve's extrapolation (constant flattens fully-auto end keys).
@@ -108,6 +113,11 @@ def recalc_handles(
         neighbours, provided both ends are fully auto.
     smoothing : {"none", "cont_accel"}
         Auto-smoothing mode.
+    method : {"auto", "array", "scalar"}
+        The per-key rules on float32 arrays over all keys, or key by key on
+        float32 scalars (Blender's loop as written; cheaper below
+        ``_SCALAR_MAX_KEYS`` keys, where numpy's per-call cost dominates).
+        Both give the same bits.
 
     Returns
     -------
@@ -115,22 +125,211 @@ def recalc_handles(
         Recalculated handles (float32 values, as Blender stores them).
     """
     n = len(x)
-    L = [[_F32(p[0]), _F32(p[1])] for p in left]
-    R = [[_F32(p[0]), _F32(p[1])] for p in right]
-    if n >= 2:
-        X = [_F32(v) for v in x]
-        Y = [_F32(v) for v in y]
-        H1 = [int(v) for v in h1]
-        H2 = [int(v) for v in h2]
-        sel = [bool(v) for v in select_left] if select_left is not None else [False] * n
+    if method == "auto":
+        method = "scalar" if n <= _SCALAR_MAX_KEYS else "array"
+    if method not in ("array", "scalar"):
+        raise ValueError(f"method: {method!r} is not one of auto, array, scalar")
+    smooth = smoothing != "none"
+    if method == "array" and n >= 2:
+        L = np.array(left, dtype=np.float64).reshape(n, 2).astype(_F32)
+        R = np.array(right, dtype=np.float64).reshape(n, 2).astype(_F32)
+        X = np.asarray(x, dtype=np.float64).astype(_F32)
+        Y = np.asarray(y, dtype=np.float64).astype(_F32)
+        H1 = np.asarray(h1, dtype=np.int8)
+        H2 = np.asarray(h2, dtype=np.int8)
+        sel = (np.asarray(select_left, dtype=bool) if select_left is not None
+               else np.zeros(n, dtype=bool))
         with np.errstate(all="ignore"):
-            _recalc(X, Y, L, R, H1, H2, sel, extrapolation, cyclic, smoothing != "none")
-    as_array = np.array  # float32 scalars -> exact float64 values
-    return (as_array([[float(a), float(b)] for a, b in L], dtype=np.float64).reshape(n, 2),
-            as_array([[float(a), float(b)] for a, b in R], dtype=np.float64).reshape(n, 2))
+            locked, cycle = _recalc(X, Y, L, R, H1, H2, sel, extrapolation, cyclic, smooth)
+        if not smooth:
+            return L.astype(np.float64), R.astype(np.float64)
+        # float32 scalars in lists for the smoothing pass
+        Xs, Ys, Ls, Rs = list(X), list(Y), [list(p) for p in L], [list(p) for p in R]
+        H1s, H2s, locked = H1.tolist(), H2.tolist(), locked.tolist()
+    else:
+        Ls = [[_F32(p[0]), _F32(p[1])] for p in left]
+        Rs = [[_F32(p[0]), _F32(p[1])] for p in right]
+        if n >= 2:
+            Xs = [_F32(v) for v in x]
+            Ys = [_F32(v) for v in y]
+            H1s = [int(v) for v in h1]
+            H2s = [int(v) for v in h2]
+            sel = [bool(v) for v in select_left] if select_left is not None else [False] * n
+            with np.errstate(all="ignore"):
+                locked, cycle = _recalc_scalar(Xs, Ys, Ls, Rs, H1s, H2s, sel, extrapolation,
+                                               cyclic, smooth)
+    if smooth and n >= 2:
+        # the smoothing pass is a global solve with a few scalar loops
+        with np.errstate(all="ignore"):
+            _smooth_fcurve(Xs, Ys, Ls, Rs, H1s, H2s, locked, cycle)
+    return (np.array(Ls, dtype=_F32).reshape(n, 2).astype(np.float64),
+            np.array(Rs, dtype=_F32).reshape(n, 2).astype(np.float64))
 
 
 def _recalc(X, Y, L, R, H1, H2, sel, extrapolation, cyclic, smooth):
+    """Steps 1-6 of Blender's key loop for every key at once; updates L, R in place.
+
+    Blender runs the keys first to last, but a key's handles depend only on
+    its own handles and the neighbouring *keys* (never on a neighbour's
+    handles), so all keys are computed together in float32 arrays with the
+    same operation order.  Returns Blender's per-key 'locked' flags and
+    whether the curve is treated as cyclic.
+    """
+    n = X.shape[0]
+    auto1 = (H1 == AUTO) | (H1 == AUTO_CLAMPED)
+    auto2 = (H2 == AUTO) | (H2 == AUTO_CLAMPED)
+    autoh = auto1 & auto2
+    cycle = bool(cyclic) and bool(autoh[0]) and bool(autoh[-1])
+
+    # 1. time clamp (every handle type), see time_clamp_bounds
+    lows = np.nextafter(X - _F32(0.001), _F32(-np.inf))
+    highs = np.nextafter(X + _F32(0.001), _F32(np.inf))
+    lx = np.where(L[:, 0] > lows, lows, L[:, 0])
+    rx = np.where(R[:, 0] < highs, highs, R[:, 0])
+    ly = L[:, 1].copy()
+    ry = R[:, 1].copy()
+
+    # neighbouring keys; the end keys of a cyclic curve see wrapped ones (cycle_offset_triple)
+    has_prev = np.ones(n, dtype=bool)
+    has_next = np.ones(n, dtype=bool)
+    px = np.empty(n, dtype=_F32)
+    py = np.empty(n, dtype=_F32)
+    nx = np.empty(n, dtype=_F32)
+    ny = np.empty(n, dtype=_F32)
+    px[1:], py[1:] = X[:-1], Y[:-1]
+    nx[:-1], ny[:-1] = X[1:], Y[1:]
+    if cycle:
+        px[0] = X[n - 2] + (X[0] - X[n - 1])
+        py[0] = Y[n - 2] + (Y[0] - Y[n - 1])
+        nx[-1] = X[1] + (X[n - 1] - X[0])
+        ny[-1] = Y[1] + (Y[n - 1] - Y[0])
+    else:
+        has_prev[0] = has_next[-1] = False
+        # a missing neighbour is the mirror image of the other one
+        px[0] = _TWO * X[0] - nx[0]
+        py[0] = _TWO * Y[0] - ny[0]
+        nx[-1] = _TWO * X[-1] - px[-1]
+        ny[-1] = _TWO * Y[-1] - py[-1]
+    locked = np.zeros(n, dtype=bool)
+    # 2.-5. calchandleNurb_intern for every key
+    dax, day = X - px, Y - py
+    dbx, dby = nx - X, ny - Y
+    len_a = np.where(dax != 0, dax, _ONE)
+    len_b = np.where(dbx != 0, dbx, _ONE)
+    tx = dbx / len_b + dax / len_a
+    ty = dby / len_b + day / len_a
+    length = np.full(n, _CONT_LEN, dtype=_F32) if smooth else tx * _LEGACY_LEN
+    act = (auto1 | auto2) & (length != 0)
+    if act.any():
+        if not smooth:
+            len_a = np.where(len_a > _FIVE * len_b, _FIVE * len_b, len_a)
+            len_b = np.where(len_b > _FIVE * len_a, _FIVE * len_a, len_b)
+        both = has_prev & has_next
+        yd1 = py - Y
+        yd2 = ny - Y
+        extremum = ((yd1 <= 0) & (yd2 <= 0)) | ((yd1 >= 0) & (yd2 >= 0))
+        falling = yd1 <= 0
+        # left handle
+        m = act & auto1
+        f = -(len_a / length)
+        lx = np.where(m, X + tx * f, lx)
+        ly = np.where(m, Y + ty * f, ly)
+        mc = m & (H1 == AUTO_CLAMPED) & both
+        flat_l = mc & extremum
+        ly = np.where(flat_l, Y, ly)
+        mc &= ~extremum
+        left_violate = mc & np.where(falling, py > ly, py < ly)
+        ly = np.where(left_violate, py, ly)
+        # right handle
+        m = act & auto2
+        f = len_b / length
+        rx = np.where(m, X + tx * f, rx)
+        ry = np.where(m, Y + ty * f, ry)
+        mc = m & (H2 == AUTO_CLAMPED) & both
+        flat_r = mc & extremum
+        ry = np.where(flat_r, Y, ry)
+        mc &= ~extremum
+        right_violate = mc & np.where(falling, ny < ry, ny > ry)
+        ry = np.where(right_violate, ny, ry)
+        locked = flat_l | flat_r
+        # make the other handle collinear again, keeping its x
+        if left_violate.any() or right_violate.any():
+            h1x = lx - X
+            h2x = X - rx
+            new_ry = Y + ((Y - ly) / h1x) * h2x
+            new_ly = Y + ((Y - ry) / h2x) * h1x
+            ry = np.where(left_violate, new_ry, ry)
+            ly = np.where(~left_violate & right_violate, new_ly, ly)
+
+    vec = H1 == VECTOR
+    if vec.any():
+        lx = np.where(vec, X + dax * -_THIRD, lx)
+        ly = np.where(vec, Y + day * -_THIRD, ly)
+    vec = H2 == VECTOR
+    if vec.any():
+        rx = np.where(vec, X + dbx * _THIRD, rx)
+        ry = np.where(vec, Y + dby * _THIRD, ry)
+
+    aligned = (H1 != FREE) & (H2 != FREE) & ((H1 == ALIGNED) | (H2 == ALIGNED))
+    if aligned.any():
+        lx, ly, rx, ry = _align(X, Y, lx, ly, rx, ry, H1, H2, sel, aligned)
+
+    # 6. end keys of a non-cyclic curve with constant extrapolation are flat
+    if not cycle and extrapolation == "constant":
+        for i in (0, n - 1):
+            if autoh[i]:
+                ly[i] = ry[i] = Y[i]
+                locked[i] = True
+    if cycle and (locked[0] or locked[-1]):
+        for i in (0, n - 1):
+            ly[i] = ry[i] = Y[i]
+            locked[i] = True
+    L[:, 0], L[:, 1], R[:, 0], R[:, 1] = lx, ly, rx, ry
+    return locked, cycle
+
+
+def _align(X, Y, lx, ly, rx, ry, H1, H2, select_left, m):
+    """Turn aligned handles to oppose the other one, each keeping its length (keys ``m``).
+
+    With both sides aligned, the left handle follows the right one unless the
+    left handle is selected (Blender's order of calculation).
+    """
+    la = _length(X, Y, lx, ly)
+    lb = _length(X, Y, rx, ry)
+    la = np.where(la == 0, _ONE, la)
+    lb = np.where(lb == 0, _ONE, lb)
+    ratio = la / lb
+    inv = _ONE / ratio
+    turn_left = m & (H1 == ALIGNED) & (lb > _ALIGN_EPS)
+    turn_right = m & (H2 == ALIGNED) & (la > _ALIGN_EPS)
+    right_first = select_left
+
+    def left_from(rx, ry):
+        return X + ratio * (X - rx), Y + ratio * (Y - ry)
+
+    def right_from(lx, ly):
+        return X + inv * (X - lx), Y + inv * (Y - ly)
+
+    # first turn: right for keys with the left handle selected, left for the others
+    t = turn_right & right_first
+    nrx, nry = right_from(lx, ly)
+    rx, ry = np.where(t, nrx, rx), np.where(t, nry, ry)
+    t = turn_left & ~right_first
+    nlx, nly = left_from(rx, ry)
+    lx, ly = np.where(t, nlx, lx), np.where(t, nly, ly)
+    # second turn, from the other handle as it is now
+    t = turn_left & right_first
+    nlx, nly = left_from(rx, ry)
+    lx, ly = np.where(t, nlx, lx), np.where(t, nly, ly)
+    t = turn_right & ~right_first
+    nrx, nry = right_from(lx, ly)
+    rx, ry = np.where(t, nrx, rx), np.where(t, nry, ry)
+    return lx, ly, rx, ry
+
+
+def _recalc_scalar(X, Y, L, R, H1, H2, sel, extrapolation, cyclic, smooth):
+    """Steps 1-6 key by key on float32 scalars (lists), as Blender's loop; same results as
+    :func:`_recalc`, cheaper for short curves where numpy's per-call cost dominates."""
     n = len(X)
     cycle = bool(cyclic) and _is_autoh(H1[0], H2[0]) and _is_autoh(H1[-1], H2[-1])
     locked = [False] * n
@@ -166,8 +365,7 @@ def _recalc(X, Y, L, R, H1, H2, sel, extrapolation, cyclic, smooth):
             L[i][1] = R[i][1] = Y[i]
             locked[i] = True
 
-    if smooth:
-        _smooth_fcurve(X, Y, L, R, H1, H2, locked, cycle)
+    return locked, cycle
 
 
 def _calc_key(i, X, Y, L, R, H1, H2, select_left, prev, nxt, smooth) -> bool:
@@ -246,11 +444,11 @@ def _calc_key(i, X, Y, L, R, H1, H2, select_left, prev, nxt, smooth) -> bool:
         R[i][1] = ky + dby * _THIRD
 
     if FREE not in (h1, h2) and ALIGNED in (h1, h2):
-        _align(kx, ky, L[i], R[i], h1, h2, select_left)
+        _align_scalar(kx, ky, L[i], R[i], h1, h2, select_left)
     return locked
 
 
-def _align(kx, ky, lh, rh, h1, h2, select_left):
+def _align_scalar(kx, ky, lh, rh, h1, h2, select_left):
     """Turn aligned handles to oppose the other one, each keeping its length.
 
     With both sides aligned, the left handle follows the right one unless the

@@ -671,7 +671,13 @@ def _launch_headless(args, state: EditorState) -> int:
     try:
         ui.frames(args.frames or SETTLE_FRAMES)
         if args.python:
-            _run_script(args.python, app, ui)
+            try:
+                _run_script(args.python, app, ui)
+            except Exception as exc:  # the user's script: show where it failed, then exit 2
+                import traceback
+
+                traceback.print_exc()
+                return error(f"{args.python}: {type(exc).__name__}: {exc}")
             ui.frames(2)
         if args.screenshot:
             try:
@@ -711,7 +717,14 @@ def _launch_window(args, state: EditorState) -> int:
         window.set_title(state.title)
         if not script_done[0] and app.frame_count >= SETTLE_FRAMES:
             script_done[0] = True
-            _run_script(args.python, app, None)
+            try:
+                _run_script(args.python, app, None)
+            except Exception as exc:  # the user's script; the editor stays open
+                import traceback
+
+                traceback.print_exc()
+                app.dialogs.message("Script failed", f"{args.python}: {type(exc).__name__}: "
+                                                     f"{exc}")
         if frames_left[0] is not None:
             frames_left[0] -= 1
             if frames_left[0] <= 0:

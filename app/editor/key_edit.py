@@ -714,9 +714,4 @@ def selected_channels(state: Any) -> set[str]:
     Kept on the selection object so the Graph Editor and the Dope Sheet agree
     on where pasted and inserted keys go.
     """
-    sel = state.selection
-    chosen = getattr(sel, "channels", None)
-    if chosen is None:
-        chosen = set()
-        sel.channels = chosen
-    return chosen
+    return state.selection.channels

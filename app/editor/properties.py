@@ -61,12 +61,14 @@ def _continuous(state: EditorState, label: str, changed: bool, apply: Callable[[
         state.end_drag()
 
 
-def _combo(label: str, current: str, options: tuple[str, ...],
-           state: EditorState | None = None, pretty: bool = True) -> str | None:
+def _combo(label: str, current: str, options, state: EditorState | None = None,
+           pretty: bool = True) -> str | None:
     """A combo of names; returns the newly picked one or None.
 
-    With ``state``, the combo is recorded as ``combo:LABEL`` and each open entry
-    as ``combo:LABEL/OPTION`` (for tests and scripts).
+    ``options`` is a tuple of names, or a function giving them (called only
+    while the combo is open). With ``state``, the combo is recorded as
+    ``combo:LABEL`` and each open entry as ``combo:LABEL/OPTION`` (for tests
+    and scripts).
     """
     picked = None
     show = _pretty if pretty else str
@@ -75,7 +77,7 @@ def _combo(label: str, current: str, options: tuple[str, ...],
     if state is not None:
         state.record_item(name)
     if opened:
-        for option in options:
+        for option in options() if callable(options) else options:
             if imgui.selectable(show(option), option == current)[0] and option != current:
                 picked = option
             if state is not None:
@@ -389,9 +391,12 @@ def _object_section(state: EditorState, obj) -> None:
         _row_label("Kind")
         imgui.text(obj.kind)
         _row_label("Parent")
-        options = ("(none)", *(o.name for o in state.doc.objects
-                               if obj.name not in commands.ancestors(state.doc, o.name)))
-        picked = _combo("##parent", obj.parent or "(none)", options, state, pretty=False)
+        def parents() -> tuple[str, ...]:
+            # Not the object itself nor its descendants: that would make a cycle.
+            return ("(none)", *(o.name for o in state.doc.objects
+                                if obj.name not in commands.ancestors(state.doc, o.name)))
+
+        picked = _combo("##parent", obj.parent or "(none)", parents, state, pretty=False)
         if picked is not None:
             try:
                 commands.set_parent(state, obj.name, None if picked == "(none)" else picked)

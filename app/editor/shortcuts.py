@@ -52,6 +52,8 @@ SHORTCUTS: tuple[Shortcut, ...] = (
     # Viewport
     Shortcut("v_select", "Left click", "Select object / bone / path point (Shift: add)",
              "Viewport"),
+    Shortcut("v_select_exact", "Ctrl+click",
+             "Select the shape itself, not the animated parent it rides on", "Viewport"),
     Shortcut("v_drag", "Left drag", "Move object, rotate bone, move path point or handle",
              "Viewport"),
     Shortcut("v_cancel", "Right click / Esc", "Cancel the drag in progress", "Viewport"),
@@ -91,6 +93,10 @@ SHORTCUTS: tuple[Shortcut, ...] = (
     Shortcut("g_frame_sel", "Numpad . / F", "Frame selected", "Graph Editor"),
     Shortcut("g_view", "Middle drag / wheel", "Pan / zoom time (Ctrl+wheel: zoom values)",
              "Graph Editor"),
+    Shortcut("g_insert_click", "Ctrl+click", "Insert a key at the mouse", "Graph Editor"),
+    Shortcut("g_curve", "Click a curve", "Select all its keys and make it the active channel",
+             "Graph Editor"),
+    Shortcut("g_jump", "Up / Down", "Jump to the next / previous key", "Graph Editor"),
     # Timeline / Dope Sheet
     Shortcut("t_scrub", "Drag in the ruler", "Scrub the current frame", "Timeline"),
     Shortcut("t_select", "Click / drag / B", "Select keys, box select", "Timeline"),
@@ -104,6 +110,11 @@ SHORTCUTS: tuple[Shortcut, ...] = (
     Shortcut("t_interp", "T", "Interpolation menu", "Timeline"),
     Shortcut("t_jump", "Up / Down", "Jump to the next / previous key", "Timeline"),
     Shortcut("t_home", "Home", "Show the whole frame range", "Timeline"),
+    Shortcut("t_view", "Middle drag / wheel / Ctrl+wheel",
+             "Pan time / scroll rows (zoom when they fit) / zoom time", "Timeline"),
+    Shortcut("t_free", "Ctrl while moving", "Move keys off whole frames", "Timeline"),
+    Shortcut("t_channels", "Click / Shift+click a channel name", "Pick channels to paste into",
+             "Timeline"),
 )
 
 AREAS = ("Global", "Viewport", "Properties", "Graph Editor", "Timeline")
@@ -121,8 +132,16 @@ def keys_for(action: str) -> str:
     return ""
 
 
+# Held down, these repeat (stepping through frames), as in Blender.
+REPEATING = {chord(K.left_arrow), chord(K.right_arrow)}
+
+
 def pressed(action_chord: int) -> bool:
-    """True on the frame a chord is pressed (exact modifiers, key repeat for arrows)."""
+    """True on the frame a chord is pressed (exact modifiers; arrows repeat when held)."""
+    if action_chord in REPEATING:
+        io = imgui.get_io()
+        no_mods = not (io.key_ctrl or io.key_shift or io.key_alt or io.key_super)
+        return no_mods and imgui.is_key_pressed(imgui.Key(action_chord), True)
     return imgui.is_key_chord_pressed(action_chord)
 
 

@@ -38,6 +38,8 @@ class Selection:
     keys: set[tuple[int, int]] = field(default_factory=set)
     handles: set[tuple[int, int, str]] = field(default_factory=set)
     paths: set[tuple[str, int]] = field(default_factory=set)  # (path name, point index)
+    # channels picked in a channel list: where pasted and inserted keys go
+    channels: set[str] = field(default_factory=set)
     active_track: int | None = None
     active_object: str | None = None
     active_bone: tuple[str, str] | None = None
@@ -45,6 +47,7 @@ class Selection:
     def clear(self) -> None:
         self.clear_scene()
         self.clear_keys()
+        self.channels.clear()
         self.active_track = None
 
     def clear_scene(self) -> None:

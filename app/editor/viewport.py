@@ -23,7 +23,7 @@ from imgui_bundle import imgui
 from app.editor import commands
 from app.editor.state import OVERLAY_NAMES, EditorState
 
-FULL_SAMPLES = 4             # multisampling of the still scene
+FULL_SAMPLES = 1             # the shaders smooth edges themselves; MSAA costs ~4x on software GL
 DRAG_BUDGET_S = 0.006        # scene render time above which drags elsewhere throttle it
 PICK_RADIUS_PX = 7.0         # how close (pixels) a click must be to a point or a bone
 ZOOM_STEP = 1.15             # one wheel notch
@@ -78,6 +78,7 @@ class Viewport:
         self.renders = 0               # GPU renders done (for tests and the benchmark)
         self._render_key = None
         self._render_seconds = 0.0     # how long the last render took (CPU + GPU submit)
+        self._last_frame: float | None = None
         self._skipped = 0
         renderer_name = str(ctx.info.get("GL_RENDERER", "")).lower()
         # On a software rasterizer, multisampling is dropped while things move and
@@ -248,7 +249,6 @@ class Viewport:
         if imgui.small_button("Frame All"):
             self.frame_all_next = True
         imgui.pop_style_var(2)
-        imgui.set_cursor_pos_y(imgui.get_cursor_pos_y())
 
     def _draw_hud(self, state: EditorState, dl, p0, p1) -> None:
         """Frame number and what is under the mouse, in the canvas corner."""
@@ -270,7 +270,10 @@ class Viewport:
 
     def _render_if_needed(self, state: EditorState) -> None:
         sel = state.selection
-        moving = state.playing or state.dragging or self.drag is not None
+        # Scrubbing counts as moving too: the frame changed since the last picture.
+        moving = (state.playing or state.dragging or self.drag is not None
+                  or state.frame != self._last_frame)
+        self._last_frame = state.frame
         samples = 1 if (moving and self.software_gl) else FULL_SAMPLES
         key = (
             samples,
@@ -366,8 +369,20 @@ class Viewport:
     def _editable_points(path) -> np.ndarray:
         return np.asarray(path.to_path2d().editable_points(), dtype=float)
 
-    def pick(self, state: EditorState, px: np.ndarray) -> Hit | None:
-        """What is under canvas pixel ``px``: path points, then bones, then shapes."""
+    def pick(self, state: EditorState, px: np.ndarray, exact: bool = False) -> Hit | None:
+        """What a click at canvas pixel ``px`` selects.
+
+        Path points first, then bones, then shapes. A shape that carries no
+        animation of its own under an animated parent picks that parent (the
+        "rig" the animator keys, as the ball under its rig in the demo) unless
+        ``exact`` (Ctrl+click) asks for the shape itself.
+        """
+        hit = self._pick_raw(state, px)
+        if hit is not None and hit.kind == "object" and not exact:
+            hit = Hit("object", _animated_owner(state, hit.name))
+        return hit
+
+    def _pick_raw(self, state: EditorState, px: np.ndarray) -> Hit | None:
         camera = self.camera
         world = camera.pixel_to_world(px)
         tol_world = PICK_RADIUS_PX * self.scale / camera.pixels_per_unit
@@ -416,7 +431,7 @@ class Viewport:
         px = self.screen_to_pixel(mouse.x, mouse.y)
         camera = self.camera
         if hovered and self.drag is None:
-            self.hover = self.pick(state, px)
+            self.hover = self.pick(state, px, exact=io.key_ctrl)
         elif not hovered and self.drag is None:
             self.hover = None
         # Zoom around the cursor: the world point under it stays put.
@@ -485,7 +500,7 @@ class Viewport:
             state.auto_key = not state.auto_key
 
     def _press(self, state: EditorState, px: np.ndarray) -> None:
-        hit = self.pick(state, px)
+        hit = self.pick(state, px, exact=imgui.get_io().key_ctrl)
         sel = state.selection
         shift = imgui.get_io().key_shift
         if hit is None:
@@ -584,7 +599,7 @@ class Viewport:
         """An object riding a path is dragged along it: the drag sets ``path_offset``."""
         path = state.doc.path(obj.follow_path.path).to_path2d()
         u, _pt, _d = path.closest_point(world)
-        total = float(path.length) if not callable(path.length) else float(path.length())
+        total = float(path.length)
         fraction = float(path.arc_length(u)) / total if total > 0 else 0.0
         target = f"{obj.name}/path_offset"
         drag.refused = not commands.set_values(state, {target: fraction}, f"Move {obj.name}")
@@ -611,6 +626,17 @@ class Viewport:
 # ---------------------------------------------------------------------------
 # Geometry helpers
 # ---------------------------------------------------------------------------
+
+def _animated_owner(state: EditorState, name: str) -> str:
+    """``name``, or its nearest ancestor that has tracks when ``name`` has none."""
+    animated = {t.target.split("/", 1)[0] for t in state.doc.tracks}
+    if name in animated:
+        return name
+    for ancestor in commands.ancestors(state.doc, name)[1:]:
+        if ancestor in animated:
+            return ancestor
+    return name
+
 
 def _is_armature(doc, name: str) -> bool:
     try:

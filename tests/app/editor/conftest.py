@@ -75,6 +75,12 @@ def scene_dict() -> dict:
 
 
 @pytest.fixture
+def scene_data() -> dict:
+    """The test scene as a fresh JSON dict, for tests that add to it."""
+    return scene_dict()
+
+
+@pytest.fixture
 def scene_doc() -> Document:
     return Document.from_dict(scene_dict(), "<test scene>")
 

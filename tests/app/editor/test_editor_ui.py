@@ -485,3 +485,23 @@ def test_a_failing_panel_costs_a_frame_not_the_session(open_editor, scene_file, 
     monkeypatch.setattr(properties, "draw", real)
     ui.click("outliner:object:box")
     assert "properties:key:box/rotation" in ui.state.ui_rects
+
+
+def test_clicking_a_shape_on_an_animated_rig_selects_the_rig(open_editor, tmp_path, scene_data):
+    from app.document import Document, save
+
+    data = scene_data
+    data["objects"].append({"name": "rig", "kind": "empty", "location.x": 0.0,
+                            "location.y": 2.0})
+    data["objects"][0]["parent"] = "rig"          # the box rides on the rig...
+    data["objects"][0]["location.y"] = -1.0
+    data["tracks"].append({"target": "rig/location.x",   # ...which carries the animation
+                           "keys": [{"frame": 1, "value": 0.0}, {"frame": 24, "value": 1.0}]})
+    path = tmp_path / "rigged.json"
+    save(Document.from_dict(data), path)
+    ui = open_editor(path)
+    box = ui.world_to_screen(ui.world_position("box"))
+    ui.click(box)
+    assert ui.state.selection.objects == {"rig"}
+    ui.click(box, mods=("ctrl",))
+    assert ui.state.selection.objects == {"box"}

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from app.document import dumps
+from app.document import dumps, loads
 from app.editor import commands
 from app.editor.history import History
 from app.editor.state import EditorState
@@ -108,8 +108,7 @@ def test_undo_is_byte_identical_across_many_kinds_of_edit(state):
     assert len(texts) == 8
     # Each undo step is a distinct, valid document (dumps re-checks it).
     assert len(set(texts)) == 8
-    assert all(dumps(__import__("app.document", fromlist=["loads"]).loads(t)) == t
-               for t in texts)
+    assert all(dumps(loads(t)) == t for t in texts)
 
 
 def test_touch_updates_handles_and_the_scene(state):

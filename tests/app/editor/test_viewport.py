@@ -135,3 +135,26 @@ def test_joint_type_from_properties_makes_a_corner(open_editor, scene_file):
     ui.drag(start, (start[0] + 25, start[1] + 25))
     after = np.array(ui.state.doc.path("arc").points)
     assert np.allclose(after[2], pts[2]) and not np.allclose(after[4], pts[4])
+
+
+def test_dragging_a_path_rider_slides_it_along_its_path(open_editor, tmp_path, scene_data):
+    from app.document import Document, save
+
+    data = scene_data
+    data["objects"].append({"name": "rider", "kind": "circle", "radius": 0.3,
+                            "path_offset": 0.2, "follow_path": {"path": "arc"}})
+    path_file = tmp_path / "rider.json"
+    save(Document.from_dict(data), path_file)
+    ui = open_editor(path_file)
+    start = ui.world_to_screen(ui.world_position("rider"))
+    end = (float(np.floor(start[0] + 120)), float(np.floor(start[1] + 35)))
+    ui.drag(start, end)
+    vp = ui.app.viewport
+    mouse = vp.camera.pixel_to_world(vp.screen_to_pixel(*end))
+    rider = ui.world_position("rider")
+    # The rider sits at the point of its path nearest to the mouse.
+    curve = ui.state.doc.path("arc").to_path2d()
+    samples = curve.point_at_fraction(np.linspace(0, 1, 4001))
+    nearest = np.hypot(*(samples - mouse).T).min()
+    assert abs(np.hypot(*(rider - mouse)) - nearest) < 1e-3
+    assert ui.state.doc.object("rider").props["path_offset"] > 0.2

@@ -1,11 +1,14 @@
-"""Speed of the F-curve engine; prints median timings.
+"""Speed of the F-curve engine; prints medians and ratios.
 
 (a) one F-curve of 1,000 auto-clamped Bézier keys sampled at 1,000,000 sorted
     frames, against ``scipy.interpolate.CubicHermiteSpline`` on the same keys
-    (slopes taken from our recalculated handles) in the same run;
-(b) 10,000 tracks x 8 keys evaluated at one frame through ``TrackSet``;
+    (slopes taken from our recalculated handles) in the same run, interleaved;
+(b) 10,000 tracks x 8 keys evaluated at one frame through ``TrackSet``
     (default keys, and a mix of interpolations, cycles and smoothing modes);
-    also baking them over 100 frames, updating and packing them.
+    also baking them over 100 frames and packing them;
+(c) ``FCurve.update()`` (sort, clamp, merge, handle recalculation) of one
+    1,000-key curve, the editor's cost per mouse move while dragging a key, and
+    of 10,000 curves of 8 keys one after the other.
 
 Run: ``.venv/bin/python bench/bench_fcurve.py`` (scipy comes with the dev extras).
 """
@@ -20,37 +23,51 @@ import numpy as np
 from spline import FCurve, Key, TrackSet
 
 
-def _median_time(fn, repeat):
-    times = []
+def _times(fn, repeat):
+    out = []
     for _ in range(repeat):
         t0 = time.perf_counter()
         fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+        out.append(time.perf_counter() - t0)
+    return out
 
 
-def bench_one_curve(repeat=7):
+def _median_time(fn, repeat):
+    return statistics.median(_times(fn, repeat))
+
+
+def _long_curve(n=1000, interpolation="bezier"):
     rng = np.random.default_rng(1)
-    n = 1000
     frames = np.cumsum(rng.uniform(0.5, 3.0, n))
     values = np.cumsum(rng.normal(0.0, 1.0, n))
-    fc = FCurve([Key(float(f), float(v)) for f, v in zip(frames, values, strict=True)])
+    fc = FCurve([Key(float(f), float(v), interpolation=interpolation)
+                 for f, v in zip(frames, values, strict=True)])
     fc.update()
-    samples = np.linspace(frames[0] - 5.0, frames[-1] + 5.0, 1_000_000)
-    ours = _median_time(lambda: fc.evaluate(samples), repeat)
+    return fc
 
+
+def bench_one_curve(repeat=11):
+    fc = _long_curve()
+    kx = np.array([k.frame for k in fc.keys])
+    samples = np.linspace(kx[0] - 5.0, kx[-1] + 5.0, 1_000_000)
+    fc.evaluate(samples)  # warm-up
     try:
         from scipy.interpolate import CubicHermiteSpline
     except ImportError:  # pragma: no cover - scipy is a dev extra
+        ours = _median_time(lambda: fc.evaluate(samples), repeat)
         print(f"(a) 1 curve x 1000 keys at 1e6 sorted frames: ours {ours * 1e3:.1f} ms "
               "(scipy not installed, no comparison)")
         return
     h = fc.handles()
-    kx = np.array([k.frame for k in fc.keys])
     ky = np.array([k.value for k in fc.keys])
     slope = (h[:, 1, 1] - ky) / (h[:, 1, 0] - kx)
     spline = CubicHermiteSpline(kx, ky, slope, extrapolate=True)
-    theirs = _median_time(lambda: spline(samples), repeat)
+    # interleaved, so that both see the same load on a shared machine
+    ours, theirs = [], []
+    for _ in range(repeat):
+        ours += _times(lambda: fc.evaluate(samples), 1)
+        theirs += _times(lambda: spline(samples), 1)
+    ours, theirs = statistics.median(ours), statistics.median(theirs)
     print(f"(a) 1 curve x 1000 auto-clamped keys at 1e6 sorted frames: ours {ours * 1e3:.1f} ms, "
           f"scipy CubicHermiteSpline {theirs * 1e3:.1f} ms, ratio ours/scipy {ours / theirs:.2f} "
           "(goal <= 1.0)")
@@ -78,10 +95,7 @@ def _tracks(n_tracks=10_000, n_keys=8, mixed=False, seed=2):
 
 def bench_trackset(mixed, repeat=51):
     curves = _tracks(mixed=mixed)
-    t0 = time.perf_counter()
-    for c in curves:
-        c.update()
-    t_update = time.perf_counter() - t0
+    t_update = _median_time(lambda: [c.update() for c in curves], 3)
     t0 = time.perf_counter()
     ts = TrackSet(curves)
     t_pack = time.perf_counter() - t0
@@ -92,15 +106,35 @@ def bench_trackset(mixed, repeat=51):
     at = _median_time(lambda: ts.evaluate_at(next(frames)), repeat)
     kind = ("mixed interpolations, cycles, both smoothing modes" if mixed
             else "default keys: Bezier, auto-clamped")
-    print(f"(b) {len(curves)} tracks x 8 keys at one frame, {kind}: {at * 1e3:.3f} ms "
-          "(goal <= 1 ms)")
+    print(f"(b) {len(curves)} tracks x 8 keys at one frame, {kind}: {at * 1e3:.3f} ms, "
+          f"ratio to the 1 ms goal {at / 1e-3:.2f}")
     bake_frames = np.arange(0.0, 100.0)
     bake = _median_time(lambda: ts.bake(bake_frames), 3)
-    print(f"    bake x {bake_frames.size} frames: {bake * 1e3:.0f} ms; update() of every curve "
-          f"{t_update * 1e3:.0f} ms; packing into the TrackSet {t_pack * 1e3:.0f} ms")
+    print(f"    bake x {bake_frames.size} frames: {bake * 1e3:.0f} ms; packing into the TrackSet "
+          f"{t_pack * 1e3:.0f} ms")
+    print(f"(c) update() of the {len(curves)} curves of 8 keys, one by one: "
+          f"{t_update * 1e3:.0f} ms ({t_update / len(curves) * 1e6:.0f} us per curve)")
+
+
+def bench_update(repeat=31):
+    for smoothing in ("none", "cont_accel"):
+        fc = _long_curve()
+        fc.auto_smoothing = smoothing
+        fc.update()
+        key = fc.keys[500]
+
+        def drag(key=key, fc=fc):  # what the editor does per mouse move
+            key.value += 0.01
+            fc.update()
+
+        t = _median_time(drag, repeat)
+        goal = f", ratio to the 1 ms goal {t / 1e-3:.2f}" if smoothing == "none" else ""
+        print(f"(c) update() of 1 curve x 1000 keys, auto_smoothing={smoothing}: "
+              f"{t * 1e3:.2f} ms{goal}")
 
 
 if __name__ == "__main__":
     bench_one_curve()
+    bench_update()
     bench_trackset(mixed=False)
     bench_trackset(mixed=True)

@@ -146,7 +146,7 @@ _KEY_FIELDS = {"kxf": _F32, "kyf": _F32, "kind": np.int8, "direction": np.int8, 
                "bx0": _F32, "bx1": _F32, "bx2": _F32, "bx3": _F32,
                "by0": _F32, "by1": _F32, "by2": _F32, "by3": _F32,
                "ca": np.float64, "cb": np.float64, "ck": np.float64, "cp": np.float64,
-               "cp3": np.float64, "cinv": np.float64, "ckh": np.float64}
+               "cp3": np.float64, "cb2": np.float64, "ckh": np.float64}
 
 
 @dataclass
@@ -170,8 +170,9 @@ class CurvePack:
     y(t) ``by0..by3``, computed in float32 as Blender's ``findzero`` and
     ``berekeny``, the solver class ``solver`` and the double constants
     ``ca, cb, ck, cp, cp3`` of Blender's ``solve_cubic`` (see
-    :func:`_cardano_constants`), plus ``cinv = 1/(2 c3)`` and ``ckh = k/2``
-    for the sorted-frames path.
+    :func:`_cardano_constants`), plus ``cb2 = 2 c3`` and ``ckh = k/2`` for the
+    sorted-frames kernel (power-of-two scalings: (c0/c3 + k)/2 = c0/cb2 + ckh
+    to the bit).
 
     ``cache`` holds arrays derived once from the others (see :meth:`derived`).
     """
@@ -209,7 +210,7 @@ class CurvePack:
     ck: np.ndarray
     cp: np.ndarray
     cp3: np.ndarray
-    cinv: np.ndarray
+    cb2: np.ndarray
     ckh: np.ndarray
     bez: np.ndarray
     kinds_present: frozenset = field(default_factory=frozenset)
@@ -240,8 +241,13 @@ class CurvePack:
         return self.cache[name]
 
     def _derive_group_code(self):
-        """Segment kind and easing direction in one number: kind * 4 + direction."""
-        return self.kind.astype(np.int16) * 4 + self.direction
+        """Segment kind and easing direction in one number: kind * 4 + direction.
+
+        Bézier segments (no direction) put their x(t) solver class there instead,
+        so that each group needs one solver branch.
+        """
+        sub = np.where(self.kind == K_BEZIER, self.solver, self.direction)
+        return self.kind.astype(np.int16) * 4 + sub
 
     def _derive_curve_of_key(self):
         return np.repeat(np.arange(self.n_curves), self.nkeys)
@@ -257,6 +263,14 @@ class CurvePack:
         ck = self.derived("curve_of_key")
         rel = self.kxf.astype(np.float64) - self.derived("x0d")[ck]
         return ck + 0.5 * rel / self.derived("span")[ck]
+
+    def _derive_sorted_fast(self):
+        """Per segment start: Bézier with a cubic x(t), the case of the sorted-frames kernel."""
+        return (self.kind == K_BEZIER) & (self.solver == S_CUBIC)
+
+    def _derive_one_root(self):
+        """Per segment start: p^3 > 0, so d = q^2 + p^3 > 0 at every frame (one real root)."""
+        return self.cp3 > 0.0
 
     def _derive_last_segment(self):
         return self.key0 + np.maximum(self.nkeys - 2, 0)
@@ -371,9 +385,8 @@ def prepare_curves(curves) -> CurvePack:
             getattr(pack, f"by{j}")[bz] = ys[j]
         (pack.solver[bz], pack.ca[bz], pack.cb[bz], pack.ck[bz], pack.cp[bz],
          pack.cp3[bz]) = _cardano_constants(xs[1], xs[2], xs[3])
-        cub = bz[pack.solver[bz] == S_CUBIC]
-        pack.cinv[cub] = 0.5 / pack.cb[cub]
-        pack.ckh[cub] = 0.5 * pack.ck[cub]
+        pack.cb2[bz] = 2.0 * pack.cb[bz]
+        pack.ckh[bz] = 0.5 * pack.ck[bz]
     pack.kind[:] = kind
 
     pack.x0f[has], pack.x1f[has] = kxf[first], kxf[last]
@@ -439,7 +452,7 @@ def _cardano_constants(c1, c2, c3):
 # --------------------------------------------------------------------------
 
 
-def map_cycles(pack: CurvePack, c: np.ndarray, t32: np.ndarray):
+def map_cycles(pack: CurvePack, c: np.ndarray, t32: np.ndarray, identity: bool = False):
     """Blender's CYCLES time mapping, vectorized per sample.
 
     Parameters
@@ -449,6 +462,8 @@ def map_cycles(pack: CurvePack, c: np.ndarray, t32: np.ndarray):
         Curve index of each sample.
     t32 : ndarray of float32, shape (m,)
         Frames.
+    identity : bool
+        ``c`` is ``arange(n_curves)`` (saves the gathers).
 
     Returns
     -------
@@ -459,11 +474,14 @@ def map_cycles(pack: CurvePack, c: np.ndarray, t32: np.ndarray):
     sign : ndarray of float64, shape (m,)
         d(mapped)/d(frame): -1 on mirrored cycles, else 1.
     """
-    x0f = pack.x0f[c]
-    x1f = pack.x1f[c]
-    mb = pack.cyc_before[c]
-    ma = pack.cyc_after[c]
-    dx = pack.cyc_dx[c]
+    def at(a):  # per-curve field per sample; sample i is curve i in the common case
+        return a if identity else a[c]
+
+    x0f = at(pack.x0f)
+    x1f = at(pack.x1f)
+    mb = at(pack.cyc_before)
+    ma = at(pack.cyc_after)
+    dx = at(pack.cyc_dx)
     before = (t32 < x0f) & (mb != C_NONE)
     after = (t32 > x1f) & (ma != C_NONE) & ~before
     act = (before | after) & (dx != 0)
@@ -742,21 +760,25 @@ def evaluate_pack(pack: CurvePack, c: np.ndarray, frames: np.ndarray,
     """
     t32 = np.asarray(frames).astype(_F32)
     if pack.any_cycles:
-        t32, offset, sign = map_cycles(pack, c, t32)
+        t32, offset, sign = map_cycles(pack, c, t32, identity=one_per_curve)
     else:
         offset = sign = None
-    x0f = pack.x0f[c]
-    x1f = pack.x1f[c]
-    has = pack.nkeys[c] > 0
+
+    def at(a):  # per-curve field per sample (no gather when sample i is curve i)
+        return a if one_per_curve else a[c]
+
+    x0f = at(pack.x0f)
+    x1f = at(pack.x1f)
+    has = at(pack.nkeys) > 0
     left = t32 <= x0f
     right = ~left & (t32 >= x1f)
     # extrapolation for every sample (cheap), interior samples overwritten below
     if derivative:
-        out = np.where(left, pack.lslope[c], np.where(right, pack.rslope[c], _F32(0.0)))
+        out = np.where(left, at(pack.lslope), np.where(right, at(pack.rslope), _F32(0.0)))
         out = out.astype(np.float64)
     else:
-        ext_left = pack.y0f[c] - pack.lslope[c] * (x0f - t32)
-        ext_right = pack.y1f[c] - pack.rslope[c] * (x1f - t32)
+        ext_left = at(pack.y0f) - at(pack.lslope) * (x0f - t32)
+        ext_right = at(pack.y1f) - at(pack.rslope) * (x1f - t32)
         out = np.where(left, ext_left, ext_right)
     out[~has] = 0.0
     inner = has & ~left & ~right
@@ -786,7 +808,7 @@ def evaluate_sorted(pack: CurvePack, frames: np.ndarray) -> np.ndarray:
     Sortedness turns the searches around: the extrapolated samples are a
     prefix and a suffix, each segment's samples a contiguous run, so the
     per-segment constants are repeated rather than gathered, and the work
-    goes in cache-sized chunks.
+    goes in cache-sized chunks through preallocated buffers.
 
     Parameters
     ----------
@@ -811,63 +833,96 @@ def evaluate_sorted(pack: CurvePack, frames: np.ndarray) -> np.ndarray:
         starts = np.searchsorted(inner, pack.kxf, side="left")  # first sample of each segment
         starts[0] = 0
         n_seg = pack.kxf.shape[0] - 1
-        fast = (pack.kind[:n_seg] == K_BEZIER) & (pack.solver[:n_seg] == S_CUBIC)
+        fast = pack.derived("sorted_fast")
         res = out[i_left:i_right]
-        buf = np.empty(min(_CHUNK, inner.size), dtype=_F32)
+        kernel = _CardanoKernel(min(_CHUNK, inner.size))
+        seg_starts = starts[:n_seg]
         for a in range(0, inner.size, _CHUNK):
             b = min(a + _CHUNK, inner.size)
-            k0 = int(np.searchsorted(starts[:n_seg], a, side="right")) - 1
-            k1 = int(np.searchsorted(starts[:n_seg], b - 1, side="right"))
+            k0 = int(np.searchsorted(seg_starts, a, side="right")) - 1
+            k1 = int(np.searchsorted(seg_starts, b - 1, side="right"))
             counts = np.diff(np.concatenate([[a], np.clip(starts[k0 + 1:k1], a, b), [b]]))
             tc = inner[a:b]
-            if fast[k0:k1].all():
-                _bezier_run(_Repeat(pack, k0, k1, counts), tc, buf[:b - a])
-                res[a:b] = buf[:b - a]
+            fast_run = fast[k0:k1]
+            if fast_run.all():
+                rest = kernel.run(pack, k0, k1, counts, tc, res[a:b])
+            elif counts[fast_run].sum() * 2 > b - a:  # mostly cubic Bézier: kernel, then the rest
+                rest = kernel.run(pack, k0, k1, counts, tc, res[a:b],
+                                  np.repeat(~fast_run, counts))
             else:
-                seg = np.repeat(np.arange(k0, k1), counts)
-                res[a:b] = _evaluate_inner(pack, seg, tc, False)
+                rest = slice(None)
+            if rest is not None:  # samples of other kinds or branches: the general path
+                seg = np.repeat(np.arange(k0, k1), counts)[rest]
+                res[a:b][rest] = _evaluate_inner(pack, seg, tc[rest], False)
         _snap_sorted(pack, inner, res)
     return out
 
 
-def _bezier_run(get, t32, out):
-    """Bézier samples of cubic-class segments into ``out``, with as few passes as possible.
+class _CardanoKernel:
+    """Bézier samples of cubic-class segments, sorted, through reused buffers.
 
-    Same arithmetic as :func:`_cubic_roots` and :func:`_bezier_value`
-    (q = c0/(2 c3) + k/2 equals (k + c0/c3)/2 exactly, halving being exact;
-    the division becomes a multiplication by the precomputed 1/(2 c3), which
-    can move q by one double ulp, far below the float32 rounding of the root).
+    The arithmetic of :func:`_cubic_roots` (one-real-root branch) and
+    :func:`_bezier_value`, operation for operation, so the bits are those of
+    the general path; the per-segment constants are repeated over each
+    segment's run of samples instead of gathered, and the temporaries live in
+    buffers allocated once per evaluation.
     """
-    c0 = get("bx0")
-    c0 -= t32
-    q = np.multiply(c0, get("cinv"))
-    q += get("ckh")
-    d = q * q
-    d += get("cp3")
-    if not (d > 0.0).all():
-        tb, found = _cubic_roots(get, c0)
-        out[:] = np.where(found, _bezier_value(get, tb), _F32(0.0))
-        return
-    np.sqrt(d, out=d)
-    r = d - q
-    np.cbrt(r, out=r)
-    d += q
-    np.cbrt(d, out=d)
-    r -= d
-    r -= get("ca")
-    t = r.astype(_F32)
-    if not (t.min() >= _F32(_ROOT_LO) and t.max() <= _F32(_ROOT_HI)):
-        tb, found = _in_window(r)
-        out[:] = np.where(found, _bezier_value(get, tb), _F32(0.0))
-        return
-    tt = t * t
-    np.multiply(t, get("by1"), out=out)
-    out += get("by0")
-    t *= tt  # t^3
-    tt *= get("by2")
-    out += tt
-    t *= get("by3")
-    out += t
+
+    def __init__(self, size):
+        self._f64 = [np.empty(size) for _ in range(3)]
+        self._f32 = [np.empty(size, dtype=_F32) for _ in range(3)]
+
+    def run(self, pack, k0, k1, counts, t32, out, skip=None):
+        """Samples of segments ``k0 .. k1-1`` (``counts`` each) at ``t32`` into ``out``.
+
+        Returns None when every sample is done, else a boolean mask of the
+        samples left for the general path: those in ``skip`` and those that
+        need another branch of the solve (no single real root, or a root
+        outside Blender's window).
+        """
+        m = t32.shape[0]
+        q, d, r = (buf[:m] for buf in self._f64)
+        c0, t, tt = (buf[:m] for buf in self._f32)
+
+        def rep(name):
+            return np.repeat(getattr(pack, name)[k0:k1], counts)
+
+        np.subtract(rep("bx0"), t32, out=c0)  # float32, as Blender's findzero
+        np.copyto(q, c0)
+        q /= rep("cb2")
+        q += rep("ckh")
+        np.multiply(q, q, out=d)
+        d += rep("cp3")
+        rest = skip
+        # p^3 > 0 makes d > 0 for every sample (x(t) increasing everywhere); else a
+        # reduction first, the mask only when needed
+        if not (pack.derived("one_root")[k0:k1].all() or d.min() > 0.0):
+            other = ~(d > 0.0)
+            rest = other if rest is None else rest | other
+            d[other] = 1.0  # any single-root value; those samples are redone
+        np.sqrt(d, out=d)
+        np.subtract(d, q, out=r)
+        np.cbrt(r, out=r)
+        d += q
+        np.cbrt(d, out=d)
+        r -= d
+        r -= rep("ca")
+        np.copyto(t, r, casting="same_kind")
+        lo, hi = _F32(_ROOT_LO), _F32(_ROOT_HI)
+        if not (t.min() >= lo and t.max() <= hi):
+            other = ~((t >= lo) & (t <= hi))
+            rest = other if rest is None else rest | other
+        # berekeny in float32: ((t b1 + b0) + t^2 b2) + t^3 b3
+        v = c0
+        np.multiply(t, t, out=tt)
+        np.multiply(t, rep("by1"), out=v)
+        v += rep("by0")
+        t *= tt
+        tt *= rep("by2")
+        v += tt
+        t *= rep("by3")
+        np.add(v, t, out=out)  # the float32 sum, stored as float64
+        return rest
 
 
 def _snap_sorted(pack, t32, res):
@@ -893,9 +948,10 @@ def _groups(code):
         return [(int(first), slice(None))]
     order = np.argsort(code, kind="stable")
     sorted_code = code[order]
-    values, starts = np.unique(sorted_code, return_index=True)
-    ends = list(starts[1:]) + [sorted_code.shape[0]]
-    return [(int(v), order[a:b]) for v, a, b in zip(values, starts, ends, strict=True)]
+    bounds = [0, *(np.flatnonzero(sorted_code[1:] != sorted_code[:-1]) + 1).tolist(),
+              sorted_code.shape[0]]
+    return [(int(sorted_code[a]), order[a:b]) for a, b in zip(bounds[:-1], bounds[1:],
+                                                                strict=True)]
 
 
 def _evaluate_inner(pack, s, t32, derivative):
@@ -961,8 +1017,14 @@ def _ease(pack, s, time, name, direction, dtype):
     def cast(a):
         return a.astype(dtype, copy=False)
 
+    # the key parameters only for the easings that read them (BACK, ELASTIC)
+    params = {}
+    if name == "back":
+        params["back_"] = cast(pack.back[s])
+    elif name == "elastic":
+        params.update(amplitude=cast(pack.amp[s]), period=cast(pack.per[s]))
     return _easing.ease(name, direction, cast(time), cast(y0), cast(change), cast(duration),
-                        cast(pack.back[s]), cast(pack.amp[s]), cast(pack.per[s]))
+                        **params)
 
 
 def _ease_derivative(pack, s, time, name, direction):
@@ -1063,31 +1125,37 @@ class FCurve:
         _check_keys(self.keys)
         keys = sorted(self.keys, key=_FRAME)  # stable, as Blender's sort_time_fcurve
         n = len(keys)
-        frames = np.fromiter(map(_FRAME, keys), dtype=np.float64, count=n)
-        f32 = frames.astype(_F32)
-        if n <= _SMALL_CURVE or bool(np.any(f32[1:] - f32[:-1] <= _MERGE_THRESHOLD)):
+        by_arrays = False
+        if n > _SMALL_CURVE:
+            frames = np.fromiter(map(_FRAME, keys), dtype=np.float64, count=n)
+            f32 = frames.astype(_F32)
+            by_arrays = not bool(np.any(f32[1:] - f32[:-1] <= _MERGE_THRESHOLD))
+        if by_arrays:
+            hl, hr = _swap_and_clamp(keys, frames)
+        else:
             # short curves (cheaper in Python than in numpy calls) and near-duplicate
             # keys (rare): sort, clamp and merge key by key, on the Key objects
             keys = _merge_duplicates(_sort_and_clamp(keys))
             n = len(keys)
-            frames = np.fromiter(map(_FRAME, keys), dtype=np.float64, count=n)
-            hl = np.array([k.handle_left for k in keys], dtype=np.float64).reshape(n, 2)
-            hr = np.array([k.handle_right for k in keys], dtype=np.float64).reshape(n, 2)
-        else:
-            hl, hr = _swap_and_clamp(keys, frames)
+            frames = list(map(_FRAME, keys))
+            hl = [k.handle_left for k in keys]
+            hr = [k.handle_right for k in keys]
         self.keys[:] = keys
         if n >= 2:
             new_l, new_r = recalc_handles(
-                frames, np.fromiter(map(_VALUE, keys), dtype=np.float64, count=n), hl, hr,
+                frames, list(map(_VALUE, keys)), hl, hr,
                 [HANDLE_TYPES[t] for t in map(_LEFT_TYPE, keys)],
                 [HANDLE_TYPES[t] for t in map(_RIGHT_TYPE, keys)],
                 list(map(_SELECT_LEFT, keys)),
                 extrapolation=self.extrapolation, cyclic=self.is_cyclic(),
                 smoothing=self.auto_smoothing)
-            kept_l = _keep_if_same(hl, new_l)
-            kept_r = _keep_if_same(hr, new_r)
-            lefts = zip(kept_l[:, 0].tolist(), kept_l[:, 1].tolist(), strict=True)
-            rights = zip(kept_r[:, 0].tolist(), kept_r[:, 1].tolist(), strict=True)
+            if by_arrays:
+                kept_l, kept_r = _keep_if_same(hl, new_l), _keep_if_same(hr, new_r)
+                lefts = zip(kept_l[:, 0].tolist(), kept_l[:, 1].tolist(), strict=True)
+                rights = zip(kept_r[:, 0].tolist(), kept_r[:, 1].tolist(), strict=True)
+            else:
+                lefts = map(_keep_point_if_same, hl, new_l.tolist())
+                rights = map(_keep_point_if_same, hr, new_r.tolist())
             for k, left, right in zip(keys, lefts, rights, strict=True):
                 k.handle_left = left
                 k.handle_right = right
@@ -1204,8 +1272,12 @@ _CHOICES = attrgetter("interpolation", "easing", "handle_left_type", "handle_rig
 def _check_keys(keys: list[Key]) -> None:
     """Raise ValueError naming the first key field with an unknown choice."""
     allowed = (_KIND, _easing.EASING_MODES, HANDLE_TYPES, HANDLE_TYPES)
-    if all(all(v in ok for v, ok in zip(combo, allowed, strict=True))
-           for combo in set(map(_CHOICES, keys))):
+    try:
+        combos = set(map(_CHOICES, keys))  # the distinct choices: few, whatever the length
+    except TypeError:  # an unhashable value: the loop below names it
+        combos = {None}
+    if None not in combos and all(all(v in ok for v, ok in zip(combo, allowed, strict=True))
+                                  for combo in combos):
         return
     for i, k in enumerate(keys):
         if k.interpolation not in _KIND:
@@ -1237,6 +1309,15 @@ def _points(points: list) -> np.ndarray:
     if flat.shape[0] != 2 * len(points):  # some point is not a pair: let numpy say which
         return np.array(points, dtype=np.float64).reshape(len(points), 2)
     return flat.reshape(-1, 2)
+
+
+def _keep_point_if_same(old: tuple, new: list) -> tuple:
+    """:func:`_keep_if_same` for one point, in plain Python: cheaper for short curves."""
+    nx, ny = new
+    ox, oy = old
+    if abs(ox - nx) <= 1e-12 * (1.0 + abs(nx)) and abs(oy - ny) <= 1e-12 * (1.0 + abs(ny)):
+        return old
+    return (nx, ny)
 
 
 def _swap_and_clamp(keys: list[Key], frames: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

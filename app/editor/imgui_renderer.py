@@ -5,6 +5,12 @@ updates the font atlas texture on request) and draws every command list with
 one vertex array whose buffers only grow: nothing is re-created per frame.
 The same class draws into a window's screen framebuffer and into an
 offscreen framebuffer for headless screenshots and tests.
+
+An offscreen framebuffer keeps its pixels between frames, so there only the
+regions whose draw lists changed are drawn again (the clip rectangles of those
+lists, before and after, and those of images whose texture changed): every
+command is replayed in its order, scissored to the damaged rectangles, which
+gives those pixels exactly as a full redraw would while the rest stays as it was.
 """
 
 from __future__ import annotations
@@ -23,6 +29,8 @@ _VERT_DTYPE = np.dtype([("pos", np.float32, 2), ("uv", np.float32, 2), ("col", n
 OPAQUE_MIN_AREA = 600.0
 # Solid triangles at least this big (pixels²) skip the texture fetch (flat program).
 FLAT_MIN_AREA = 40.0
+# Damage covering more than this share of the framebuffer is drawn as a full frame.
+PARTIAL_MAX_SHARE = 0.5
 
 _VERTEX_SHADER = """
 #version 330
@@ -89,8 +97,14 @@ class ImGuiRenderer:
         self.flat_vao = self._make_vao(self.flat_program, flat=True)
         self._textures: dict[int, moderngl.Texture] = {}
         self._atlas_ids: set[int] = set()
-        self._textures_version = 0
+        self._textures_version = 0     # any texture: atlas or user image
+        self._atlas_version = 0        # the font atlas only (a change redraws everything)
+        self._images_version = 0       # user images only (redraws the rectangles showing them)
         self._last_signature = None
+        self._last_frame: tuple | None = None   # what the framebuffer holds (see _damage)
+        self.partial = True            # redraw only damaged regions of offscreen targets
+        self._marks_cache: dict = {}
+        self.frames_partial = 0
         self._white_uv = (0.0, 0.0)
         self.buffer_reallocations = 0  # growth events, counted for the benchmark
         self.frames_drawn = 0
@@ -128,6 +142,7 @@ class ImGuiRenderer:
                 self._atlas_ids.discard(tex.get_tex_id())
                 if gl_tex is not None:
                     gl_tex.release()
+                self._atlas_version += 1
                 tex.set_tex_id(0)
                 tex.status = imgui.ImTextureStatus.destroyed
 
@@ -146,6 +161,7 @@ class ImGuiRenderer:
         self._textures[gl_tex.glo] = gl_tex
         self._atlas_ids.add(gl_tex.glo)
         self._textures_version += 1
+        self._atlas_version += 1
         tex.set_tex_id(gl_tex.glo)
         tex.status = imgui.ImTextureStatus.ok
 
@@ -164,6 +180,7 @@ class ImGuiRenderer:
             )
             gl_tex.write(block.tobytes(), viewport=(rect.x, rect.y, rect.w, rect.h))
         self._textures_version += 1
+        self._atlas_version += 1
         tex.status = imgui.ImTextureStatus.ok
 
     # -- drawing ----------------------------------------------------------
@@ -185,6 +202,7 @@ class ImGuiRenderer:
     def texture_changed(self) -> None:
         """A registered texture got new pixels: the next frame must be drawn."""
         self._textures_version += 1
+        self._images_version += 1
 
     def render(self, draw_data: imgui.ImDrawData, framebuffer: moderngl.Framebuffer,
                force: bool = False, clear: tuple[float, float, float] | None = None) -> bool:
@@ -207,12 +225,96 @@ class ImGuiRenderer:
             self.frames_skipped += 1
             return False
         self._last_signature = signature
+        origin = (draw_data.display_pos.x, draw_data.display_pos.y)
+        scale = (draw_data.framebuffer_scale.x, draw_data.framebuffer_scale.y)
+        packed = self._pack(lists)
+        frame = (id(framebuffer), framebuffer.glo, (fb_w, fb_h), dw, dh, origin, scale,
+                 self._atlas_version, clear, len(lists),
+                 self._command_marks(packed, [item[3] for item in lists], origin, scale, fb_h),
+                 self._images_version)
+        regions = None if force else self._damage(self._last_frame, frame)
+        self._last_frame = frame
+        if regions is not None and not regions:
+            self.frames_skipped += 1
+            return False
+        framebuffer.use()
         if clear is not None:
-            framebuffer.use()
-            framebuffer.clear(*clear, 1.0)
-        self._draw(draw_data, framebuffer, lists)
+            for region in regions or (None,):
+                framebuffer.clear(*clear, 1.0, viewport=region)
+        self._draw(draw_data, framebuffer, packed, regions)
         self.frames_drawn += 1
+        self.frames_partial += regions is not None
         return True
+
+    def _command_marks(self, packed, signatures, origin, scale, fb_h: int
+                       ) -> list[list[tuple]]:
+        """Per draw list, per command: (what it draws, where, whether it shows an image).
+
+        "What" hashes the command's vertices and its indices relative to them (so it
+        does not depend on where the list's data starts) with its texture and clip;
+        "where" is the GL box it can touch: its clip rectangle cut to the bounds of
+        its vertices (grown by a pixel or two for rounding), None if nothing.
+        """
+        vertices, indices, commands, per_list = packed
+        marks: list[list[tuple]] = []
+        known = self._marks_cache
+        self._marks_cache = {}
+        floats = None
+        n = 0
+        for count, signature in zip(per_list, signatures, strict=True):
+            key = (signature, origin, scale, fb_h)
+            if key in known:  # an unchanged list: its marks are those of the last frame
+                marks.append(known[key])
+                self._marks_cache[key] = known[key]
+                n += count
+                continue
+            if floats is None:
+                floats = vertices.view(np.float32).reshape(-1, VERTEX_SIZE // 4)
+            row = []
+            for c_count, offset, tex_id, *clip in commands[n:n + count]:
+                # The command's vertices form one range of the buffer (ImGui appends
+                # per shape); the range with the indices rebased to it is what it draws.
+                idx = indices[offset:offset + c_count]
+                first, end = int(idx.min()), int(idx.max()) + 1
+                xy = floats[first:end, :2]
+                (lx, ly), (hx, hy) = xy.min(axis=0).tolist(), xy.max(axis=0).tolist()
+                reach = (max(clip[0], lx - 1.0), max(clip[1], ly - 1.0),
+                         min(clip[2], hx + 2.0), min(clip[3], hy + 2.0))
+                what = (hash(vertices[first:end].tobytes()), hash((idx - first).tobytes()),
+                        tex_id, *clip)
+                row.append((what, _scissor_box(reach, origin, scale, fb_h), tex_id))
+            marks.append(row)
+            self._marks_cache[key] = row
+            n += count
+        return marks
+
+    def _damage(self, before: tuple | None, now: tuple) -> list[tuple] | None:
+        """Rectangles to redraw over what the framebuffer holds; None: the whole frame.
+
+        Only for an offscreen target (a window's back buffer does not keep its
+        pixels across a swap) that was cleared and holds the previous frame of the
+        same layout: same size, display, atlas and number of draw lists.
+        """
+        if (not self.partial or before is None or now[1] == 0 or now[8] is None
+                or before[:10] != now[:10]):
+            return None
+        images_changed = before[11] != now[11]
+        user = {tex for tex in self._textures if tex not in self._atlas_ids}
+        boxes = []
+        for old_list, new_list in zip(before[10], now[10], strict=True):
+            # Commands compared by position: any difference damages both boxes.
+            for i in range(max(len(old_list), len(new_list))):
+                old = old_list[i] if i < len(old_list) else None
+                new = new_list[i] if i < len(new_list) else None
+                if old is None or new is None or old[0] != new[0]:
+                    boxes.extend(m[1] for m in (old, new) if m is not None)
+                elif images_changed and new[2] in user:
+                    boxes.append(new[1])
+        regions = _merge_boxes([b for b in boxes if b is not None])
+        fb_w, fb_h = now[2]
+        if sum(w * h for _, _, w, h in regions) > PARTIAL_MAX_SHARE * fb_w * fb_h:
+            return None
+        return regions
 
     def _snapshot(self, dl: imgui.ImDrawList):
         """(vertex bytes view, index bytes view, commands, signature) of one draw list."""
@@ -229,7 +331,7 @@ class ImGuiRenderer:
         )
         return vtx, idx, cmds, (hash(bytes(vtx)), hash(bytes(idx)), cmds)
 
-    def _draw(self, draw_data, framebuffer, lists) -> None:
+    def _draw(self, draw_data, framebuffer, packed, regions=None) -> None:
         ctx = self.ctx
         fb_w, fb_h = framebuffer.size
         dx, dy = draw_data.display_pos.x, draw_data.display_pos.y
@@ -252,7 +354,7 @@ class ImGuiRenderer:
         self._white_uv = (white.x, white.y)
         # One upload per frame for all draw lists: rewriting a buffer between draws
         # would make the driver finish the pending draws first (a stall per list).
-        vertices, indices, commands = self._pack(lists)
+        vertices, indices, commands, _per_list = packed
         if not commands:
             return
         self._ensure_capacity(vertices.nbytes, indices.nbytes)
@@ -260,17 +362,20 @@ class ImGuiRenderer:
         self.ibo.write(indices)
         classes = self._triangle_classes(vertices, indices, commands)
         try:
-            self._draw_commands(commands, classes, (dx, dy), (sx, sy), fb_h)
+            for region in regions or (None,):
+                self._draw_commands(commands, classes, (dx, dy), (sx, sy), fb_h, region)
         finally:
             ctx.scissor = None
             ctx.disable(moderngl.BLEND)
 
     @staticmethod
     def _pack(lists):
-        """All draw lists in one vertex and one index array (indices rebased)."""
-        vtx_parts, idx_parts, commands = [], [], []
+        """All draw lists in one vertex and one index array (indices rebased), the
+        commands (offsets rebased) and how many commands each list has."""
+        vtx_parts, idx_parts, commands, per_list = [], [], [], []
         n_vertices = n_indices = 0
         for vtx, idx, cmds, _sig in lists:
+            per_list.append(len(cmds))
             if not cmds:
                 continue
             v = np.frombuffer(vtx, dtype=_VERT_DTYPE)
@@ -282,8 +387,8 @@ class ImGuiRenderer:
             n_vertices += len(v)
             n_indices += len(i)
         if not commands:
-            return None, None, []
-        return np.concatenate(vtx_parts), np.concatenate(idx_parts), commands
+            return None, None, [], per_list
+        return np.concatenate(vtx_parts), np.concatenate(idx_parts), commands, per_list
 
     def _triangle_classes(self, verts: np.ndarray, indices: np.ndarray, cmds) -> np.ndarray:
         """Per triangle: bit 0 = may be drawn without blending, bit 1 = solid colour.
@@ -314,20 +419,20 @@ class ImGuiRenderer:
         flat = white & (area >= FLAT_MIN_AREA)
         return opaque.astype(np.int8) | (flat.astype(np.int8) << 1)
 
-    def _draw_commands(self, cmds, classes: np.ndarray, origin, scale, fb_h: int) -> None:
-        dx, dy = origin
-        sx, sy = scale
+    def _draw_commands(self, cmds, classes: np.ndarray, origin, scale, fb_h: int,
+                       region: tuple | None = None) -> None:
+        """Draw the commands in order, each scissored to its clip rectangle (and to
+        ``region``, a GL box, when only part of the frame is redrawn)."""
         ctx = self.ctx
         current_tex = None
         blending = None
-        for count, offset, tex_id, cx1, cy1, cx2, cy2 in cmds:
-            x1, y1 = (cx1 - dx) * sx, (cy1 - dy) * sy
-            x2, y2 = (cx2 - dx) * sx, (cy2 - dy) * sy
-            ix, iy = max(int(x1), 0), max(int(y1), 0)
-            iw, ih = int(x2) - ix, int(y2) - iy
-            if iw <= 0 or ih <= 0:
+        for count, offset, tex_id, *clip in cmds:
+            box = _scissor_box(clip, origin, scale, fb_h)
+            if box is not None and region is not None:
+                box = _intersect(box, region)
+            if box is None:
                 continue
-            ctx.scissor = (ix, fb_h - (iy + ih), iw, ih)
+            ctx.scissor = box
             if tex_id != current_tex:
                 gl_tex = self._textures.get(tex_id)
                 if gl_tex is None:
@@ -357,3 +462,50 @@ class ImGuiRenderer:
         self.vbo.release()
         self.ibo.release()
         self.program.release()
+
+
+def _scissor_box(clip, origin, scale, fb_h: int) -> tuple[int, int, int, int] | None:
+    """An ImGui clip rectangle (x1, y1, x2, y2, top-left origin, display units) as a GL
+    scissor box (x, y, w, h in framebuffer pixels, bottom-left origin); None if empty."""
+    (cx1, cy1, cx2, cy2), (dx, dy), (sx, sy) = clip, origin, scale
+    x1, y1 = (cx1 - dx) * sx, (cy1 - dy) * sy
+    x2, y2 = (cx2 - dx) * sx, (cy2 - dy) * sy
+    ix, iy = max(int(x1), 0), max(int(y1), 0)
+    iw, ih = int(x2) - ix, int(y2) - iy
+    if iw <= 0 or ih <= 0:
+        return None
+    return (ix, fb_h - (iy + ih), iw, ih)
+
+
+def _intersect(a: tuple, b: tuple) -> tuple | None:
+    x0, y0 = max(a[0], b[0]), max(a[1], b[1])
+    x1, y1 = min(a[0] + a[2], b[0] + b[2]), min(a[1] + a[3], b[1] + b[3])
+    return (x0, y0, x1 - x0, y1 - y0) if x1 > x0 and y1 > y0 else None
+
+
+def _bounding(boxes: list) -> tuple | None:
+    boxes = [b for b in boxes if b is not None]
+    if not boxes:
+        return None
+    x0, y0 = min(b[0] for b in boxes), min(b[1] for b in boxes)
+    x1, y1 = max(b[0] + b[2] for b in boxes), max(b[1] + b[3] for b in boxes)
+    return (x0, y0, x1 - x0, y1 - y0)
+
+
+def _merge_boxes(boxes: list) -> list:
+    """Disjoint boxes covering ``boxes``: overlapping ones are merged into their bound
+    (so no pixel is redrawn twice, which would blend it twice)."""
+    merged = list(boxes)
+    changed = True
+    while changed:
+        changed = False
+        for i in range(len(merged)):
+            for j in range(i + 1, len(merged)):
+                if _intersect(merged[i], merged[j]) is not None:
+                    merged[i] = _bounding([merged[i], merged[j]])
+                    del merged[j]
+                    changed = True
+                    break
+            if changed:
+                break
+    return merged

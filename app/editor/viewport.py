@@ -12,6 +12,8 @@ the drag; middle drag pans; wheel zooms around the cursor; Home frames all.
 
 from __future__ import annotations
 
+import ctypes
+import functools
 import math
 import time
 from dataclasses import dataclass, field
@@ -162,11 +164,13 @@ class Viewport:
     def _sync_renderer(self, state: EditorState) -> None:
         from app.render import Renderer
 
-        if self.renderer is None or self._renderer_doc is not state.doc:
+        if (self.renderer is None or self._renderer_doc is not state.doc
+                or self.renderer.scene is not state.scene):
             if self.renderer is not None:
                 self.renderer.release()
             base = state.path.resolve().parent if state.path is not None else None
-            self.renderer = Renderer(self.ctx, state.doc, base_dir=base)
+            # The editor's evaluator, rebuilt by every edit, serves the renderer too.
+            self.renderer = Renderer(self.ctx, state.doc, base_dir=base, scene=state.scene)
             self._renderer_doc = state.doc
         elif state.geometry_revision != self._seen_geometry:
             self.renderer.invalidate()
@@ -298,9 +302,13 @@ class Viewport:
         camera = self.camera
         self.renderer.samples = min(samples, self.ctx.max_samples) or 1
         self.renderer.render(state.frame, self.fbo, self.size, self._overlay_set(state),
-                             camera=camera)
+                             camera=camera, pose=state.pose)
         self._draw_editor_overlays(state, camera)
+        # Hand the scene to the rasterizer now: a software one fills it on its own
+        # threads while this thread builds the other panels, instead of when the UI
+        # pass first samples the image.
         self._render_seconds = time.perf_counter() - started
+        _submit_gl_work()
         self.renders += 1
         self.gui.texture_changed()
 
@@ -313,12 +321,17 @@ class Viewport:
         frame_rect = np.array([c - half, [c[0] + half[0], c[1] - half[1]], c + half,
                                [c[0] - half[0], c[1] + half[1]], c - half])
         lines.draw([frame_rect], CAMERA_FRAME_COLOR, 1.0, camera=camera)
-        outlines = self._outlines(state)
         sel = state.selection
+        hov = self.hover
+        wanted = set(sel.objects)
+        if hov is not None and hov.kind == "object":
+            wanted.add(hov.name)
+        # Only the outlines drawn are computed (in document order, as before).
+        outlines = {o.name: line for o in doc.objects if o.name in wanted
+                    and (line := self._outline(state, o)) is not None}
         chosen = [outlines[n] for n in sel.objects if n in outlines and not _is_armature(doc, n)]
         if chosen:
             lines.draw(chosen, SELECT_COLOR, 2.0, camera=camera)
-        hov = self.hover
         if hov is not None and hov.kind == "object" and hov.name in outlines \
                 and hov.name not in sel.objects:
             lines.draw([outlines[hov.name]], HOVER_COLOR, 1.5, camera=camera)
@@ -345,25 +358,26 @@ class Viewport:
     # -- geometry for picking and outlines ---------------------------------------
     def _outlines(self, state: EditorState) -> dict[str, np.ndarray]:
         """World outline polyline of every shape at the current pose (closed loops)."""
-        key = ("outlines", state.revision, state.frame)
-        if self._outline_cache.get("_key") == key:
-            return self._outline_cache["_value"]
-        pose = state.pose
-        out: dict[str, np.ndarray] = {}
+        out = {}
         for obj in state.doc.objects:
-            local = _local_outline(obj)
-            if local is None or obj.name not in pose.world:
-                continue
-            if obj.kind == "mesh":
-                world = _mesh_world_vertices(obj, pose)
-                if world is None:
-                    continue
-                out[obj.name] = _boundary_loop(world, obj.triangles)
-                continue
-            m = pose.world[obj.name]
-            out[obj.name] = local @ m[:2, :2].T + m[:2, 2]
-        self._outline_cache = {"_key": key, "_value": out}
+            outline = self._outline(state, obj)
+            if outline is not None:
+                out[obj.name] = outline
         return out
+
+    def _outline(self, state: EditorState, obj) -> np.ndarray | None:
+        """World outline of one shape at the current pose, cached per revision and frame.
+
+        Computed on demand: a frame draws the outlines of the selection only, and
+        picking asks for the rest just when the mouse is over the canvas.
+        """
+        key = ("outlines", state.revision, state.frame)
+        if self._outline_cache.get("_key") != key:
+            self._outline_cache = {"_key": key}
+        cache = self._outline_cache
+        if obj.name not in cache:
+            cache[obj.name] = _world_outline(obj, state.pose)
+        return cache[obj.name]
 
     @staticmethod
     def _editable_points(path) -> np.ndarray:
@@ -624,6 +638,28 @@ class Viewport:
 
 
 # ---------------------------------------------------------------------------
+# GL submission
+# ---------------------------------------------------------------------------
+
+@functools.cache
+def _gl_flush():
+    """``glFlush`` of the GL dispatch library (moderngl offers finish only), or None."""
+    for name in ("libOpenGL.so.0", "libGL.so.1", "libGL.dylib", "opengl32"):
+        try:
+            return ctypes.CDLL(name).glFlush
+        except (OSError, AttributeError):
+            continue
+    return None
+
+
+def _submit_gl_work() -> None:
+    """Send the queued GL commands to the driver without waiting for them."""
+    flush = _gl_flush()
+    if flush is not None:
+        flush()
+
+
+# ---------------------------------------------------------------------------
 # Geometry helpers
 # ---------------------------------------------------------------------------
 
@@ -666,6 +702,18 @@ def _local_outline(obj) -> np.ndarray | None:
     if obj.kind == "mesh" and obj.vertices:
         return np.asarray(obj.vertices, float)
     return None
+
+
+def _world_outline(obj, pose) -> np.ndarray | None:
+    """The closed world outline of a shape at ``pose`` (None: no shape or not posed)."""
+    local = _local_outline(obj)
+    if local is None or obj.name not in pose.world:
+        return None
+    if obj.kind == "mesh":
+        world = _mesh_world_vertices(obj, pose)
+        return None if world is None else _boundary_loop(world, obj.triangles)
+    m = pose.world[obj.name]
+    return local @ m[:2, :2].T + m[:2, 2]
 
 
 def _mesh_world_vertices(obj, pose) -> np.ndarray | None:

@@ -32,7 +32,7 @@ def pack_polylines(polylines: Sequence, colors) -> tuple[np.ndarray, np.ndarray]
 
     Parameters
     ----------
-    polylines : sequence of (n_i, 2) arrays
+    polylines : sequence of (n_i, 2) arrays, or one (n_lines, n, 2) array
         A single point becomes a dot (the point doubled); empty ones are skipped.
     colors : (4,) or (n_lines, 4) array-like
         Straight RGBA per polyline.
@@ -48,33 +48,54 @@ def pack_polylines(polylines: Sequence, colors) -> tuple[np.ndarray, np.ndarray]
     colors = np.asarray(colors, dtype=np.float32)
     if colors.ndim == 1:
         colors = np.broadcast_to(colors, (len(polylines), 4))
-    strips, kept_colors = [], []
-    for line, color in zip(polylines, colors, strict=True):
-        pts = np.asarray(line, dtype=np.float32).reshape(-1, 2)
-        if len(pts) == 0:
-            continue
-        if len(pts) == 1:
-            pts = np.repeat(pts, 2, axis=0)
-        strips.append(pts)
-        kept_colors.append(color)
-    if not strips:
+    if len(colors) != len(polylines):
+        raise ValueError(f"{len(colors)} colours for {len(polylines)} polylines")
+    if isinstance(polylines, np.ndarray) and polylines.ndim == 3:
+        # Equal-length strips (spacing ticks): no per-strip Python work at all.
+        pts = polylines.astype(np.float32, copy=False)
+        if pts.shape[1] == 1:
+            pts = np.repeat(pts, 2, axis=1)
+        lengths = np.full(len(pts), pts.shape[1] if len(pts) else 0, dtype=np.int64)
+        flat = pts.reshape(-1, 2)
+        kept = colors
+    else:
+        strips = [np.asarray(line, dtype=np.float32).reshape(-1, 2) for line in polylines]
+        lengths = np.fromiter((len(s) for s in strips), dtype=np.int64, count=len(strips))
+        keep = lengths > 0
+        strips = [s if len(s) != 1 else np.repeat(s, 2, axis=0)
+                  for s, k in zip(strips, keep, strict=True) if k]
+        kept = colors[keep]
+        lengths = np.maximum(lengths[keep], 2)
+        flat = np.concatenate(strips) if strips else np.zeros((0, 2), np.float32)
+    if len(flat) == 0:
         return np.zeros((0, 6), np.float32), np.zeros(0, np.uint32)
-    lengths = np.array([len(s) for s in strips])
-    vertices = np.empty((lengths.sum(), 6), np.float32)
-    vertices[:, :2] = np.concatenate(strips)
-    vertices[:, 2:] = np.repeat(np.asarray(kept_colors, np.float32), lengths, axis=0)
-    pieces = []
-    offset = 0
-    for strip in strips:
-        n = len(strip)
-        own = np.arange(offset, offset + n, dtype=np.uint32)
-        closed = n > 3 and np.array_equal(strip[0], strip[-1])
-        before = own[-2] if closed else own[0]
-        after = own[1] if closed else own[-1]
-        pieces.append(np.concatenate([[before], own, [after, RESTART_INDEX]]))
-        offset += n
-    indices = np.concatenate(pieces)[:-1]  # no restart after the last strip
-    return vertices, indices.astype(np.uint32)
+    vertices = np.empty((len(flat), 6), np.float32)
+    vertices[:, :2] = flat
+    vertices[:, 2:] = np.repeat(np.asarray(kept, np.float32), lengths, axis=0)
+    return vertices, _strip_indices(flat, lengths)
+
+
+def _strip_indices(points: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+    """Adjacency indices of consecutive strips of ``lengths`` points (see pack_polylines)."""
+    n_strips = len(lengths)
+    starts = np.zeros(n_strips, dtype=np.int64)
+    np.cumsum(lengths[:-1], out=starts[1:])
+    ends = starts + lengths - 1
+    closed = (lengths > 3) & np.all(points[starts] == points[ends], axis=1)
+    before = np.where(closed, ends - 1, starts)
+    after = np.where(closed, starts + 1, ends)
+    # Strip i occupies lengths[i] + 3 slots: before, its points, after, restart.
+    slots = lengths + 3
+    out_starts = np.zeros(n_strips, dtype=np.int64)
+    np.cumsum(slots[:-1], out=out_starts[1:])
+    indices = np.empty(int(slots.sum()), dtype=np.int64)
+    # Every slot first gets "its own point": slot j of strip i → starts[i] + j - 1.
+    strip_of = np.repeat(np.arange(n_strips), slots)
+    indices[:] = np.arange(len(indices)) - np.repeat(out_starts, slots) - 1 + starts[strip_of]
+    indices[out_starts] = before
+    indices[out_starts + lengths + 1] = after
+    indices[out_starts + lengths + 2] = RESTART_INDEX
+    return indices[:-1].astype(np.uint32)  # no restart after the last strip
 
 
 class LineBatch:

@@ -140,8 +140,48 @@ def _key_frames(doc, name: str) -> set[float]:
     return frames
 
 
+class _Chart:
+    """The spacing chart of one object: its trail, ticks and key ticks on the GPU.
+
+    ``inputs`` are the arrays the geometry was made from; a rebuild whose inputs
+    are equal keeps the batches untouched (no tick math, no upload).
+    """
+
+    def __init__(self, ctx) -> None:
+        self.inputs: tuple | None = None
+        self.positions = np.zeros((0, 2))
+        self.batches = (LineBatch(ctx), LineBatch(ctx), LineBatch(ctx))
+        self.builds = 0
+
+    def same_inputs(self, inputs: tuple) -> bool:
+        return self.inputs is not None and len(inputs) == len(self.inputs) and all(
+            np.array_equal(a, b) for a, b in zip(inputs, self.inputs, strict=True))
+
+    def build(self, inputs: tuple) -> None:
+        positions, samples, keyed, height = inputs
+        trail, ticks, key_ticks = self.batches
+        trail.update([samples], TRAIL_COLOR)
+        ticks.update(tick_marks(positions, TICK_HALF * height)[~keyed], TICK_COLOR)
+        key_ticks.update(tick_marks(positions, KEY_TICK_HALF * height)[keyed], KEY_TICK_COLOR)
+        self.inputs = inputs
+        self.positions = positions
+        self.builds += 1
+
+    def release(self) -> None:
+        for batch in self.batches:
+            batch.release()
+
+
 class Overlays:
-    """Builds the static overlay batches on demand; draws any subset of overlays."""
+    """Builds the static overlay batches on demand; draws any subset of overlays.
+
+    After :meth:`invalidate` every overlay is re-derived from the document when
+    next drawn, but only what actually changed is rebuilt and uploaded: paths and
+    handles compare the document's paths with those they were built from, and the
+    spacing chart of each object compares its trajectory and keyed frames (so an
+    edit of one track rebuilds only the charts of the objects it moves). Rebuilt
+    batches write into their existing GPU buffers whenever the data fits.
+    """
 
     def __init__(self, ctx, doc, scene, lines: LineDrawer, markers: MarkerDrawer):
         self.ctx = ctx
@@ -150,22 +190,36 @@ class Overlays:
         self.lines = lines
         self.markers = markers
         self._batches: dict[str, list] = {}
+        self._sources: dict[str, object] = {}
         self._stale: set[str] = set()
-        self._trails: dict[str, np.ndarray] = {}
+        self._charts: dict[str, _Chart] = {}
+        self._charts_stale = True
         self._doc_camera = Camera.from_document(doc, (1280, 720))
 
     def invalidate(self) -> None:
-        """The document changed: rebuild each overlay when next drawn, reusing its buffers."""
+        """The document changed: re-derive each overlay when next drawn, reusing its buffers."""
         self._stale = set(self._batches)
-        self._trails = {}
+        self._charts_stale = True
         self._doc_camera = Camera.from_document(self.doc, (1280, 720))
+
+    @property
+    def _trails(self) -> dict[str, np.ndarray]:
+        """Per-frame positions of every charted object (the current-position dots)."""
+        return {name: chart.positions for name, chart in self._charts.items()}
 
     # -- static batches ------------------------------------------------------
 
-    def _batch(self, name: str, build) -> list:
+    def _batch(self, name: str, build, source=None) -> list:
         """The GPU batches of overlay ``name``; ``build()`` gives one spec per batch:
-        ``("lines", polylines, colors)`` or ``("markers", positions, style_dict)``."""
+        ``("lines", polylines, colors)`` or ``("markers", positions, style_dict)``.
+
+        ``source`` is what the overlay is made from: when it equals the source of
+        the batches already built, they are kept as they are.
+        """
         if name in self._batches and name not in self._stale:
+            return self._batches[name]
+        if name in self._batches and source is not None and self._sources.get(name) == source:
+            self._stale.discard(name)
             return self._batches[name]
         specs = build()
         batches = self._batches.get(name)
@@ -178,8 +232,15 @@ class Overlays:
                 batch.update(data, style)
             else:
                 batch.update(data, **style)
+        self._sources[name] = source
         self._stale.discard(name)
         return batches
+
+    def _paths_source(self) -> tuple:
+        """What paths and handles are made from: each path's definition, the flattening."""
+        return (FLATTEN_PIXELS / self._doc_camera.pixels_per_unit,
+                tuple(repr(p.to_dict() if hasattr(p, "to_dict") else p)
+                      for p in self._doc_paths()))
 
     def _paths(self):
         def build():
@@ -187,7 +248,7 @@ class Overlays:
             curves = [np.asarray(path2d(p).flatten(tolerance)) for p in self._doc_paths()]
             return [("lines", curves, PATH_COLOR)]
 
-        return self._batch("paths", build)
+        return self._batch("paths", build, self._paths_source())
 
     def _handles(self):
         def build():
@@ -211,32 +272,35 @@ class Overlays:
                                             "color": KNOT_COLOR}),
             ]
 
-        return self._batch("handles", build)
+        return self._batch("handles", build, self._paths_source())
 
-    def _ticks(self):
-        def build():
-            start = math.ceil(float(field(self.doc, "frame_start", 1.0)))
-            end = math.floor(float(field(self.doc, "frame_end", start)))
+    def _ticks(self) -> list[_Chart]:
+        """The spacing chart of every charted object, in scene order (rebuilt as needed)."""
+        if not self._charts_stale:
+            return list(self._charts.values())
+        self._charts_stale = False
+        start = math.ceil(float(field(self.doc, "frame_start", 1.0)))
+        end = math.floor(float(field(self.doc, "frame_end", start)))
+        moving = [n for n in self.scene.object_order if self.scene.is_moving(n)]
+        charts: dict[str, _Chart] = {}
+        if moving and end > start:
             frames = np.arange(start, end + 1, dtype=np.float64)
-            fine = np.linspace(start, end, max(2, (end - start) * TRAIL_SAMPLES_PER_FRAME + 1))
-            moving = [n for n in self.scene.object_order if self.scene.is_moving(n)]
+            fine = np.linspace(start, end, (end - start) * TRAIL_SAMPLES_PER_FRAME + 1)
+            # One evaluation for both sample sets: per frame (ticks) and finer (trail).
+            both = self.scene.evaluate_many(np.concatenate([frames, fine]))
+            per_frame = {n: p[:len(frames)] for n, p in both.items()}
             height = self._doc_camera.height
-            trails, ticks, key_ticks = [], [], []
-            self._trails = {}
-            if moving and end > start:
-                per_frame = self.scene.evaluate_many(frames)
-                per_sample = self.scene.evaluate_many(fine)
-                for name in self._charted(moving, per_frame):
-                    positions = per_frame[name]
-                    trails.append(per_sample[name])
-                    keyed = np.isin(frames, sorted(_key_frames(self.doc, name)))
-                    ticks.extend(tick_marks(positions, TICK_HALF * height)[~keyed])
-                    key_ticks.extend(tick_marks(positions, KEY_TICK_HALF * height)[keyed])
-                    self._trails[name] = positions
-            return [("lines", trails, TRAIL_COLOR), ("lines", ticks, TICK_COLOR),
-                    ("lines", key_ticks, KEY_TICK_COLOR)]
-
-        return self._batch("ticks", build)
+            for name in self._charted(moving, per_frame):
+                keyed = np.isin(frames, sorted(_key_frames(self.doc, name)))
+                inputs = (per_frame[name], both[name][len(frames):], keyed, height)
+                chart = self._charts.pop(name, None) or _Chart(self.ctx)
+                if not chart.same_inputs(inputs):
+                    chart.build(inputs)
+                charts[name] = chart
+        for chart in self._charts.values():  # objects no longer charted
+            chart.release()
+        self._charts = charts
+        return list(charts.values())
 
     def _charted(self, moving: list[str], per_frame: dict[str, np.ndarray]) -> list[str]:
         """Objects whose spacing is charted: they travel, and no ancestor of theirs does.
@@ -270,11 +334,12 @@ class Overlays:
         if "paths" in names:
             self._paths()[0].draw(view, size, PATH_WIDTH)
         if "ticks" in names:
-            trail, ticks, key_ticks = self._ticks()
-            trail.draw(view, size, 1.5)
-            ticks.draw(view, size, 1.5)
-            key_ticks.draw(view, size, 2.5)
-            current = [pose.world[n][:2, 2] for n in self._trails if n in pose.world]
+            charts = self._ticks()
+            # Kind by kind over all objects: the stacking of one batch per kind.
+            for kind, width in enumerate((1.5, 1.5, 2.5)):
+                for chart in charts:
+                    chart.batches[kind].draw(view, size, width)
+            current = [pose.world[n][:2, 2] for n in self._charts if n in pose.world]
             if current:
                 self.markers.draw(current, "circle", 9.0, CURRENT_COLOR, camera=camera)
         if "handles" in names:
@@ -306,3 +371,6 @@ class Overlays:
             for batch in batches:
                 batch.release()
         self._batches.clear()
+        for chart in self._charts.values():
+            chart.release()
+        self._charts.clear()

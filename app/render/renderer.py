@@ -56,17 +56,22 @@ class Renderer:
     samples : int
         Extra multisampling of the scene (1, the default, relies on the shaders' own
         anti-aliasing alone).
+    scene : app.scene.SceneEvaluator, optional
+        An evaluator of ``doc`` that its owner rebuilds after every edit (the
+        editor's). Shared, it is not rebuilt a second time by
+        :meth:`invalidate_animation`; by default the renderer makes its own.
     """
 
     def __init__(self, ctx: moderngl.Context, doc, base_dir: str | Path | None = None,
-                 samples: int = 1):
+                 samples: int = 1, scene: SceneEvaluator | None = None):
         self.ctx = ctx
         self.doc = doc
         self.base_dir = Path(base_dir) if base_dir is not None else None
         self.samples = max(1, min(int(samples), ctx.max_samples))
         self.onion_frames = 3
         self.onion_step = 2
-        self.scene = SceneEvaluator(doc)
+        self._owns_scene = scene is None
+        self.scene = SceneEvaluator(doc) if scene is None else scene
         self.lines = LineDrawer(ctx)
         self.markers = MarkerDrawer(ctx)
         self.camera: Camera | None = None
@@ -74,6 +79,7 @@ class Renderer:
         self._layer: SceneLayer | None = None
         self._overlays = Overlays(ctx, doc, self.scene, self.lines, self.markers)
         self._msaa: tuple[tuple[int, int], moderngl.Framebuffer] | None = None
+        self._backdrop: tuple | None = None  # (size/format, view drawn, framebuffer)
         self._onion_names: set[str] | None = None
         self._revision = getattr(doc, "revision", None)
 
@@ -92,7 +98,8 @@ class Renderer:
 
     def invalidate_animation(self) -> None:
         """Only tracks, keys or paths changed: re-read the animation, keep the geometry."""
-        self.scene.rebuild()
+        if self._owns_scene:
+            self.scene.rebuild()
         self._overlays.invalidate()
         self._onion_names = None
 
@@ -105,6 +112,7 @@ class Renderer:
         size: tuple[int, int],
         overlays: Iterable[str] = (),
         camera: Camera | None = None,
+        pose=None,
     ) -> None:
         """Draw the document at ``frame`` into ``framebuffer`` (viewport ``(0, 0, *size)``).
 
@@ -112,7 +120,9 @@ class Renderer:
         a framebuffer of that size, the usual case: an offscreen texture or a render).
 
         ``overlays`` is any of ``app.render.OVERLAY_NAMES``; ``camera``
-        defaults to the document's camera at ``size``.
+        defaults to the document's camera at ``size``; ``pose`` is the scene at
+        ``frame`` when the caller has it already (the editor's cached pose), else it
+        is evaluated here.
         """
         overlays = set(overlays)
         unknown = overlays - set(OVERLAY_NAMES)
@@ -128,15 +138,19 @@ class Renderer:
         self.camera = camera
         self.lines.camera = camera
         self.markers.camera = camera
-        pose = self.scene.evaluate(frame)
+        if pose is None:
+            pose = self.scene.evaluate(frame)
 
         target = self._scene_target(framebuffer, size)
         target.use()
         target.viewport = (0, 0, *size)
-        background = tuple(field(self.doc, "background", DEFAULT_BACKGROUND))
-        target.clear(*background[:3], 1.0)
-        if "grid" in overlays:
-            self._grid_pass().draw(camera)
+        background = tuple(float(c) for c in field(self.doc, "background", DEFAULT_BACKGROUND))
+        if "grid" in overlays and self._backdrop_fits(target, size):
+            self._draw_backdrop(target, size, camera, background)
+        else:
+            target.clear(*background[:3], 1.0)
+            if "grid" in overlays:
+                self._grid_pass().draw(camera)
         if "onion" in overlays:
             self._draw_onion(frame, camera)
         self._scene_layer().draw(pose, camera)
@@ -158,6 +172,47 @@ class Renderer:
             color = self.ctx.renderbuffer(size, 4, samples=self.samples)
             self._msaa = (size, self.ctx.framebuffer(color_attachments=[color]))
         return self._msaa[1]
+
+    @staticmethod
+    def _backdrop_fits(target: moderngl.Framebuffer, size) -> bool:
+        """Can the cached backdrop be copied over ``target`` (same size, one plain texture)?"""
+        attachments = target.color_attachments
+        return (len(attachments) == 1 and isinstance(attachments[0], moderngl.Texture)
+                and attachments[0].samples == 0 and tuple(target.size) == tuple(size))
+
+    def _draw_backdrop(self, target: moderngl.Framebuffer, size, camera: Camera,
+                       background) -> None:
+        """Background and grid: drawn once per view into a texture, then only copied.
+
+        The grid is a full-screen shader pass, among the dearest things of a frame on
+        a software rasterizer, yet it changes only with the view. The copy holds the
+        very pixels the pass would write (same size and format, no filtering).
+        """
+        texture = target.color_attachments[0]
+        form = (tuple(size), texture.components, texture.dtype)
+        if self._backdrop is None or self._backdrop[0] != form:
+            self._release_backdrop()
+            color = self.ctx.texture(size, texture.components, dtype=texture.dtype)
+            self._backdrop = (form, None, self.ctx.framebuffer(color_attachments=[color]))
+        view = (camera.ndc_to_world().tobytes(), float(camera.pixels_per_unit),
+                tuple(background[:3]))
+        form, drawn_view, fbo = self._backdrop
+        if drawn_view != view:
+            fbo.use()
+            fbo.viewport = (0, 0, *size)
+            fbo.clear(*background[:3], 1.0)
+            self._grid_pass().draw(camera)
+            self._backdrop = (form, view, fbo)
+            target.use()
+        self.ctx.copy_framebuffer(target, fbo)
+
+    def _release_backdrop(self) -> None:
+        if self._backdrop is not None:
+            fbo = self._backdrop[2]
+            for attachment in fbo.color_attachments:
+                attachment.release()
+            fbo.release()
+            self._backdrop = None
 
     def _scene_layer(self) -> SceneLayer:
         if self._layer is None:
@@ -223,3 +278,4 @@ class Renderer:
         if self._grid is not None:
             self._grid.release()
         self._release_msaa()
+        self._release_backdrop()

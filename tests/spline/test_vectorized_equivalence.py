@@ -1,8 +1,10 @@
-"""The array implementations give what Blender's key-by-key float32 code gives, bit for bit.
+"""The fast array paths give the bits of the straightforward ones.
 
 Handles: the key-by-key loop of :mod:`spline.handles` (Blender's
 ``BKE_fcurve_handles_recalc`` as written, float32 scalars, first key to last)
-is the oracle for the array version over all keys.
+is the oracle for the array version over all keys.  Evaluation: the
+sorted-frames path against the general per-sample path, and against x(t) =
+frame solved by bisection.
 """
 
 from __future__ import annotations
@@ -117,3 +119,94 @@ def test_update_names_the_first_bad_key_field_in_the_given_order():
                                                                    interpolation="cubicle")])
     with pytest.raises(ValueError, match=r"keys\[1\]\.easing: 'sideways'"):
         fc.update()
+
+
+# --- sorted-frames evaluation against the general per-sample path ------------------
+
+
+def _random_curve(rng, n, interpolations=("bezier",), mixed_handles=False, smoothing=None):
+    x = np.cumsum(rng.uniform(0.05, 4.0, n)) - 30.0
+    y = np.cumsum(rng.normal(0, 2, n))
+    names = list(HANDLE_TYPES) if mixed_handles else ["auto_clamped"]
+    keys = [Key(float(f), float(v), interpolation=str(rng.choice(interpolations)),
+                handle_left_type=str(rng.choice(names)), handle_right_type=str(rng.choice(names)),
+                handle_left=(float(f - rng.uniform(0, 3)), float(v + rng.normal())),
+                handle_right=(float(f + rng.uniform(0, 3)), float(v + rng.normal())))
+            for f, v in zip(x, y, strict=True)]
+    fc = FCurve(keys, extrapolation=str(rng.choice(["constant", "linear"])),
+                auto_smoothing=smoothing or str(rng.choice(["none", "cont_accel"])))
+    fc.update()
+    return fc
+
+
+def _general(fc, frames):
+    """The per-sample path (segment search, Blender's solve_cubic with its division)."""
+    pack = fc._prepared()
+    return fcurve_mod.evaluate_pack(pack, np.zeros(frames.shape[0], dtype=np.intp), frames)
+
+
+@pytest.mark.parametrize("kind", ["auto_clamped", "mixed"])
+def test_sorted_frames_agree_with_the_general_path(kind):
+    rng = np.random.default_rng(11 if kind == "mixed" else 12)
+    for _ in range(12):
+        fc = (_random_curve(rng, int(rng.integers(2, 200))) if kind == "auto_clamped" else
+              _random_curve(rng, int(rng.integers(2, 200)),
+                            ("bezier",) * 6 + ("linear", "constant", "sine", "back"), True))
+        x0, x1 = fc.keys[0].frame, fc.keys[-1].frame
+        frames = np.sort(np.concatenate([rng.uniform(x0 - 5, x1 + 5, 20000),
+                                         [k.frame for k in fc.keys],
+                                         [k.frame + 5e-5 for k in fc.keys]]))
+        got = fc.evaluate(frames)  # sorted and long: the sorted-frames path
+        # the same float operations as the general path: the same bits
+        np.testing.assert_array_equal(got, _general(fc, frames))
+
+
+def test_the_sorted_kernel_itself_reproduces_the_cubic_solve():
+    """The kernel (not a fallback) handles a typical chunk, with the general path's values."""
+    rng = np.random.default_rng(4)
+    fc = _random_curve(rng, 60, smoothing="none")
+    pack = fc._prepared()
+    n_seg = len(fc.keys) - 1
+    assert pack.derived("sorted_fast")[:n_seg].all()
+    t32 = np.sort(rng.uniform(fc.keys[0].frame + 1e-3, fc.keys[-1].frame - 1e-3,
+                              5000)).astype(np.float32)
+    seg = np.searchsorted(pack.kxf, t32, side="right") - 1
+    counts = np.bincount(seg, minlength=n_seg)[:n_seg]
+    k0 = int(np.flatnonzero(counts)[0])
+    k1 = int(np.flatnonzero(counts)[-1]) + 1
+    out = np.empty(t32.shape[0])
+    kernel = fcurve_mod._CardanoKernel(t32.shape[0])
+    rest = kernel.run(pack, k0, k1, counts[k0:k1], t32, out)
+    get = fcurve_mod._Take(pack, seg)
+    t, found = fcurve_mod._solve_bezier_t(get, pack.solver[seg], t32)
+    want = np.where(found, fcurve_mod._bezier_value(get, t), 0.0).astype(np.float64)
+    # the samples the kernel leaves (three real roots) are the rare ones, and only those
+    left = np.zeros(t32.shape, dtype=bool) if rest is None else rest
+    assert left.mean() < 0.2
+    np.testing.assert_array_equal(out[~left], want[~left])
+
+
+def test_sorted_frames_solve_x_of_t_to_the_float32_root():
+    """Independent of Blender's formula: x(t) = frame solved by bisection in double."""
+    rng = np.random.default_rng(9)
+    fc = _random_curve(rng, 40, smoothing="none")
+    pack = fc._prepared()
+    frames = np.sort(rng.uniform(fc.keys[0].frame + 1e-3, fc.keys[-1].frame - 1e-3, 8192))
+    got = fc.evaluate(frames)
+    t32 = frames.astype(np.float32)
+    s = np.searchsorted(pack.kxf, t32, side="right") - 1
+    c = [getattr(pack, f"bx{j}")[s].astype(np.float64) for j in range(4)]
+    c[0] = (pack.bx0[s] - t32).astype(np.float64)  # float32, as Blender's findzero
+    lo, hi = np.zeros(t32.shape), np.ones(t32.shape)
+    for _ in range(60):  # x(t) is increasing on [0, 1] for auto-clamped keys
+        mid = 0.5 * (lo + hi)
+        pos = ((c[3] * mid + c[2]) * mid + c[1]) * mid + c[0] > 0
+        hi = np.where(pos, mid, hi)
+        lo = np.where(pos, lo, mid)
+    t = (0.5 * (lo + hi)).astype(np.float32)
+    by = [getattr(pack, f"by{j}")[s] for j in range(4)]
+    want = (t * by[1] + by[0] + (t * t) * by[2] + (t * t * t) * by[3]).astype(np.float64)
+    near_key = np.abs(t32[:, None] - pack.kxf[None, :]).min(axis=1) <= np.float32(1e-4)
+    # the float32 root may differ by one ulp where the double root is a rounding tie
+    np.testing.assert_allclose(got[~near_key], want[~near_key], rtol=2e-6,
+                               atol=2e-6 * float(np.abs(want).max()))

@@ -110,8 +110,10 @@ def editor_frames() -> None:
     print(f"editor frame, nothing changes (idle)       : {_ms(idle)}")
     print(f"GPU objects created during those 180 frames: {counter.created} "
           f"({created_changing} while the frame changed; goal 0)")
+    gui = ui.app.renderer
     print(f"viewport renders: {ui.app.viewport.renders}, ImGui buffer growths: "
-          f"{ui.app.renderer.buffer_reallocations}")
+          f"{gui.buffer_reallocations}, UI frames drawn: {gui.frames_drawn} "
+          f"({gui.frames_partial} in part), skipped: {gui.frames_skipped}")
     parts(ui)
     ui.app.shutdown()
     ui.runner.release()
@@ -170,6 +172,8 @@ def key_drag_1000() -> None:
     ui.move_mouse(x + 6, y)
     times = []
     ctx = ui.runner.ctx
+    renders_before = ui.app.viewport.renders
+    partial_before = ui.app.renderer.frames_partial
     for i in range(60):
         t0 = time.perf_counter()
         ui.move_mouse(x + 6 + (i % 20), y - (i % 7))
@@ -177,6 +181,9 @@ def key_drag_1000() -> None:
         times.append(time.perf_counter() - t0)
     ui.mouse_up()
     print(f"dragging a key of a 1,000-key track         : {_ms(times)}   (goal <= 16.7 ms)")
+    print(f"  viewport renders during the drag: {ui.app.viewport.renders - renders_before} "
+          f"of {len(times)} frames; UI frames drawn in part: "
+          f"{ui.app.renderer.frames_partial - partial_before}")
     print(f"  undo entries after the drag: {state.history.labels[-1:]}")
     ui.app.shutdown()
     ui.runner.release()

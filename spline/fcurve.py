@@ -129,6 +129,9 @@ class Key:
             handle_right_type=choice("handle_right_type", "auto_clamped", tuple(HANDLE_TYPES)),
             handle_left=point("handle_left"), handle_right=point("handle_right"),
             back=num("back", 1.70158), amplitude=num("amplitude", 0.8), period=num("period", 4.1),
+            # runtime selection state (not part of the document format), read when a caller
+            # passes it so the aligned + aligned tie-break can follow Blender's selection
+            select_left_handle=bool(d.get("select_left_handle", True)),
         )
 
 
@@ -354,7 +357,8 @@ def prepare_curves(curves) -> CurvePack:
     pack.kxf[:] = kxf
     pack.kyf[:] = kyf
     pack.back[:] = data[:, 6]
-    pack.amp[:] = data[:, 7]
+    # Blender's RNA stores amplitude with a minimum of 0: a negative one acts as 0
+    pack.amp[:] = np.maximum(data[:, 7], 0.0)
     pack.per[:] = data[:, 8]
     pack.direction[:] = data[:, 10]
 
@@ -1123,7 +1127,7 @@ class FCurve:
         """
         self._check_settings()
         _check_keys(self.keys)
-        keys = sorted(self.keys, key=_FRAME)  # stable, as Blender's sort_time_fcurve
+        keys = _sort_by_stored_frame(self.keys)
         n = len(keys)
         by_arrays = False
         if n > _SMALL_CURVE:
@@ -1135,7 +1139,7 @@ class FCurve:
         else:
             # short curves (cheaper in Python than in numpy calls) and near-duplicate
             # keys (rare): sort, clamp and merge key by key, on the Key objects
-            keys = _merge_duplicates(_sort_and_clamp(keys))
+            keys = _merge_duplicates(_clamp_handles(keys))
             n = len(keys)
             frames = list(map(_FRAME, keys))
             hl = [k.handle_left for k in keys]
@@ -1321,7 +1325,7 @@ def _keep_point_if_same(old: tuple, new: list) -> tuple:
 
 
 def _swap_and_clamp(keys: list[Key], frames: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The handle part of :func:`_sort_and_clamp` for sorted keys, as (n, 2) arrays.
+    """The handle part of :func:`_clamp_handles` for sorted keys, as (n, 2) arrays.
 
     A key without a handle gets a flat one a frame away; handles on the wrong
     side of their key are swapped when both are, else moved onto the key.
@@ -1336,31 +1340,48 @@ def _swap_and_clamp(keys: list[Key], frames: np.ndarray) -> tuple[np.ndarray, np
                 hr[i] = (k.frame + 1.0, k.value)
     left = _points(hl)
     right = _points(hr)
-    swap = (left[:, 0] > frames) & (right[:, 0] < frames)
+    # Blender compares the float32 values it stores
+    f32 = frames.astype(_F32)
+    late_left = left[:, 0].astype(_F32) > f32
+    early_right = right[:, 0].astype(_F32) < f32
+    swap = late_left & early_right
     if swap.any():
         left[swap], right[swap] = right[swap], left[swap].copy()
     keep = ~swap
-    left[:, 0] = np.where(keep & (left[:, 0] > frames), frames, left[:, 0])
-    right[:, 0] = np.where(keep & (right[:, 0] < frames), frames, right[:, 0])
+    left[:, 0] = np.where(keep & late_left, frames, left[:, 0])
+    right[:, 0] = np.where(keep & early_right, frames, right[:, 0])
     return left, right
 
 
-def _sort_and_clamp(keys: list[Key]) -> list[Key]:
-    """Blender's sort_time_fcurve: stable sort by frame, then swap or clamp each key's handles."""
-    out = sorted(keys, key=lambda k: k.frame)
-    for k in out:
+def _sort_by_stored_frame(keys: list[Key]) -> list[Key]:
+    """Blender's sort_time_fcurve order: stable by the float32 frame Blender stores.
+
+    Keys whose frames differ only below float32 precision keep their input order.
+    """
+    stored = np.fromiter(map(_FRAME, keys), dtype=np.float64, count=len(keys)).astype(_F32)
+    return [keys[i] for i in np.argsort(stored, kind="stable").tolist()]
+
+
+def _clamp_handles(keys: list[Key]) -> list[Key]:
+    """The rest of sort_time_fcurve on sorted keys: swap or clamp each key's handles.
+
+    The comparisons use float32 values, as Blender's stored numbers are.
+    """
+    for k in keys:
+        x = _F32(k.frame)
         hl = k.handle_left if k.handle_left is not None else (k.frame - 1.0, k.value)
         hr = k.handle_right if k.handle_right is not None else (k.frame + 1.0, k.value)
-        if hl[0] > k.frame and hr[0] < k.frame:
+        late_left, early_right = _F32(hl[0]) > x, _F32(hr[0]) < x
+        if late_left and early_right:
             hl, hr = hr, hl
         else:
-            if hl[0] > k.frame:
+            if late_left:
                 hl = (k.frame, hl[1])
-            if hr[0] < k.frame:
+            if early_right:
                 hr = (k.frame, hr[1])
         k.handle_left = (float(hl[0]), float(hl[1]))
         k.handle_right = (float(hr[0]), float(hr[1]))
-    return out
+    return keys
 
 
 def _merge_duplicates(keys: list[Key]) -> list[Key]:
@@ -1375,11 +1396,13 @@ def _merge_duplicates(keys: list[Key]) -> list[Key]:
     for k in keys[1:]:
         prev = out[-1]
         if _F32(_F32(k.frame) - _F32(prev.frame)) <= _MERGE_THRESHOLD:
-            if math.floor(k.frame) != k.frame:
-                delta = prev.frame - k.frame
+            x = float(_F32(k.frame))
+            if math.floor(x) != x:
+                # BKE_fcurve_keyframe_move_time_with_handles, in Blender's float32
+                delta = _F32(_F32(prev.frame) - _F32(k.frame))
                 k.frame = prev.frame
-                k.handle_left = (k.handle_left[0] + delta, k.handle_left[1])
-                k.handle_right = (k.handle_right[0] + delta, k.handle_right[1])
+                k.handle_left = (float(_F32(k.handle_left[0]) + delta), k.handle_left[1])
+                k.handle_right = (float(_F32(k.handle_right[0]) + delta), k.handle_right[1])
             out[-1] = k
         else:
             out.append(k)

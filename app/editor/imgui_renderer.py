@@ -248,18 +248,19 @@ class ImGuiRenderer:
 
     def _command_marks(self, packed, signatures, origin, scale, fb_h: int
                        ) -> list[list[tuple]]:
-        """Per draw list, per command: (what it draws, where, whether it shows an image).
+        """Per draw list, per command: (what it draws, where, its texture, its triangle
+        corners, its clip rectangle).
 
-        "What" hashes the command's vertices and its indices relative to them (so it
-        does not depend on where the list's data starts) with its texture and clip;
-        "where" is the GL box it can touch: its clip rectangle cut to the bounds of
-        its vertices (grown by a pixel or two for rounding), None if nothing.
+        "What" hashes the corners (the vertex of each triangle corner in drawing
+        order, so it does not depend on where the list's data starts) with the
+        texture and clip; "where" is the GL box it can touch: its clip rectangle cut
+        to the bounds of its corners, None if nothing.
         """
         vertices, indices, commands, per_list = packed
         marks: list[list[tuple]] = []
         known = self._marks_cache
         self._marks_cache = {}
-        floats = None
+        words = None
         n = 0
         for count, signature in zip(per_list, signatures, strict=True):
             key = (signature, origin, scale, fb_h)
@@ -268,21 +269,16 @@ class ImGuiRenderer:
                 self._marks_cache[key] = known[key]
                 n += count
                 continue
-            if floats is None:
-                floats = vertices.view(np.float32).reshape(-1, VERTEX_SIZE // 4)
+            if words is None:
+                words = vertices.view(np.uint32).reshape(-1, VERTEX_SIZE // 4)
             row = []
             for c_count, offset, tex_id, *clip in commands[n:n + count]:
-                # The command's vertices form one range of the buffer (ImGui appends
-                # per shape); the range with the indices rebased to it is what it draws.
-                idx = indices[offset:offset + c_count]
-                first, end = int(idx.min()), int(idx.max()) + 1
-                xy = floats[first:end, :2]
-                (lx, ly), (hx, hy) = xy.min(axis=0).tolist(), xy.max(axis=0).tolist()
-                reach = (max(clip[0], lx - 1.0), max(clip[1], ly - 1.0),
-                         min(clip[2], hx + 2.0), min(clip[3], hy + 2.0))
-                what = (hash(vertices[first:end].tobytes()), hash((idx - first).tobytes()),
-                        tex_id, *clip)
-                row.append((what, _scissor_box(reach, origin, scale, fb_h), tex_id))
+                # Each triangle corner's vertex, in drawing order: what the command
+                # draws, whatever the position of its data in the buffers.
+                corners = words[indices[offset:offset + c_count]]
+                what = (hash(corners.tobytes()), tex_id, *clip)
+                row.append((what, _reach(corners, clip, origin, scale, fb_h), tex_id,
+                            corners, tuple(clip)))
             marks.append(row)
             self._marks_cache[key] = row
             n += count
@@ -307,7 +303,7 @@ class ImGuiRenderer:
                 old = old_list[i] if i < len(old_list) else None
                 new = new_list[i] if i < len(new_list) else None
                 if old is None or new is None or old[0] != new[0]:
-                    boxes.extend(m[1] for m in (old, new) if m is not None)
+                    boxes.extend(_changed_boxes(old, new, now[5], now[6], now[2][1]))
                 elif images_changed and new[2] in user:
                     boxes.append(new[1])
         regions = _merge_boxes([b for b in boxes if b is not None])
@@ -509,3 +505,33 @@ def _merge_boxes(boxes: list) -> list:
             if changed:
                 break
     return merged
+
+
+def _reach(corners: np.ndarray, clip, origin, scale, fb_h: int) -> tuple | None:
+    """The GL box triangles with these corners (uint32 vertex rows) can touch inside
+    ``clip``: the bounds of their positions, grown by a pixel or two for rounding."""
+    if len(corners) == 0:
+        return None
+    xy = corners[:, :2].view(np.float32)
+    (lx, ly), (hx, hy) = xy.min(axis=0).tolist(), xy.max(axis=0).tolist()
+    reach = (max(clip[0], lx - 1.0), max(clip[1], ly - 1.0),
+             min(clip[2], hx + 2.0), min(clip[3], hy + 2.0))
+    return _scissor_box(reach, origin, scale, fb_h)
+
+
+def _changed_boxes(old, new, origin, scale, fb_h: int) -> list:
+    """Where a command at one position of a list drew differently in two frames.
+
+    Triangles before the first one that differs are the same, drawn in the same
+    order over the same pixels: only the triangles from there on, in both frames,
+    can have changed a pixel (an edit at the end of a panel, such as the
+    current-frame line over a curve canvas, damages little).
+    """
+    if old is None or new is None or old[2] != new[2] or old[4] != new[4]:
+        return [m[1] for m in (old, new) if m is not None]
+    a, b = old[3], new[3]
+    common = min(len(a), len(b)) // 3 * 3
+    differs = np.flatnonzero((a[:common] != b[:common]).any(axis=1))
+    first = int(differs[0]) // 3 * 3 if len(differs) else common
+    return [_reach(a[first:], old[4], origin, scale, fb_h),
+            _reach(b[first:], new[4], origin, scale, fb_h)]

@@ -135,8 +135,10 @@ def _key_frames(doc, name: str) -> set[float]:
         parts = target.split("/")
         if len(parts) != 2 or parts[0] != name or parts[1] not in TRANSFORM_PROPERTIES:
             continue
-        keys = track.fcurve.keys if hasattr(track, "fcurve") else field(track, "keys", [])
-        frames.update(float(field(k, "frame")) for k in keys)
+        if hasattr(track, "fcurve"):
+            frames.update(float(k.frame) for k in track.fcurve.keys)
+        else:
+            frames.update(float(field(k, "frame")) for k in field(track, "keys", []))
     return frames
 
 

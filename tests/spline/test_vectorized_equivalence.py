@@ -95,7 +95,8 @@ def test_fcurve_update_keeps_the_scalar_sort_clamp_and_merge_results():
                     cycles={"before": "repeat", "after": "repeat"} if trial % 3 == 0 else None)
         fc.update()
         # the reference: the key-by-key sort / clamp / merge, then the scalar loop
-        ref = fcurve_mod._merge_duplicates(fcurve_mod._clamp_handles(fcurve_mod._sort_by_stored_frame(keys())))
+        ordered = fcurve_mod._sort_by_stored_frame(keys())
+        ref = fcurve_mod._merge_duplicates(fcurve_mod._clamp_handles(ordered))
         assert [k.frame for k in fc.keys] == [k.frame for k in ref]
         if len(ref) < 2:
             assert [k.handle_left for k in fc.keys] == [k.handle_left for k in ref]

@@ -60,3 +60,26 @@ def test_partial_redraw_off_draws_whole_frames(open_editor, scene_file):
         ui.state.set_frame(frame)
         ui.frames(1)
     assert renderer.frames_partial == partial
+
+
+def test_partial_frames_under_a_modal_dialog_equal_full_frames(open_editor, scene_file, gl_ctx):
+    """A modal dims the screen from the front of its draw list: damage still holds."""
+    ui = open_editor(scene_file)
+    scratch = gl_ctx.framebuffer(color_attachments=[gl_ctx.texture(ui.runner.fbo.size, 4)])
+    ui.click("outliner:object:box")
+    ui.click("properties:key:box/rotation")      # unsaved: New asks first
+    ui.key("n", mods=("ctrl",))
+    assert ui.app.dialogs.current.title == "Unsaved changes"
+    for frame in (4, 11):
+        ui.state.set_frame(frame)
+        ui.frames(1)
+        assert np.array_equal(_target_pixels(ui), _full_frame_pixels(ui, scratch))
+    x, y = ui.center("button:Cancel")
+    for i in range(4):                           # hovering the buttons lights them
+        ui.move_mouse(x + 3 * i, y)
+        assert np.array_equal(_target_pixels(ui), _full_frame_pixels(ui, scratch))
+    ui.click("button:Cancel")
+    ui.frames(1)
+    assert np.array_equal(_target_pixels(ui), _full_frame_pixels(ui, scratch))
+    scratch.color_attachments[0].release()
+    scratch.release()

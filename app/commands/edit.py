@@ -9,30 +9,7 @@
 
 from __future__ import annotations
 
-
-def _size(text: str) -> tuple[int, int]:
-    import argparse
-
-    try:
-        w, h = (int(v) for v in text.lower().split("x"))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not WIDTHxHEIGHT (e.g. 1280x720)") \
-            from None
-    if not (64 <= w <= 8192 and 64 <= h <= 8192):
-        raise argparse.ArgumentTypeError(f"{text}: width and height must be 64..8192")
-    return w, h
-
-
-def _positive(text: str) -> float:
-    import argparse
-
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"{text}: must be > 0")
-    return value
+from app.commands.arguments import image_size, positive_number
 
 
 def register(subparsers) -> None:
@@ -48,10 +25,10 @@ def register(subparsers) -> None:
                         help="document to open (a missing file starts a new document there)")
     parser.add_argument("--headless", action="store_true",
                         help="draw offscreen on EGL instead of opening a window")
-    parser.add_argument("--size", type=_size, default=None, metavar="WxH",
+    parser.add_argument("--size", type=image_size(64, 8192), default=None, metavar="WxH",
                         help="UI size in pixels (headless: default 1280x720; window: the "
                              "initial window size)")
-    parser.add_argument("--scale", type=_positive, default=1.0,
+    parser.add_argument("--scale", type=positive_number, default=1.0,
                         help="headless: framebuffer pixels per UI pixel (simulates high DPI)")
     parser.add_argument("--screenshot", metavar="OUT.png",
                         help="write a PNG of the whole editor after the layout settles "
@@ -65,7 +42,7 @@ def register(subparsers) -> None:
     parser.add_argument("--python", metavar="SCRIPT",
                         help="run a Python script with `app`, `state` and `ui` (headless: a "
                              "simulated-input driver) in scope, after the layout settles")
-    parser.add_argument("--autosave", type=_positive, default=None, metavar="SECONDS",
+    parser.add_argument("--autosave", type=positive_number, default=None, metavar="SECONDS",
                         help="autosave interval (default 30 s, or the config file's)")
     parser.add_argument("--no-config", action="store_true",
                         help="neither read nor write ~/.config/inbetween (headless never does)")

@@ -7,11 +7,7 @@ per-frame JSON. See docs/interchange.md.
 
 from __future__ import annotations
 
-import argparse
-import math
-import re
-
-_RANGE = re.compile(r"^\s*(-?\d+(?:\.\d*)?|-?\.\d+)\s*[-:]\s*(-?\d+(?:\.\d*)?|-?\.\d+)\s*$")
+from app.commands.arguments import frame_range, positive_number
 
 
 def register(subparsers) -> None:
@@ -28,36 +24,16 @@ def register(subparsers) -> None:
     parser.add_argument("--gltf", metavar="OUT", help="write glTF: OUT.gltf (buffer embedded) "
                         "or OUT.glb (binary)")
     parser.add_argument("--baked", metavar="OUT", help="write baked per-frame JSON to OUT")
-    parser.add_argument("--tolerance", type=_positive, default=None, metavar="T",
+    parser.add_argument("--tolerance", type=positive_number, default=None, metavar="T",
                         help="resampling tolerance as a fraction of each channel's value "
                         "range (default 1e-4; rotations: of the angle range)")
-    parser.add_argument("--frames", type=_frame_range, default=None, metavar="A-B",
+    parser.add_argument("--frames", type=frame_range, default=None, metavar="A-B",
                         help="frame range to export (default: the document's)")
-    parser.add_argument("--step", type=_positive, default=1.0, metavar="S",
+    parser.add_argument("--step", type=positive_number, default=1.0, metavar="S",
                         help="frame step of the baked JSON (default 1)")
     parser.add_argument("--separate-bin", action="store_true",
                         help="with --gltf OUT.gltf: write the buffer to OUT.bin beside it")
     parser.set_defaults(func=run)
-
-
-def _positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"must be a number > 0: {text!r}")
-    return value
-
-
-def _frame_range(text: str) -> tuple[float, float]:
-    match = _RANGE.match(text)
-    if not match:
-        raise argparse.ArgumentTypeError(f"expected A-B (e.g. 1-48), got {text!r}")
-    start, end = float(match.group(1)), float(match.group(2))
-    if end < start:
-        raise argparse.ArgumentTypeError(f"range {text!r} ends before it starts")
-    return start, end
 
 
 def run(args) -> int:

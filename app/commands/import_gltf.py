@@ -8,8 +8,7 @@ See docs/interchange.md.
 
 from __future__ import annotations
 
-import argparse
-import math
+from app.commands.arguments import non_negative_int, positive_number
 
 
 def register(subparsers) -> None:
@@ -23,35 +22,15 @@ def register(subparsers) -> None:
     parser.add_argument("input", metavar="IN", help="the glTF file (.gltf or .glb)")
     parser.add_argument("-o", "--output", required=True, metavar="FILE",
                         help="the document to write (.json)")
-    parser.add_argument("--fps", type=_positive, default=None, metavar="F",
+    parser.add_argument("--fps", type=positive_number, default=None, metavar="F",
                         help="frames per second (default: the exporter's if recorded, else 24)")
-    parser.add_argument("--tolerance", type=_positive, default=None, metavar="T",
+    parser.add_argument("--tolerance", type=positive_number, default=None, metavar="T",
                         help="tolerance for resampled cubic rotations, a fraction of the "
                         "angle range (default 1e-4)")
-    parser.add_argument("--animation", type=_index, default=0, metavar="N",
+    parser.add_argument("--animation", type=non_negative_int, default=0, metavar="N",
                         help="which animation of the file to import (default 0)")
     parser.add_argument("--force", action="store_true", help="overwrite FILE if it exists")
     parser.set_defaults(func=run)
-
-
-def _positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"must be a number > 0: {text!r}")
-    return value
-
-
-def _index(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0: {text!r}")
-    return value
 
 
 def run(args) -> int:

@@ -8,10 +8,10 @@ by the numpy linear-blend-skinning reference). Nothing here touches GL.
 
 from __future__ import annotations
 
-import argparse
 import json
-import math
 import sys
+
+from app.commands.arguments import finite_number
 
 
 def register(subparsers) -> None:
@@ -23,7 +23,8 @@ def register(subparsers) -> None:
     )
     parser.add_argument("file", help="an Inbetween document (.json)")
     parser.add_argument(
-        "--frame", type=_frame, required=True, metavar="F", help="frame number (may be fractional)"
+        "--frame", type=finite_number, required=True, metavar="F",
+        help="frame number (may be fractional)",
     )
     parser.add_argument(
         "--vertices",
@@ -31,16 +32,6 @@ def register(subparsers) -> None:
         help="also print every mesh's world-space vertices (skinned meshes deformed)",
     )
     parser.set_defaults(func=run)
-
-
-def _frame(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"must be a finite number: {text!r}")
-    return value
 
 
 def _error(message: str) -> int:

@@ -15,13 +15,12 @@ from __future__ import annotations
 
 import argparse
 import math
-import re
 import sys
 from pathlib import Path
 
+from app.commands.arguments import image_size, whole_frame_range
+
 MAX_SIDE = 16384
-_RANGE = re.compile(r"^\s*(-?\d+)\s*(?:(?:-|:|\.\.)\s*(-?\d+))?\s*$")
-_SIZE = re.compile(r"^\s*(\d+)\s*[xX×]\s*(\d+)\s*$")
 
 
 def register(subparsers) -> None:
@@ -36,9 +35,10 @@ def register(subparsers) -> None:
     )
     parser.add_argument("file", metavar="FILE", help="an Inbetween document (.json)")
     parser.add_argument("--out", metavar="DIR", help="folder for frame_NNNN.png (created)")
-    parser.add_argument("--frames", type=frame_range, metavar="A-B",
+    parser.add_argument("--frames", type=whole_frame_range, metavar="A-B",
                         help="frames to render, inclusive (default: the document's range)")
-    parser.add_argument("--size", type=frame_size, default=(1280, 720), metavar="WxH",
+    parser.add_argument("--size", type=image_size(1, MAX_SIDE), default=(1280, 720),
+                        metavar="WxH",
                         help="image size in pixels (default 1280x720)")
     parser.add_argument("--overlays", type=overlay_list, default=(), metavar="LIST",
                         help="comma-separated overlays: paths, handles, bones, ticks, onion, grid")
@@ -46,28 +46,6 @@ def register(subparsers) -> None:
     parser.add_argument("--mp4", metavar="FILE",
                         help="also write an H.264 MP4 (needs the 'video' extra: imageio-ffmpeg)")
     parser.set_defaults(func=run)
-
-
-def frame_range(text: str) -> tuple[int, int]:
-    """``"A-B"`` (also ``A:B``, ``A..B``) or ``"A"`` → inclusive (A, B)."""
-    match = _RANGE.match(text)
-    if not match:
-        raise argparse.ArgumentTypeError(f"expected A-B with whole frame numbers, got {text!r}")
-    first = int(match.group(1))
-    last = int(match.group(2)) if match.group(2) is not None else first
-    if last < first:
-        raise argparse.ArgumentTypeError(f"range ends before it starts: {text!r}")
-    return first, last
-
-
-def frame_size(text: str) -> tuple[int, int]:
-    match = _SIZE.match(text)
-    if not match:
-        raise argparse.ArgumentTypeError(f"expected WxH such as 1280x720, got {text!r}")
-    width, height = int(match.group(1)), int(match.group(2))
-    if not (1 <= width <= MAX_SIDE and 1 <= height <= MAX_SIDE):
-        raise argparse.ArgumentTypeError(f"width and height must be 1..{MAX_SIDE}: {text!r}")
-    return width, height
 
 
 def overlay_list(text: str) -> tuple[str, ...]:

@@ -281,6 +281,11 @@ class EditorApp:
         self.quit_requested = False
         self.raise_errors = False
         self.frame_count = 0
+        # None: draw a window's UI offscreen, then copy it (see _ui_target); True or
+        # False forces one way for any framebuffer.
+        self.offscreen_ui: bool | None = None
+        self._canvas = None
+        self._canvas_new = False
         self._panel_modules = {
             "Graph Editor": self._optional_panel("app.editor.graph_editor"),
             "Timeline": self._optional_panel("app.editor.dope_sheet"),
@@ -338,10 +343,38 @@ class EditorApp:
             self.show_metrics = imgui.show_metrics_window(self.show_metrics) or False
         imgui.render()
         bg = imgui.get_style().color_(imgui.Col_.docking_empty_bg)
-        drawn = self.renderer.render(imgui.get_draw_data(), framebuffer, force=force,
+        target = self._ui_target(framebuffer)
+        drawn = self.renderer.render(imgui.get_draw_data(), target,
+                                     force=force and target is framebuffer or self._canvas_new,
                                      clear=(bg.x, bg.y, bg.z))
+        self._canvas_new = False
+        if target is not framebuffer and (drawn or force):
+            # The picture is kept offscreen, where it survives the swap (only the
+            # changed regions are drawn again); the window gets a copy.
+            self.ctx.copy_framebuffer(framebuffer, target)
+            drawn = True
         self.frame_count += 1
         return drawn
+
+    def _ui_target(self, framebuffer):
+        """Where the UI is drawn: ``framebuffer``, or for a window's own framebuffer
+        (whose pixels do not survive a buffer swap) an offscreen one of its size."""
+        offscreen = self.offscreen_ui if self.offscreen_ui is not None else framebuffer.glo == 0
+        if not offscreen:
+            return framebuffer
+        size = tuple(framebuffer.size)
+        if self._canvas is None or tuple(self._canvas.size) != size:
+            self._release_canvas()
+            self._canvas = self.ctx.framebuffer(color_attachments=[self.ctx.texture(size, 4)])
+            self._canvas_new = True
+        return self._canvas
+
+    def _release_canvas(self) -> None:
+        if self._canvas is not None:
+            for attachment in self._canvas.color_attachments:
+                attachment.release()
+            self._canvas.release()
+            self._canvas = None
 
     def _draw_dockspace(self) -> None:
         dock_id = imgui.get_id(DOCKSPACE_NAME)
@@ -599,6 +632,7 @@ class EditorApp:
         self.dialogs.cancel_background()
         self.viewport.release()
         self.renderer.release()
+        self._release_canvas()
         imgui.destroy_context(self.imgui_ctx)
 
 

@@ -512,10 +512,10 @@ def _reach(corners: np.ndarray, clip, origin, scale, fb_h: int) -> tuple | None:
     ``clip``: the bounds of their positions, grown by a pixel or two for rounding."""
     if len(corners) == 0:
         return None
-    xy = corners[:, :2].view(np.float32)
-    (lx, ly), (hx, hy) = xy.min(axis=0).tolist(), xy.max(axis=0).tolist()
-    reach = (max(clip[0], lx - 1.0), max(clip[1], ly - 1.0),
-             min(clip[2], hx + 2.0), min(clip[3], hy + 2.0))
+    # Column by column: numpy reduces a strided 1-D view much faster than an (m, 2) one.
+    x, y = corners[:, 0].view(np.float32), corners[:, 1].view(np.float32)
+    reach = (max(clip[0], float(x.min()) - 1.0), max(clip[1], float(y.min()) - 1.0),
+             min(clip[2], float(x.max()) + 2.0), min(clip[3], float(y.max()) + 2.0))
     return _scissor_box(reach, origin, scale, fb_h)
 
 
@@ -531,7 +531,8 @@ def _changed_boxes(old, new, origin, scale, fb_h: int) -> list:
         return [m[1] for m in (old, new) if m is not None]
     a, b = old[3], new[3]
     common = min(len(a), len(b)) // 3 * 3
-    differs = np.flatnonzero((a[:common] != b[:common]).any(axis=1))
-    first = int(differs[0]) // 3 * 3 if len(differs) else common
+    unequal = a[:common].ravel() != b[:common].ravel()   # word by word, rows of 5
+    at = int(unequal.argmax())
+    first = at // a.shape[1] // 3 * 3 if unequal[at] else common
     return [_reach(a[first:], old[4], origin, scale, fb_h),
             _reach(b[first:], new[4], origin, scale, fb_h)]

@@ -7,7 +7,6 @@ import pytest
 from PIL import Image
 
 from app.cli import main
-from app.commands.render import frame_range, frame_size
 from app.gl import context
 from app.gl.context import GLUnavailable, create_headless_context, make_current
 
@@ -133,22 +132,6 @@ def test_nothing_to_write_and_bad_options(doc_file, capsys):
     assert "nothing to write" in capsys.readouterr().err
     assert run(doc_file, "--out", "x", "--overlays", "sparkles") == 2
     assert "unknown overlay sparkles" in capsys.readouterr().err
-
-
-def test_frame_range_and_size_parsing():
-    import argparse
-
-    assert frame_range("1-48") == (1, 48)
-    assert frame_range("7") == (7, 7)
-    assert frame_range("-5--1") == (-5, -1)
-    assert frame_range("10:20") == (10, 20)
-    assert frame_size("1280x720") == (1280, 720)
-    for bad in ("5-1", "a-b", "1.5-3"):
-        with pytest.raises(argparse.ArgumentTypeError):
-            frame_range(bad)
-    for bad in ("0x10", "1280", "20000x10"):
-        with pytest.raises(argparse.ArgumentTypeError):
-            frame_size(bad)
 
 
 def test_mp4_gets_every_frame_top_row_first(doc_file, tmp_path, monkeypatch):

@@ -83,3 +83,27 @@ def test_partial_frames_under_a_modal_dialog_equal_full_frames(open_editor, scen
     assert np.array_equal(_target_pixels(ui), _full_frame_pixels(ui, scratch))
     scratch.color_attachments[0].release()
     scratch.release()
+
+
+def test_window_frames_are_drawn_offscreen_and_copied(open_editor, scene_file, gl_ctx):
+    """A window's framebuffer loses its pixels on a swap: the UI is kept offscreen
+    (partial redraws there) and each new picture is copied to the window whole."""
+    ui = open_editor(scene_file)
+    app = ui.app
+    app.offscreen_ui = True                 # what a window's framebuffer (glo 0) gets
+    scratch = gl_ctx.framebuffer(color_attachments=[gl_ctx.texture(ui.runner.fbo.size, 4)])
+    ui.frames(1)
+    assert app._canvas is not None and app._canvas is not ui.runner.fbo
+    partial = app.renderer.frames_partial
+    for frame in (2, 6, 13):
+        ui.state.set_frame(frame)
+        ui.frames(1)
+        assert np.array_equal(_target_pixels(ui), _full_frame_pixels(ui, scratch))
+    assert app.renderer.frames_partial > partial
+    # A damaged window (exposed, resized) gets the picture again though nothing changed.
+    ui.runner.fbo.clear(0.0, 0.0, 0.0, 1.0)
+    assert app.frame(1 / 60, ui.runner.fbo, force=True)
+    assert np.array_equal(_target_pixels(ui), _full_frame_pixels(ui, scratch))
+    assert not app.frame(1 / 60, ui.runner.fbo)   # nothing changed, nothing to present
+    scratch.color_attachments[0].release()
+    scratch.release()

@@ -174,6 +174,7 @@ def key_drag_1000() -> None:
     ctx = ui.runner.ctx
     renders_before = ui.app.viewport.renders
     partial_before = ui.app.renderer.frames_partial
+    counter = BufferCounter(ctx)
     for i in range(60):
         t0 = time.perf_counter()
         ui.move_mouse(x + 6 + (i % 20), y - (i % 7))
@@ -183,7 +184,8 @@ def key_drag_1000() -> None:
     print(f"dragging a key of a 1,000-key track         : {_ms(times)}   (goal <= 16.7 ms)")
     print(f"  viewport renders during the drag: {ui.app.viewport.renders - renders_before} "
           f"of {len(times)} frames; UI frames drawn in part: "
-          f"{ui.app.renderer.frames_partial - partial_before}")
+          f"{ui.app.renderer.frames_partial - partial_before}; GPU objects created: "
+          f"{counter.created}")
     print(f"  undo entries after the drag: {state.history.labels[-1:]}")
     ui.app.shutdown()
     ui.runner.release()

@@ -531,8 +531,11 @@ def _changed_boxes(old, new, origin, scale, fb_h: int) -> list:
         return [m[1] for m in (old, new) if m is not None]
     a, b = old[3], new[3]
     common = min(len(a), len(b)) // 3 * 3
-    unequal = a[:common].ravel() != b[:common].ravel()   # word by word, rows of 5
-    at = int(unequal.argmax())
-    first = at // a.shape[1] // 3 * 3 if unequal[at] else common
+    first = common
+    if common:
+        unequal = a[:common].ravel() != b[:common].ravel()   # word by word, 5 per row
+        at = int(unequal.argmax())
+        if unequal[at]:
+            first = at // a.shape[1] // 3 * 3
     return [_reach(a[first:], old[4], origin, scale, fb_h),
             _reach(b[first:], new[4], origin, scale, fb_h)]

@@ -304,10 +304,10 @@ class Viewport:
         self.renderer.render(state.frame, self.fbo, self.size, self._overlay_set(state),
                              camera=camera, pose=state.pose)
         self._draw_editor_overlays(state, camera)
+        self._render_seconds = time.perf_counter() - started
         # Hand the scene to the rasterizer now: a software one fills it on its own
         # threads while this thread builds the other panels, instead of when the UI
         # pass first samples the image.
-        self._render_seconds = time.perf_counter() - started
         _submit_gl_work()
         self.renders += 1
         self.gui.texture_changed()

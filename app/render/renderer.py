@@ -15,7 +15,9 @@ multisampling; ``samples > 1`` adds multisampling of the scene on top. Colours a
 blended as premultiplied alpha everywhere.
 
 Per frame the scene evaluator computes transforms and skin matrices and the
-renderer only writes uniforms: geometry, paths and ticks are uploaded once. After
+renderer only writes uniforms: geometry, paths and ticks are uploaded once, and
+into a texture target the background and grid are copied from a picture drawn
+once per view. After
 editing the document call :meth:`Renderer.invalidate` (geometry changed) or
 :meth:`Renderer.invalidate_animation` (only tracks or paths changed).
 """

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import importlib.util
 import os
 import sys
 from collections.abc import Sequence
@@ -65,18 +64,8 @@ class _VersionAction(argparse.Action):
         parser.exit(0)
 
 
-def available_commands() -> list[str]:
-    """The command modules present in ``app/commands`` (a module not written yet is skipped)."""
-    return [name for name in COMMAND_MODULES
-            if importlib.util.find_spec(f"app.commands.{name}") is not None]
-
-
 def build_parser() -> argparse.ArgumentParser:
-    """The full argument parser, with every available subcommand registered.
-
-    A command module that exists but fails to import raises: a broken command
-    must not disappear silently from ``--help``.
-    """
+    """The full argument parser, with every subcommand registered."""
     parser = argparse.ArgumentParser(
         prog="inbetween",
         description="Inbetween: keyframe animation with splines. Create, check, sample, "
@@ -85,7 +74,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action=_VersionAction)
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", title="commands")
-    for name in available_commands():
+    for name in COMMAND_MODULES:
         module = importlib.import_module(f"app.commands.{name}")
         module.register(subparsers)
     return parser

@@ -63,11 +63,11 @@ def starter_file(tmp_path) -> Path:
 def test_help_lists_the_commands(capsys):
     status, out, _ = run_cli(capsys, "--help")
     assert status == 0
-    for name in ("new", "validate", "sample"):
+    for name in cli.COMMAND_MODULES.values():
         assert f"\n    {name} " in out
 
 
-@pytest.mark.parametrize("command", cli.available_commands())
+@pytest.mark.parametrize("command", list(cli.COMMAND_MODULES))
 def test_every_command_has_help(capsys, command):
     name = cli.COMMAND_MODULES[command]
     status, out, _ = run_cli(capsys, name, "--help")
@@ -90,22 +90,6 @@ def test_no_command_is_a_usage_error(capsys):
 def test_unknown_option_is_a_usage_error(capsys, linear_file):
     status, _, err = run_cli(capsys, "sample", linear_file, "--at", "1", "--bogus")
     assert status == 2 and "inbetween: error: unrecognized arguments: --bogus" in err
-
-
-def test_missing_command_module_is_skipped_but_a_broken_one_fails(monkeypatch, tmp_path):
-    monkeypatch.setitem(cli.COMMAND_MODULES, "not_written_yet", "later")
-    assert "not_written_yet" not in cli.available_commands()
-    cli.build_parser()  # no error for a module that does not exist
-
-    package = tmp_path / "app" / "commands"
-    package.mkdir(parents=True)
-    (package / "broken.py").write_text("import a_module_that_does_not_exist\n")
-    import app.commands
-
-    monkeypatch.setattr(app.commands, "__path__", [*app.commands.__path__, str(package)])
-    monkeypatch.setitem(cli.COMMAND_MODULES, "broken", "broken")
-    with pytest.raises(ModuleNotFoundError, match="a_module_that_does_not_exist"):
-        cli.build_parser()
 
 
 # -- new ------------------------------------------------------------------------------

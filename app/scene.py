@@ -307,6 +307,28 @@ class SceneEvaluator:
         self._animated_rows = set(rows)
         self._any_auto_stretch = any(p.auto_stretch > 0 for p in self._plans)
         self._moving = self._find_moving()
+        self._structure = _structure_key(doc)
+
+    def tracks_changed(self, indices: Iterable[int]) -> None:
+        """Follow edits to the keys or settings of existing tracks.
+
+        Only those curves are re-packed (``TrackSet.refresh_curve``: the
+        curve's own prepared arrays are reused), which gives the same poses
+        as :meth:`rebuild`.  When anything else the evaluator reads changed
+        (the track list or targets, objects, bones, followed paths) it falls
+        back to a full :meth:`rebuild`.
+
+        Parameters
+        ----------
+        indices : iterable of int
+            Track indices (into ``doc.tracks``) whose curves were edited.
+        """
+        if self._trackset is None or _structure_key(self.doc) != self._structure:
+            self.rebuild()
+            return
+        for i in sorted(set(indices)):
+            if 0 <= i < len(self._trackset):
+                self._trackset.refresh_curve(i)
 
     def _plan_armature(self, index: int, obj: SceneObject, add) -> _ArmaturePlan:
         # Bones come parent-before-child (the document checks it), and skins
@@ -522,6 +544,33 @@ class SceneEvaluator:
             )
             local_space[j] = local if bone.parent < 0 else local_space[bone.parent] @ local
         return armature_world[None] @ local_space
+
+
+def _structure_key(doc: Document) -> tuple:
+    """Everything :meth:`SceneEvaluator.rebuild` reads except the tracks' keys.
+
+    Two documents with equal keys evaluate with the same plans, so an edit
+    that leaves this unchanged only needs its curves re-packed.  Tracks count
+    by target and curve object (a replaced curve is a structural change).
+    """
+    def points(values) -> tuple | None:
+        return None if values is None else tuple(tuple(v) for v in values)
+
+    objects = tuple(
+        (o.name, o.kind, o.parent, tuple(o.props.items()), o.auto_stretch,
+         None if o.follow_path is None else (o.follow_path.path, o.follow_path.orient),
+         None if o.skin is None else o.skin.armature,
+         tuple((b.name, b.parent, tuple(b.head), b.length, b.rest_rotation,
+                tuple(b.props.items())) for b in o.bones))
+        for o in doc.objects
+    )
+    paths = tuple(
+        (p.name, p.kind, points(p.points), points(p.tangents), p.tension,
+         None if p.joints is None else tuple(p.joints), p.closed)
+        for p in doc.paths
+    )
+    tracks = tuple((t.target, id(t.fcurve)) for t in doc.tracks)
+    return objects, paths, tracks
 
 
 def _parents_first(names: Sequence[str], parents: Sequence[str | None]) -> list[int]:

@@ -20,6 +20,15 @@ _PER_CURVE = ("key0", "nkeys", "x0f", "x1f", "y0f", "y1f", "lslope", "rslope", "
               "cyc_after", "cyc_dx", "cyc_dy")
 
 
+def _segment_kinds(pack: CurvePack) -> frozenset:
+    """Kinds of the segments in use (each curve's last key starts none), as prepare_curves."""
+    starts = np.ones(pack.kind.shape[0], dtype=bool)
+    ends = pack.key0 + pack.nkeys - 1
+    starts[ends[pack.nkeys > 0]] = False
+    counts = np.bincount(pack.kind[starts].astype(np.intp))
+    return frozenset(np.nonzero(counts)[0].tolist())
+
+
 def _as_fcurve(item) -> FCurve:
     if isinstance(item, FCurve):
         return item
@@ -59,25 +68,40 @@ class TrackSet:
     def update_curve(self, i: int) -> None:
         """Update curve ``i`` after an edit (its ``update()``) and refresh its packed arrays.
 
-        When the number of keys is unchanged only that curve's slices are
-        rewritten; otherwise the set is re-packed.
+        See :meth:`refresh_curve`.
+        """
+        self.curves[i].update()
+        self.refresh_curve(i)
+
+    def refresh_curve(self, i: int) -> None:
+        """Refresh curve ``i``'s packed arrays from the curve, already updated.
+
+        The curve's own prepared pack (the one :meth:`FCurve.evaluate` uses) is
+        written into the set: when its key count is unchanged, over that
+        curve's slices in place; otherwise the set's arrays are spliced around
+        it.  Either way the other curves are not prepared again, and the
+        result equals a freshly built set.
         """
         fc = self.curves[i]
-        fc.update()
         one = fc._prepared()
         pack = self._pack
         k0 = int(pack.key0[i])
         n = int(pack.nkeys[i])
-        cyclic_before = bool(pack.cyc_before[i] or pack.cyc_after[i])
-        if n != int(one.nkeys[0]) or one.any_cycles != cyclic_before:
-            self.rebuild()
-            return
+        m = int(one.nkeys[0])
+        if m == n:
+            for name in CurvePack.key_field_names():
+                getattr(pack, name)[k0:k0 + n] = getattr(one, name)
+        else:
+            for name in CurvePack.key_field_names():
+                old = getattr(pack, name)
+                setattr(pack, name, np.concatenate([old[:k0], getattr(one, name),
+                                                    old[k0 + n:]]))
+            pack.key0[i + 1:] += m - n
         for name in _PER_CURVE:
             if name != "key0":
                 getattr(pack, name)[i] = getattr(one, name)[0]
-        for name in CurvePack.key_field_names():
-            getattr(pack, name)[k0:k0 + n] = getattr(one, name)
-        pack.kinds_present = pack.kinds_present | one.kinds_present
+        pack.kinds_present = _segment_kinds(pack)
+        pack.any_cycles = bool(pack.cyc_before.any() or pack.cyc_after.any())
         pack.cache.clear()
 
     def evaluate_at(self, frame: float) -> np.ndarray:

@@ -344,23 +344,25 @@ def prepare_curves(curves) -> CurvePack:
     pack.key0[:] = np.concatenate([[0], np.cumsum(nkeys)[:-1]])
     if total == 0:
         return pack
-    rows = [(k.frame, k.value, k.handle_left[0], k.handle_left[1], k.handle_right[0],
-             k.handle_right[1], k.back, k.amplitude, k.period, _KIND[k.interpolation],
-             _easing.resolve_easing(k.interpolation, k.easing) if _KIND[k.interpolation] >= K_EASE0
-             else 0) for fc in curves for k in fc.keys]
-    data = np.array(rows, dtype=np.float64)
-    kxf = data[:, 0].astype(_F32)
-    kyf = data[:, 1].astype(_F32)
-    hl = data[:, 2:4].astype(_F32)
-    hr = data[:, 4:6].astype(_F32)
-    raw_kind = data[:, 9].astype(np.int8)
+    keys = [k for fc in curves for k in fc.keys]
+
+    def column(get) -> np.ndarray:
+        return np.fromiter(map(get, keys), dtype=np.float64, count=total)
+
+    kxf = column(_FRAME).astype(_F32)
+    kyf = column(_VALUE).astype(_F32)
+    hl = _points([k.handle_left for k in keys]).astype(_F32)
+    hr = _points([k.handle_right for k in keys]).astype(_F32)
+    interpolations = list(map(_INTERPOLATION, keys))
+    raw_kind = np.fromiter(map(_KIND.__getitem__, interpolations), dtype=np.int8, count=total)
     pack.kxf[:] = kxf
     pack.kyf[:] = kyf
-    pack.back[:] = data[:, 6]
+    pack.back[:] = column(_BACK)
     # Blender's RNA stores amplitude with a minimum of 0: a negative one acts as 0
-    pack.amp[:] = np.maximum(data[:, 7], 0.0)
-    pack.per[:] = data[:, 8]
-    pack.direction[:] = data[:, 10]
+    pack.amp[:] = np.maximum(column(_AMPLITUDE), 0.0)
+    pack.per[:] = column(_PERIOD)
+    for i in np.nonzero(raw_kind >= K_EASE0)[0].tolist():  # easing keys only
+        pack.direction[i] = _easing.resolve_easing(interpolations[i], keys[i].easing)
 
     has = nkeys > 0
     first = pack.key0[has]
@@ -1129,16 +1131,19 @@ class FCurve:
         _check_keys(self.keys)
         keys = _sort_by_stored_frame(self.keys)
         n = len(keys)
-        by_arrays = False
-        if n > _SMALL_CURVE:
-            frames = np.fromiter(map(_FRAME, keys), dtype=np.float64, count=n)
-            f32 = frames.astype(_F32)
-            by_arrays = not bool(np.any(f32[1:] - f32[:-1] <= _MERGE_THRESHOLD))
+        by_arrays = n > _SMALL_CURVE
         if by_arrays:
+            frames = np.fromiter(map(_FRAME, keys), dtype=np.float64, count=n)
             hl, hr = _swap_and_clamp(keys, frames)
+            f32 = frames.astype(_F32)
+            close = (f32[1:] - f32[:-1]) <= _MERGE_THRESHOLD
+            if close.any():
+                # near-duplicate keys (a dragged key passing over another): only the
+                # runs of close keys go through the key-by-key merge
+                keys, frames, hl, hr = _merge_close_runs(keys, frames, hl, hr, close)
+                n = len(keys)
         else:
-            # short curves (cheaper in Python than in numpy calls) and near-duplicate
-            # keys (rare): sort, clamp and merge key by key, on the Key objects
+            # short curves: cheaper in Python than in numpy calls
             keys = _merge_duplicates(_clamp_handles(keys))
             n = len(keys)
             frames = list(map(_FRAME, keys))
@@ -1163,6 +1168,8 @@ class FCurve:
             for k, left, right in zip(keys, lefts, rights, strict=True):
                 k.handle_left = left
                 k.handle_right = right
+        elif by_arrays:  # merged down to one key: it keeps its clamped handles
+            _write_handles(keys, hl, hr)
         # the evaluation arrays are rebuilt on first use (TrackSet packs many at once)
         self._pack = None
         self._signature = self._settings_signature()
@@ -1226,9 +1233,9 @@ class FCurve:
             self.update()
         n = len(self.keys)
         out = np.empty((n, 2, 2))
-        for i, k in enumerate(self.keys):
-            out[i, 0] = k.handle_left
-            out[i, 1] = k.handle_right
+        if n:
+            out[:, 0] = _points([k.handle_left for k in self.keys])
+            out[:, 1] = _points([k.handle_right for k in self.keys])
         return out
 
     # --- JSON ---------------------------------------------------------------
@@ -1267,6 +1274,10 @@ class FCurve:
 
 _FRAME = attrgetter("frame")
 _VALUE = attrgetter("value")
+_INTERPOLATION = attrgetter("interpolation")
+_BACK = attrgetter("back")
+_AMPLITUDE = attrgetter("amplitude")
+_PERIOD = attrgetter("period")
 _LEFT_TYPE = attrgetter("handle_left_type")
 _RIGHT_TYPE = attrgetter("handle_right_type")
 _SELECT_LEFT = attrgetter("select_left_handle")
@@ -1351,6 +1362,55 @@ def _swap_and_clamp(keys: list[Key], frames: np.ndarray) -> tuple[np.ndarray, np
     left[:, 0] = np.where(keep & late_left, frames, left[:, 0])
     right[:, 0] = np.where(keep & early_right, frames, right[:, 0])
     return left, right
+
+
+def _write_handles(keys: list[Key], hl: np.ndarray, hr: np.ndarray) -> None:
+    """Store (n, 2) handle rows into the keys as float tuples."""
+    lefts = zip(hl[:, 0].tolist(), hl[:, 1].tolist(), strict=True)
+    rights = zip(hr[:, 0].tolist(), hr[:, 1].tolist(), strict=True)
+    for k, left, right in zip(keys, lefts, rights, strict=True):
+        k.handle_left = left
+        k.handle_right = right
+
+
+def _merge_close_runs(keys: list[Key], frames: np.ndarray, hl: np.ndarray, hr: np.ndarray,
+                      close: np.ndarray):
+    """:func:`_merge_duplicates` on sorted keys with clamped handles, run by run.
+
+    ``close`` (n - 1,) marks keys within the merge threshold of the key before.
+    A merge only moves the surviving key back onto the earlier frame, so a key
+    farther than the threshold from its predecessor always starts a new run:
+    the runs merge independently, and keys outside them are left as they are.
+    The keys of the runs get their clamped handles, as the key-by-key path does.
+
+    Returns
+    -------
+    keys, frames (m,), hl (m, 2), hr (m, 2) : the surviving keys and their rows.
+    """
+    n = len(keys)
+    in_run = np.zeros(n, dtype=bool)
+    in_run[1:] |= close
+    in_run[:-1] |= close
+    members = np.nonzero(in_run)[0]
+    _write_handles([keys[i] for i in members.tolist()], hl[members], hr[members])
+    keep = np.ones(n, dtype=bool)
+    frames, hl, hr = frames.copy(), hl.copy(), hr.copy()
+    run: list[int] = []
+    for i in members.tolist() + [n]:
+        if run and (i == n or not close[i - 1]):
+            survivors = {id(k) for k in _merge_duplicates([keys[j] for j in run])}
+            for j in run:
+                k = keys[j]
+                if id(k) in survivors:
+                    frames[j] = k.frame
+                    hl[j] = k.handle_left
+                    hr[j] = k.handle_right
+                else:
+                    keep[j] = False
+            run = []
+        run.append(i)
+    index = np.nonzero(keep)[0]
+    return [keys[i] for i in index.tolist()], frames[index], hl[index], hr[index]
 
 
 def _sort_by_stored_frame(keys: list[Key]) -> list[Key]:

@@ -12,7 +12,6 @@ the current frame) and deleted (X). Every edit is undoable.
 
 from __future__ import annotations
 
-import weakref
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -21,32 +20,29 @@ from imgui_bundle import imgui
 
 from app.editor import graph_editor as ge
 from app.editor import key_edit as ke
+from app.editor import panel_common as pc
 from app.editor import playback
+from app.editor.channel_colors import channel_colors
 from app.editor.graph_view import GraphView
+from app.editor.panel_common import KEY_SELECTED, editable_keys
 from app.editor.playback import RULER_HEIGHT, rgba
 
 NAME_WIDTH = 200.0
 ROW_HEIGHT = 20.0
 DIAMOND = 5.5
 PICK_RADIUS = 7.0
-DRAG_THRESHOLD = 3.0
 SUMMARY_ID = "__summary__"
 
 SHEET_BG = rgba(0.205, 0.205, 0.21)
-ROW_TRACK = rgba(0.225, 0.225, 0.23)
-ROW_TRACK_ALT = rgba(0.215, 0.215, 0.22)
-ROW_OBJECT = rgba(0.26, 0.27, 0.30)
-ROW_SUMMARY = rgba(0.30, 0.32, 0.36)
+# Row backgrounds by kind; track rows alternate between two shades.
+ROW_FILLS = {"summary": rgba(0.30, 0.32, 0.36), "object": rgba(0.26, 0.27, 0.30),
+             "track": (rgba(0.215, 0.215, 0.22), rgba(0.225, 0.225, 0.23))}
 ROW_ACTIVE = rgba(0.28, 0.47, 0.75, 0.30)
-NAME_TEXT = rgba(0.86, 0.86, 0.87)
-NAME_DIM = rgba(0.62, 0.62, 0.64)
-KEY_FILL = rgba(0.86, 0.86, 0.86)
-KEY_SUMMARY = rgba(0.70, 0.72, 0.76)
-KEY_SELECTED = rgba(1.0, 0.62, 0.16)
+NAME_TEXT, NAME_DIM = rgba(0.86, 0.86, 0.87), rgba(0.62, 0.62, 0.64)
+# Diamond fill of a track's keys and of a summary row's, and the outline of both.
+KEY_FILL, KEY_SUMMARY = rgba(0.86, 0.86, 0.86), rgba(0.70, 0.72, 0.76)
 KEY_OUTLINE = rgba(0.05, 0.05, 0.05)
 SPAN_LINE = rgba(0.55, 0.55, 0.58, 0.55)
-BOX_FILL = rgba(1.0, 1.0, 1.0, 0.06)
-BOX_LINE = rgba(1.0, 1.0, 1.0, 0.55)
 
 
 @dataclass
@@ -60,45 +56,17 @@ class Row:
 
 
 @dataclass
-class _Press:
-    button: int
-    x: float
-    y: float
-    kind: str  # "select", "box", "pan", "scrub", "context"
-    hit: tuple | None = None
-    extend: bool = False
-    subtract: bool = False
-    moved: bool = False
-    last: tuple[float, float] = (0.0, 0.0)
-
-
-@dataclass
-class DopeSheetUI:
+class DopeSheetUI(pc.KeyPanelUI):
     view: GraphView = field(default_factory=lambda: GraphView(value_min=0.0, value_max=1.0))
     scroll: float = 0.0
     ripple: bool = False
-    framed: bool = False
-    user_view: bool = False  # see GraphEditorUI.user_view
     fit_width: float = 0.0
-    box_armed: bool = False
-    press: _Press | None = None
-    drag: ke.KeyDrag | None = None
-    grab: bool = False
-    drag_origin: tuple[float, float] = (0.0, 0.0)
-    drag_applied: tuple | None = None
     rows: list[Row] = field(default_factory=list)
     area: tuple[float, float, float, float] = (0.0, 0.0, 1.0, 1.0)  # key area rect
     collapsed: set[str] = field(default_factory=set)
 
 
-_UI: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-
-
-def ui_for(state: Any) -> DopeSheetUI:
-    ui = _UI.get(state)
-    if ui is None:
-        ui = _UI[state] = DopeSheetUI()
-    return ui
+ui_for = pc.PerEditor(DopeSheetUI)
 
 
 def view_for(state: Any) -> GraphView:
@@ -152,10 +120,7 @@ def draw(state: Any) -> None:
     avail = imgui.get_content_region_avail()
     width, height = max(avail.x, 120.0), max(avail.y, 40.0)
     origin = imgui.get_cursor_screen_pos()
-    buttons = (imgui.ButtonFlags_.mouse_button_left | imgui.ButtonFlags_.mouse_button_right
-               | imgui.ButtonFlags_.mouse_button_middle)
-    imgui.invisible_button("##dope_sheet", (width, height), buttons)
-    hovered = imgui.is_item_hovered()
+    hovered = pc.canvas_button("##dope_sheet", width, height)
     x0, y0 = origin.x, origin.y
     x1, y1 = x0 + width, y0 + height
     kx0 = x0 + NAME_WIDTH
@@ -258,8 +223,7 @@ def _hit_keys(state: Any, hit: tuple[int, float]) -> set[tuple[int, int]]:
 def click_select(state: Any, hit: tuple[int, float] | None, extend: bool) -> None:
     sel = state.selection
     if hit is None:
-        if not extend:
-            sel.clear_keys()
+        pc.clear_on_miss(state, extend)
         return
     keys = _hit_keys(state, hit)
     if extend:
@@ -287,12 +251,9 @@ def select_box(state: Any, x_a: float, y_a: float, x_b: float, y_b: float,
         for r in range(first, last + 1):
             keys |= keys_at(state, ui.rows[r], f0, f1)
     sel = state.selection
-    if mode == "extend":
-        sel.keys |= keys
-    elif mode == "subtract":
-        sel.keys -= keys
-    else:
-        sel.keys, sel.handles = keys, set()
+    sel.keys = pc.combine(sel.keys, keys, mode)
+    if mode == "set":
+        sel.handles = set()
     if keys and mode != "subtract":
         ge.pick_channels(state, {t for t, _ in keys}, mode == "extend")
 
@@ -324,18 +285,18 @@ def _interact(state: Any, ui: DopeSheetUI, hovered: bool) -> None:
         _start_press(state, ui, mx, my, io)
     if ui.press is not None:
         _continue_press(state, ui, mx, my, io)
-    if hovered and ui.press is None and not io.want_text_input and not ge.popup_open():
+    if hovered and ui.press is None and not io.want_text_input and not pc.popup_open():
         _shortcuts(state, ui, mx, my, io)
 
 
 def _start_press(state: Any, ui: DopeSheetUI, mx: float, my: float, io) -> None:
     in_names = mx < ui.area[0]
     if imgui.is_mouse_clicked(imgui.MouseButton_.middle):
-        ui.press = _Press(2, mx, my, "pan", last=(mx, my))
+        ui.press = pc.Press(2, mx, my, "pan", last=(mx, my))
     elif imgui.is_mouse_clicked(imgui.MouseButton_.left):
         if my < ui.area[1]:
             if not in_names:
-                ui.press = _Press(0, mx, my, "scrub")
+                ui.press = pc.Press(0, mx, my, "scrub")
                 state.set_frame(playback.frame_under(ui.view, mx))
             return
         if in_names:
@@ -344,12 +305,12 @@ def _start_press(state: Any, ui: DopeSheetUI, mx: float, my: float, io) -> None:
         hit = None if ui.box_armed else pick(state, mx, my)
         kind = "box" if ui.box_armed or hit is None else "select"
         ui.box_armed = False
-        ui.press = _Press(0, mx, my, kind, hit, extend=io.key_shift,
+        ui.press = pc.Press(0, mx, my, kind, hit, extend=io.key_shift,
                           subtract=io.key_ctrl and kind == "box")
         if hit is not None and (io.key_shift or not _hit_selected(state, hit)):
             click_select(state, hit, io.key_shift)
     elif imgui.is_mouse_clicked(imgui.MouseButton_.right) and not in_names:
-        ui.press = _Press(1, mx, my, "context")
+        ui.press = pc.Press(1, mx, my, "context")
 
 
 def _click_name(state: Any, ui: DopeSheetUI, my: float, extend: bool) -> None:
@@ -370,35 +331,18 @@ def _click_name(state: Any, ui: DopeSheetUI, my: float, extend: bool) -> None:
 def _continue_press(state: Any, ui: DopeSheetUI, mx: float, my: float, io) -> None:
     p = ui.press
     if p.kind == "pan":
-        ui.user_view = True
-        ui.view.pan_pixels(mx - p.last[0], 0.0)
-        ui.scroll -= my - p.last[1]
-        _clamp_scroll(ui)
-        p.last = (mx, my)
-        if not imgui.is_mouse_down(imgui.MouseButton_.middle):
-            ui.press = None
+        pc.pan_step(ui, p, mx, my, lambda dx, dy: _pan(ui, dx, dy))
         return
     if p.kind == "scrub":
-        state.set_frame(playback.frame_under(ui.view, mx))
-        if not imgui.is_mouse_down(imgui.MouseButton_.left):
-            ui.press = None
+        pc.scrub_step(state, ui, mx)
         return
     if p.kind == "context":
-        if imgui.is_mouse_released(imgui.MouseButton_.right):
-            ui.press = None
-            hit = pick(state, mx, my)
-            if hit is not None and not _hit_selected(state, hit):
-                click_select(state, hit, False)
-            imgui.open_popup("##dope_context")
+        pc.context_step(ui, "##dope_context", lambda: _select_for_menu(state, mx, my))
         return
-    if not p.moved and abs(mx - p.x) + abs(my - p.y) > DRAG_THRESHOLD:
-        p.moved = True
-        if p.kind == "select":
-            begin_move(state, (p.x, p.y))
+    if p.travelled(mx, my) and p.kind == "select":
+        begin_move(state, (p.x, p.y))
     if ui.drag is not None:
-        if imgui.is_mouse_clicked(imgui.MouseButton_.right) or imgui.is_key_pressed(
-            imgui.Key.escape
-        ):
+        if pc.cancel_pressed():
             cancel_move(state)
             ui.press = None
             return
@@ -409,46 +353,43 @@ def _continue_press(state: Any, ui: DopeSheetUI, mx: float, my: float, io) -> No
             finish_move(state)
         elif p.kind == "box":
             if p.moved:
-                mode = "subtract" if p.subtract else ("extend" if p.extend else "set")
-                select_box(state, p.x, p.y, mx, my, mode)
+                select_box(state, p.x, p.y, mx, my, p.box_mode())
             else:
                 click_select(state, None, p.extend)
         elif p.kind == "select" and not p.moved and not p.extend:
             click_select(state, p.hit, False)
 
 
+def _pan(ui: DopeSheetUI, dx: float, dy: float) -> None:
+    """Middle drag: time follows the mouse sideways, the rows scroll up and down."""
+    ui.view.pan_pixels(dx, 0.0)
+    ui.scroll -= dy
+    _clamp_scroll(ui)
+
+
+def _select_for_menu(state: Any, mx: float, my: float) -> None:
+    """A right click on an unselected diamond selects it before the menu opens."""
+    hit = pick(state, mx, my)
+    if hit is not None and not _hit_selected(state, hit):
+        click_select(state, hit, False)
+
+
 def _shortcuts(state: Any, ui: DopeSheetUI, mx: float, my: float, io) -> None:
-    K = imgui.Key
-    ctrl, shift, alt = io.key_ctrl, io.key_shift, io.key_alt
-
-    def hit(key) -> bool:
-        return imgui.is_key_pressed(key, False)
-
-    if hit(K.home):
+    K, pressed = imgui.Key, pc.pressed
+    if pc.shared_shortcuts(
+        state, ui, io,
+        select_all=lambda: select_all(state),
+        move=lambda: begin_move(state, (mx, my)),
+        duplicate=lambda: duplicate(state, (mx, my)),
+        delete=lambda: ge.delete_selected(state),
+        copy=lambda: ge.copy_selected(state),
+        paste=lambda: ge.paste(state),
+    ):
+        return
+    if pressed(K.home):
         frame_range(state)
-    elif hit(K.a) and not ctrl:
-        if alt:
-            state.selection.clear_keys()
-        else:
-            select_all(state)
-    elif hit(K.b) and not ctrl:
-        ui.box_armed = True
-    elif hit(K.g) and not ctrl:
-        if begin_move(state, (mx, my)):
-            ui.grab = True
-    elif hit(K.d) and shift:
-        if duplicate(state, (mx, my)):
-            ui.grab = True
-    elif (hit(K.x) or hit(K.delete)) and not ctrl:
-        ge.delete_selected(state)
-    elif hit(K.c) and ctrl:
-        ge.copy_selected(state)
-    elif hit(K.v) and ctrl:
-        ge.paste(state)
-    elif hit(K.t) and not ctrl:
+    elif pressed(K.t) and not io.key_ctrl:
         imgui.open_popup("##dope_interp")
-    elif hit(K.up_arrow) or hit(K.down_arrow):
-        playback.jump_to_key(state, forward=hit(K.up_arrow))
 
 
 def select_all(state: Any) -> None:
@@ -459,23 +400,14 @@ def select_all(state: Any) -> None:
 
 
 # -- moving -------------------------------------------------------------------------------
-def _editable(state: Any) -> set[tuple[int, int]]:
-    return {(t, k) for t, k in state.selection.keys
-            if t < len(state.doc.tracks) and not state.is_locked(t)}
-
-
 def begin_move(state: Any, mouse: tuple[float, float]) -> bool:
     """Start moving the selected keys in time (drag, G)."""
     ui = ui_for(state)
-    keys = _editable(state)
+    keys = editable_keys(state)
     if not keys:
         return False
     state.begin_drag("Move keys (ripple)" if ui.ripple else "Move keys")
-    curves = ge.curves_of(state)
-    ui.drag = ke.KeyDrag(curves, keys, ripple=ui.ripple)
-    ui.drag_origin = mouse
-    ui.drag_applied = None
-    ge.settle_drag(state, ui.drag)
+    pc.start_move(state, ui, ke.KeyDrag(pc.curves_of(state), keys, ripple=ui.ripple), mouse)
     return True
 
 
@@ -486,65 +418,35 @@ def move_to(state: Any, mx: float, ctrl: bool = False) -> None:
         return
     dframe = (mx - ui.drag_origin[0]) / ui.view.px_per_frame
     snap = not ctrl
-    applied = (dframe, snap)
-    if applied == ui.drag_applied:
-        return
-    ui.drag_applied = applied
-    tracks = ui.drag.apply(dframe, 0.0, snap=snap)
-    state.touch(tracks)
-    keys, _ = ui.drag.selection()
-    others = {r for r in state.selection.keys if r[0] not in ui.drag.tracks}
-    state.selection.keys = keys | others
+    pc.place_move(state, ui, (dframe, snap), lambda: ui.drag.apply(dframe, 0.0, snap=snap))
 
 
 def finish_move(state: Any) -> None:
-    ui = ui_for(state)
-    if ui.drag is not None:
-        ui.drag = None
-        ui.grab = False
-        state.end_drag()
+    pc.end_move(state, ui_for(state), cancel=False)
 
 
 def cancel_move(state: Any) -> None:
-    ui = ui_for(state)
-    if ui.drag is None:
-        return
-    held = ke.KeyRefs.capture(ge.curves_of(state), state.selection.keys)
-    state.touch(ui.drag.cancel())
-    state.selection.keys, _ = held.resolve(ge.curves_of(state))
-    ui.drag = None
-    ui.grab = False
-    state.cancel_drag()
+    pc.end_move(state, ui_for(state), cancel=True)
 
 
 def duplicate(state: Any, mouse: tuple[float, float]) -> bool:
     """Shift+D: copies of the selected keys, which then follow the mouse (G)."""
     ui = ui_for(state)
-    keys = _editable(state)
+    keys = editable_keys(state)
     if not keys:
         return False
     state.begin_drag("Duplicate keys")
-    curves = ge.curves_of(state)
+    curves = pc.curves_of(state)
     new_keys, _ = ke.duplicate_keys(curves, keys).resolve(curves)
     state.selection.keys, state.selection.handles = new_keys, set()
-    ui.drag = ke.KeyDrag(curves, new_keys, ripple=False)
-    ui.drag_origin = mouse
-    ui.drag_applied = None
-    ge.settle_drag(state, ui.drag)
+    pc.start_move(state, ui, ke.KeyDrag(curves, new_keys, ripple=False), mouse)
     return True
 
 
 def _grab_frame(state: Any, ui: DopeSheetUI, mx: float, my: float) -> None:
-    io = imgui.get_io()
-    if imgui.is_key_pressed(imgui.Key.escape) or imgui.is_mouse_clicked(
-        imgui.MouseButton_.right
-    ):
-        cancel_move(state)
-        return
-    move_to(state, mx, io.key_ctrl)
-    if (imgui.is_mouse_clicked(imgui.MouseButton_.left) or imgui.is_key_pressed(imgui.Key.enter)
-            or imgui.is_key_pressed(imgui.Key.keypad_enter)):
-        finish_move(state)
+    ctrl = imgui.get_io().key_ctrl
+    pc.follow_grab(lambda: move_to(state, mx, ctrl),
+                   lambda: finish_move(state), lambda: cancel_move(state))
 
 
 # ---------------------------------------------------------------------------
@@ -555,7 +457,7 @@ def _popups(state: Any, ui: DopeSheetUI) -> None:
         ge.menu_interpolation(state)
         imgui.end_popup()
     if imgui.begin_popup("##dope_context"):
-        has = bool(_editable(state))
+        has = bool(editable_keys(state))
         if imgui.begin_menu("Interpolation Mode", has):
             ge.menu_interpolation(state)
             imgui.end_menu()
@@ -606,18 +508,20 @@ def _draw(state: Any, ui: DopeSheetUI, x0: float, y0: float, x1: float, y1: floa
     last = min(int((ui.scroll + (y1 - ky0)) // ROW_HEIGHT) + 1, len(ui.rows))
     chosen = ke.selected_channels(state)
     tracks = state.doc.tracks
+    colors = channel_colors(state)
     for r in range(first, last):
         row = ui.rows[r]
         ry = ky0 + r * ROW_HEIGHT - ui.scroll
         row.y = ry
-        bg = {"summary": ROW_SUMMARY, "object": ROW_OBJECT}.get(
-            row.kind, ROW_TRACK if r % 2 else ROW_TRACK_ALT)
+        bg = ROW_FILLS[row.kind]
+        if row.kind == "track":
+            bg = bg[r % 2]
         dl.add_rect_filled((x0, ry), (x1, ry + ROW_HEIGHT), bg)
         is_active = row.kind == "track" and (
             sel.active_track == row.tracks[0] or tracks[row.tracks[0]].target in chosen)
         if is_active:
             dl.add_rect_filled((x0, ry), (kx0, ry + ROW_HEIGHT), ROW_ACTIVE)
-        _draw_name(dl, state, ui, row, x0, ry)
+        _draw_name(dl, state, ui, row, x0, ry, colors)
         dl.push_clip_rect((kx0, ky0), (x1, y1), True)
         _draw_row_keys(dl, state, view, row, ry + ROW_HEIGHT / 2, selected_by_track)
         dl.pop_clip_rect()
@@ -630,18 +534,13 @@ def _draw(state: Any, ui: DopeSheetUI, x0: float, y0: float, x1: float, y1: floa
     dl.push_clip_rect((kx0, y0), (x1, y1), True)
     playback.draw_ruler(dl, view, kx0, y0, x1, state)
     playback.draw_frame_indicator(dl, view, y0, y1, state, kx0, x1)
-    p = ui.press
-    if p is not None and p.kind == "box" and p.moved:
-        mouse = imgui.get_io().mouse_pos
-        a = (min(p.x, mouse.x), min(p.y, mouse.y))
-        b = (max(p.x, mouse.x), max(p.y, mouse.y))
-        dl.add_rect_filled(a, b, BOX_FILL)
-        dl.add_rect(a, b, BOX_LINE, 0.0, 1.0)
+    pc.draw_box(dl, ui.press)
     dl.pop_clip_rect()
     dl.pop_clip_rect()
 
 
-def _draw_name(dl, state: Any, ui: DopeSheetUI, row: Row, x0: float, ry: float) -> None:
+def _draw_name(dl, state: Any, ui: DopeSheetUI, row: Row, x0: float, ry: float,
+               colors: list[tuple]) -> None:
     ty = ry + (ROW_HEIGHT - imgui.get_text_line_height()) / 2
     if row.kind == "summary":
         dl.add_text((x0 + 8, ty), NAME_TEXT, "Summary")
@@ -655,9 +554,7 @@ def _draw_name(dl, state: Any, ui: DopeSheetUI, row: Row, x0: float, ry: float) 
         dl.add_text((x0 + 22, ty), NAME_TEXT, row.label)
         return
     t = row.tracks[0]
-    target = state.doc.tracks[t].target
-    dl.add_rect_filled((x0 + 24, ry + 5), (x0 + 28, ry + ROW_HEIGHT - 5),
-                       ge.channel_color(target), 1.0)
+    dl.add_rect_filled((x0 + 24, ry + 5), (x0 + 28, ry + ROW_HEIGHT - 5), rgba(*colors[t]), 1.0)
     color = NAME_DIM if state.is_locked(t) else NAME_TEXT
     label = row.label + ("  (locked)" if state.is_locked(t) else "")
     dl.add_text((x0 + 34, ty), color, label)
@@ -711,8 +608,5 @@ def _draw_row_keys(dl, state: Any, view: GraphView, row: Row, cy: float,
         column = xs[mask]
         if dense:
             column = np.unique(np.round(column))
-        for x in column.tolist():
-            if not dense:
-                dl.add_quad_filled((x - r - 1.3, cy), (x, cy - r - 1.3), (x + r + 1.3, cy),
-                                   (x, cy + r + 1.3), KEY_OUTLINE)
-            dl.add_quad_filled((x - r, cy), (x, cy - r), (x + r, cy), (x, cy + r), color)
+        pc.draw_diamonds(dl, [(x, cy) for x in column.tolist()], r, color,
+                         None if dense else KEY_OUTLINE, rim=1.3)

@@ -14,8 +14,6 @@ are mapped to pixels with numpy and culled to the visible range.
 
 from __future__ import annotations
 
-import weakref
-import zlib
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -23,16 +21,23 @@ import numpy as np
 from imgui_bundle import imgui
 
 from app.editor import key_edit as ke
+from app.editor import panel_common as pc
 from app.editor import playback
+from app.editor.channel_colors import channel_colors
 from app.editor.graph_view import GraphView, ValueMapping, format_tick
+from app.editor.panel_common import (
+    KEY_SELECTED,
+    curves_of,
+    editable_handles,
+    editable_keys,
+    popup_open,
+)
 from app.editor.playback import RULER_HEIGHT, rgba
-from app.editor.state import track_fcurve
 
 CHANNEL_WIDTH = 200.0
 KEY_RADIUS = 4.5
 HANDLE_RADIUS = 3.2
 PICK_RADIUS = 8.0
-DRAG_THRESHOLD = 3.0
 SAMPLE_PX = 2.0  # one curve sample every 2 pixels
 # With no active channel, all handles are drawn up to this many keys in view.
 ALL_HANDLES_LIMIT = 40
@@ -47,11 +52,8 @@ GRID_ZERO = rgba(0.38, 0.38, 0.40)
 AXIS_TEXT = rgba(0.62, 0.62, 0.64)
 KEY_FILL = rgba(0.08, 0.08, 0.08)
 KEY_OUTLINE = rgba(0.92, 0.92, 0.92)
-KEY_SELECTED = rgba(1.0, 0.62, 0.16)
 KEY_SELECTED_OUTLINE = rgba(1.0, 0.95, 0.85)
 KEY_DENSE = rgba(0.95, 0.95, 0.95, 0.55)
-BOX_FILL = rgba(1.0, 1.0, 1.0, 0.06)
-BOX_LINE = rgba(1.0, 1.0, 1.0, 0.55)
 HINT_TEXT = rgba(0.75, 0.75, 0.78, 0.9)
 
 # Blender's handle colours by type (unselected, selected), brightened for a dark canvas.
@@ -65,36 +67,10 @@ HANDLE_COLORS = {
 
 HANDLE_TYPE_ORDER = tuple(HANDLE_COLORS)
 
-# Axis colours as in Blender (X red, Y green, rotation blue...), shifted per object.
-_PROPERTY_HUES = {
-    "location.x": 0.0, "location.y": 0.33, "rotation": 0.60, "scale.x": 0.04,
-    "scale.y": 0.38, "opacity": 0.14, "squash": 0.80, "path_offset": 0.50,
-}  # fmt: skip
-
 
 # ---------------------------------------------------------------------------
-# Channels: which tracks are shown, their colours
+# Channels: which tracks are shown and how they are named
 # ---------------------------------------------------------------------------
-def channel_color(target: str, alpha: float = 1.0) -> int:
-    """A stable colour per target: the property picks the hue, the object shifts it."""
-    obj, _, prop = target.rpartition("/")
-    base = _PROPERTY_HUES.get(prop)
-    seed = zlib.crc32(obj.encode("utf-8"))
-    if base is None:
-        base = (zlib.crc32(prop.encode("utf-8")) % 1000) / 1000.0
-    hue = (base + ((seed % 1000) / 1000.0 - 0.5) * 0.10) % 1.0
-    sat = 0.62 + (seed >> 10) % 100 / 1000.0
-    r, g, b = _hsv(hue, sat, 0.95)
-    return rgba(r, g, b, alpha)
-
-
-def _hsv(h: float, s: float, v: float) -> tuple[float, float, float]:
-    i = int(h * 6.0) % 6
-    f = h * 6.0 - int(h * 6.0)
-    p, q, t = v * (1 - s), v * (1 - s * f), v * (1 - s * (1 - f))
-    return [(v, t, p), (q, v, p), (p, v, t), (p, q, v), (t, p, v), (v, p, q)][i]
-
-
 def object_of(target: str) -> str:
     return target.split("/", 1)[0]
 
@@ -142,52 +118,18 @@ class _TrackData:
 
 
 @dataclass
-class _Press:
-    """A mouse press on the canvas and what it may become."""
-
-    button: int
-    x: float
-    y: float
-    kind: str  # "select", "box", "pan", "scrub"
-    hit: tuple | None = None
-    extend: bool = False
-    subtract: bool = False
-    ctrl: bool = False
-    moved: bool = False
-    last: tuple[float, float] = (0.0, 0.0)
-
-
-@dataclass
-class GraphEditorUI:
-    view: GraphView = field(default_factory=GraphView)
+class GraphEditorUI(pc.KeyPanelUI):
     normalized: bool = False
     speed: bool = False
     snap: bool = True
-    framed: bool = False
-    # Until the user pans, zooms or frames the selection, the view keeps showing
-    # everything, also when the panel is resized (the first frames lay out docks).
-    user_view: bool = False
     fit_size: tuple[float, float] = (0.0, 0.0)
-    box_armed: bool = False  # B pressed: the next left drag draws a box
-    press: _Press | None = None
-    drag: ke.KeyDrag | None = None
-    grab: bool = False  # a G move (mouse moves without a button)
-    drag_origin: tuple[float, float] = (0.0, 0.0)
-    drag_applied: tuple | None = None
     data: dict[int, _TrackData] = field(default_factory=dict)
     mappings: dict[int, ValueMapping] = field(default_factory=dict)
     frozen_mappings: bool = False
     preset_error: str | None = None
 
 
-_UI: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-
-
-def ui_for(state: Any) -> GraphEditorUI:
-    ui = _UI.get(state)
-    if ui is None:
-        ui = _UI[state] = GraphEditorUI()
-    return ui
+ui_for = pc.PerEditor(GraphEditorUI)
 
 
 def view_for(state: Any) -> GraphView:
@@ -366,7 +308,7 @@ def apply_preset(state: Any, name: str) -> int:
     _, apply = _presets()
     if apply is None:
         return 0
-    refs = _editable_keys(state)
+    refs = editable_keys(state)
     segments = sorted((t, k) for t, k in refs if k + 1 < len(state.fcurve(t).keys))
     if not segments:
         state.notify("Select keys that start a segment to apply a preset")
@@ -392,6 +334,7 @@ def _channel_list(state: Any, ui: GraphEditorUI, shown: list[int], height: float
     last_object = None
     sel = state.selection
     chosen = ke.selected_channels(state)
+    colors = channel_colors(state)
     for t in shown:
         target = tracks[t].target
         obj = object_of(target)
@@ -401,12 +344,12 @@ def _channel_list(state: Any, ui: GraphEditorUI, shown: list[int], height: float
             imgui.text_disabled(obj)
             last_object = obj
         imgui.push_id(target)
-        _channel_row(state, t, target, sel.active_track == t or target in chosen)
+        _channel_row(state, t, target, colors[t], sel.active_track == t or target in chosen)
         imgui.pop_id()
     imgui.end_child()
 
 
-def _channel_row(state: Any, t: int, target: str, selected: bool) -> None:
+def _channel_row(state: Any, t: int, target: str, color: tuple, selected: bool) -> None:
     dl = imgui.get_window_draw_list()
     visible = state.channel_visible.get(target, True)
     locked = state.channel_locked.get(target, False)
@@ -414,7 +357,7 @@ def _channel_row(state: Any, t: int, target: str, selected: bool) -> None:
     h = imgui.get_frame_height()
     # Colour swatch.
     dl.add_rect_filled((pos.x + 2, pos.y + 4), (pos.x + 8, pos.y + h - 4),
-                       channel_color(target, 1.0 if visible else 0.35), 2.0)
+                       rgba(*color, 1.0 if visible else 0.35), 2.0)
     imgui.set_cursor_screen_pos((pos.x + 12, pos.y))
     if _icon_toggle("##vis", visible, _draw_eye, h):
         state.channel_visible[target] = not visible
@@ -489,10 +432,7 @@ def _draw_lock(dl: Any, cx: float, cy: float, on: bool, col: int) -> None:
 def _canvas(state: Any, ui: GraphEditorUI, drawn: list[int], width: float, height: float
             ) -> None:
     origin = imgui.get_cursor_screen_pos()
-    buttons = (imgui.ButtonFlags_.mouse_button_left | imgui.ButtonFlags_.mouse_button_right
-               | imgui.ButtonFlags_.mouse_button_middle)
-    imgui.invisible_button("##graph_canvas", (width, height), buttons)
-    hovered = imgui.is_item_hovered()
+    hovered = pc.canvas_button("##graph_canvas", width, height)
     x0, y0 = origin.x, origin.y
     x1, y1 = x0 + width, y0 + height
     state.record_rect("graph:canvas", x0, y0, x1, y1)
@@ -560,20 +500,6 @@ def _display_bounds(state: Any, ui: GraphEditorUI, tracks: list[int], keys) -> t
     if not np.isfinite(lo_f) or not np.isfinite(lo_v):
         return None
     return float(lo_f), float(hi_f), float(lo_v), float(hi_v)
-
-
-def curves_of(state: Any) -> list:
-    return [track_fcurve(t) for t in state.doc.tracks]
-
-
-def _editable_keys(state: Any) -> set[tuple[int, int]]:
-    return {(t, k) for t, k in state.selection.keys
-            if t < len(state.doc.tracks) and not state.is_locked(t)}
-
-
-def _editable_handles(state: Any) -> set[tuple[int, int, str]]:
-    return {r for r in state.selection.handles
-            if r[0] < len(state.doc.tracks) and not state.is_locked(r[0])}
 
 
 # ---------------------------------------------------------------------------
@@ -681,14 +607,8 @@ def select_box(state: Any, x_a: float, y_a: float, x_b: float, y_b: float,
             for k, s in zip(*np.nonzero(hin), strict=True):
                 handles.add((t, int(k), ke.SIDES[s]))
     sel = state.selection
-    if mode == "extend":
-        sel.keys |= keys
-        sel.handles |= handles
-    elif mode == "subtract":
-        sel.keys -= keys
-        sel.handles -= handles
-    else:
-        sel.keys, sel.handles = keys, handles
+    sel.keys = pc.combine(sel.keys, keys, mode)
+    sel.handles = pc.combine(sel.handles, handles, mode)
     if keys and mode != "subtract":
         sel.active_track = min(keys)[0]
         pick_channels(state, {t for t, _ in keys}, mode == "extend")
@@ -706,8 +626,7 @@ def click_select(state: Any, hit: tuple | None, extend: bool) -> None:
     """Click: select what was hit (Shift toggles); a click on nothing deselects."""
     sel = state.selection
     if hit is None:
-        if not extend:
-            sel.clear_keys()
+        pc.clear_on_miss(state, extend)
         return
     pick_channels(state, [hit[1]], extend)
     if hit[0] == "key":
@@ -787,23 +706,19 @@ def _interact(state: Any, ui: GraphEditorUI, drawn: list[int], hovered: bool) ->
         _shortcuts(state, ui, drawn, mx, my, io)
 
 
-def popup_open() -> bool:
-    return imgui.is_popup_open("", imgui.PopupFlags_.any_popup_id)
-
-
 def _start_press(state, ui: GraphEditorUI, drawn, mx, my, io) -> None:
     view = ui.view
     if imgui.is_mouse_clicked(imgui.MouseButton_.middle):
-        ui.press = _Press(2, mx, my, "pan", last=(mx, my))
+        ui.press = pc.Press(2, mx, my, "pan", last=(mx, my))
     elif imgui.is_mouse_clicked(imgui.MouseButton_.left):
         if my < view.y0:
-            ui.press = _Press(0, mx, my, "scrub")
+            ui.press = pc.Press(0, mx, my, "scrub")
             state.set_frame(playback.frame_under(view, mx))
             return
         hit = None if ui.box_armed else pick(state, mx, my, drawn)
         kind = "box" if ui.box_armed or hit is None else "select"
         ui.box_armed = False
-        ui.press = _Press(0, mx, my, kind, hit, extend=io.key_shift,
+        ui.press = pc.Press(0, mx, my, kind, hit, extend=io.key_shift,
                           subtract=io.key_ctrl and kind == "box", ctrl=io.key_ctrl)
         if hit is not None and (io.key_shift or not _hit_selected(state, hit)):
             click_select(state, hit, io.key_shift)
@@ -811,40 +726,24 @@ def _start_press(state, ui: GraphEditorUI, drawn, mx, my, io) -> None:
         if io.key_ctrl and my >= view.y0:
             insert_key_at_mouse(state, mx, my, drawn)
         else:
-            ui.press = _Press(1, mx, my, "context")
+            ui.press = pc.Press(1, mx, my, "context")
 
 
 def _continue_press(state, ui: GraphEditorUI, drawn, mx, my, io) -> None:
     p = ui.press
-    view = ui.view
     if p.kind == "pan":
-        ui.user_view = True
-        view.pan_pixels(mx - p.last[0], my - p.last[1])
-        p.last = (mx, my)
-        if not imgui.is_mouse_down(imgui.MouseButton_.middle):
-            ui.press = None
+        pc.pan_step(ui, p, mx, my, ui.view.pan_pixels)
         return
     if p.kind == "context":
-        if imgui.is_mouse_released(imgui.MouseButton_.right):
-            ui.press = None
-            hit = pick(state, mx, my, drawn)
-            if hit is not None and not _hit_selected(state, hit):
-                click_select(state, hit, False)
-            imgui.open_popup("##graph_context")
+        pc.context_step(ui, "##graph_context", lambda: _select_for_menu(state, mx, my, drawn))
         return
     if p.kind == "scrub":
-        state.set_frame(playback.frame_under(view, mx))
-        if not imgui.is_mouse_down(imgui.MouseButton_.left):
-            ui.press = None
+        pc.scrub_step(state, ui, mx)
         return
-    if not p.moved and abs(mx - p.x) + abs(my - p.y) > DRAG_THRESHOLD:
-        p.moved = True
-        if p.kind == "select":
-            begin_move(state, drawn, mouse=(p.x, p.y))
+    if p.travelled(mx, my) and p.kind == "select":
+        begin_move(state, drawn, mouse=(p.x, p.y))
     if ui.drag is not None:
-        if imgui.is_mouse_clicked(imgui.MouseButton_.right) or imgui.is_key_pressed(
-            imgui.Key.escape
-        ):
+        if pc.cancel_pressed():
             cancel_move(state)
             ui.press = None
             return
@@ -855,6 +754,13 @@ def _continue_press(state, ui: GraphEditorUI, drawn, mx, my, io) -> None:
         _release(state, ui, drawn, mx, my)
 
 
+def _select_for_menu(state, mx, my, drawn) -> None:
+    """A right click on something unselected selects it before the menu opens."""
+    hit = pick(state, mx, my, drawn)
+    if hit is not None and not _hit_selected(state, hit):
+        click_select(state, hit, False)
+
+
 def _release(state, ui: GraphEditorUI, drawn, mx, my) -> None:
     p = ui.press
     ui.press = None
@@ -863,8 +769,7 @@ def _release(state, ui: GraphEditorUI, drawn, mx, my) -> None:
         return
     if p.kind == "box":
         if p.moved:
-            mode = "subtract" if p.subtract else ("extend" if p.extend else "set")
-            select_box(state, p.x, p.y, mx, my, mode, drawn)
+            select_box(state, p.x, p.y, mx, my, p.box_mode(), drawn)
         elif p.ctrl:
             insert_key_at_mouse(state, mx, my, drawn)
         else:
@@ -878,77 +783,61 @@ def _release(state, ui: GraphEditorUI, drawn, mx, my) -> None:
 
 
 def _shortcuts(state, ui: GraphEditorUI, drawn, mx, my, io) -> None:
-    K = imgui.Key
-    ctrl, shift, alt = io.key_ctrl, io.key_shift, io.key_alt
-
-    def hit(key) -> bool:
-        return imgui.is_key_pressed(key, False)
-
-    if hit(K.home):
+    K, pressed = imgui.Key, pc.pressed
+    ctrl, shift = io.key_ctrl, io.key_shift
+    if pc.shared_shortcuts(
+        state, ui, io,
+        select_all=lambda: select_all(state, drawn),
+        move=lambda: begin_move(state, drawn, mouse=(mx, my)),
+        duplicate=lambda: duplicate_selected(state, drawn),
+        delete=lambda: delete_selected(state),
+        copy=lambda: copy_selected(state),
+        paste=lambda: paste(state),
+    ):
+        return
+    if pressed(K.home):
         _frame(state, ui, drawn, selected=False)
-    elif hit(K.keypad_decimal) or (hit(K.f) and not ctrl):
+    elif pressed(K.keypad_decimal) or (pressed(K.f) and not ctrl):
         _frame(state, ui, drawn, selected=True)
-    elif hit(K.a) and not ctrl:
-        if alt:
-            state.selection.clear_keys()
-        else:
-            select_all(state, drawn)
-    elif hit(K.b) and not ctrl:
-        ui.box_armed = True
-    elif hit(K.g) and not ctrl:
-        if begin_move(state, drawn, mouse=(mx, my)):
-            ui.grab = True
-    elif (hit(K.x) or hit(K.delete)) and not ctrl:
-        delete_selected(state)
-    elif hit(K.t) and not ctrl:
+    elif pressed(K.t) and not ctrl:
         imgui.open_popup("##graph_interp")
-    elif hit(K.e) and ctrl:
+    elif pressed(K.e) and ctrl:
         imgui.open_popup("##graph_easing")
-    elif hit(K.e) and shift:
+    elif pressed(K.e) and shift:
         imgui.open_popup("##graph_extrap")
-    elif hit(K.v) and not ctrl:
+    elif pressed(K.v) and not ctrl:
         imgui.open_popup("##graph_handles")
-    elif hit(K.i) and not ctrl and not alt:
+    elif pressed(K.i) and not ctrl and not io.key_alt:
         insert_keys_at_frame(state, drawn)
-    elif hit(K.c) and ctrl:
-        copy_selected(state)
-    elif hit(K.v) and ctrl:
-        paste(state)
-    elif hit(K.d) and shift:
-        if duplicate_selected(state, drawn):
-            ui.grab = True
-    elif hit(K.up_arrow) or hit(K.down_arrow):
-        playback.jump_to_key(state, forward=hit(K.up_arrow))
 
 
 # -- moving keys ---------------------------------------------------------------------------
 def begin_move(state: Any, drawn: list[int], mouse: tuple[float, float]) -> bool:
     """Start moving the selected keys/handles from a mouse position (drag or G)."""
     ui = ui_for(state)
-    keys, handles = _editable_keys(state), _editable_handles(state)
+    keys, handles = editable_keys(state), editable_handles(state)
     if ui.speed:
         handles = set()
     if not keys and not handles:
         return False
     state.begin_drag("Move keys" if keys else "Move handles")
     curves = curves_of(state)
-    targets = [k.frame for t in drawn for i, k in enumerate(curves[t].keys)
-               if (t, i) not in keys]
-    ui.drag = ke.KeyDrag(curves, keys, handles, snap_targets=np.asarray(targets, float))
-    ui.drag_origin = mouse
-    ui.drag_applied = None
-    ui.frozen_mappings = True
-    _touched(ui, state, settle_drag(state, ui.drag))
+    drag = ke.KeyDrag(curves, keys, handles, snap_targets=_snap_targets(curves, drawn, keys))
+    _start_move(state, ui, drag, mouse)
     return True
 
 
-def settle_drag(state: Any, drag: ke.KeyDrag) -> set[int]:
-    """Apply a new drag at zero offset, unsnapped, and update: handle types it
-    converted and duplicates it holds are then part of the document from the start."""
-    tracks = drag.apply(0.0, 0.0, snap=False)
-    state.touch(tracks)
-    state.selection.keys, state.selection.handles = _merge_selection(state, drag)
-    return tracks
+def _snap_targets(curves: list, drawn: list[int], moving: set[tuple[int, int]]) -> np.ndarray:
+    """Frames of the drawn keys that stay put: moved keys snap onto them."""
+    return np.asarray([k.frame for t in drawn for i, k in enumerate(curves[t].keys)
+                       if (t, i) not in moving], float)
+
+
+def _start_move(state: Any, ui: GraphEditorUI, drag: ke.KeyDrag, mouse: tuple[float, float]
+                ) -> None:
+    # Normalization factors hold still while the keys move, so the view does not swim.
+    ui.frozen_mappings = True
+    _touched(ui, state, pc.start_move(state, ui, drag, mouse))
 
 
 def _apply_move(state: Any, ui: GraphEditorUI, mx: float, my: float, ctrl: bool) -> None:
@@ -957,23 +846,12 @@ def _apply_move(state: Any, ui: GraphEditorUI, mx: float, my: float, ctrl: bool)
     dframe = (mx - ox) / view.px_per_frame
     dvalue = 0.0 if ui.speed else -(my - oy) / view.px_per_value
     snap = ui.snap != ctrl
-    applied = (dframe, dvalue, snap)
-    if applied == ui.drag_applied:
-        return
-    ui.drag_applied = applied
     scale = {t: display_mapping(state, t).scale for t in ui.drag.tracks} if ui.normalized else None
     reach = min(SNAP_REACH_PX / view.px_per_frame, 0.49)
-    tracks = ui.drag.apply(dframe, dvalue, snap=snap, snap_reach=reach, value_scale=scale)
-    state.touch(tracks)
-    _touched(ui, state, tracks)
-    state.selection.keys, state.selection.handles = _merge_selection(state, ui.drag)
-
-
-def _merge_selection(state: Any, drag: ke.KeyDrag):
-    keys, handles = drag.selection()
-    others_k = {r for r in state.selection.keys if r[0] not in drag.tracks}
-    others_h = {r for r in state.selection.handles if r[0] not in drag.tracks}
-    return keys | others_k, handles | others_h
+    tracks = pc.place_move(state, ui, (dframe, dvalue, snap), lambda: ui.drag.apply(
+        dframe, dvalue, snap=snap, snap_reach=reach, value_scale=scale))
+    if tracks is not None:
+        _touched(ui, state, tracks)
 
 
 def move_to(state: Any, mx: float, my: float, ctrl: bool = False) -> None:
@@ -985,39 +863,21 @@ def move_to(state: Any, mx: float, my: float, ctrl: bool = False) -> None:
 
 def finish_move(state: Any) -> None:
     ui = ui_for(state)
-    if ui.drag is not None:
-        ui.drag = None
-        ui.grab = False
+    if pc.end_move(state, ui, cancel=False):
         ui.frozen_mappings = False
-        state.end_drag()
 
 
 def cancel_move(state: Any) -> None:
     """Esc / right click: everything goes back (types of converted handles too)."""
     ui = ui_for(state)
-    if ui.drag is None:
-        return
-    held = ke.KeyRefs.capture(curves_of(state), state.selection.keys, state.selection.handles)
-    tracks = ui.drag.cancel()
-    state.touch(tracks)
-    state.selection.keys, state.selection.handles = held.resolve(curves_of(state))
-    ui.drag = None
-    ui.grab = False
-    ui.frozen_mappings = False
-    state.cancel_drag()
+    if pc.end_move(state, ui, cancel=True):
+        ui.frozen_mappings = False
 
 
 def _grab_frame(state, ui: GraphEditorUI, drawn, mx, my) -> None:
-    io = imgui.get_io()
-    if imgui.is_key_pressed(imgui.Key.escape) or imgui.is_mouse_clicked(
-        imgui.MouseButton_.right
-    ):
-        cancel_move(state)
-        return
-    _apply_move(state, ui, mx, my, io.key_ctrl)
-    if (imgui.is_mouse_clicked(imgui.MouseButton_.left) or imgui.is_key_pressed(imgui.Key.enter)
-            or imgui.is_key_pressed(imgui.Key.keypad_enter)):
-        finish_move(state)
+    ctrl = imgui.get_io().key_ctrl
+    pc.follow_grab(lambda: _apply_move(state, ui, mx, my, ctrl),
+                   lambda: finish_move(state), lambda: cancel_move(state))
 
 
 # -- discrete edits ------------------------------------------------------------------------
@@ -1029,7 +889,7 @@ def select_all(state: Any, drawn: list[int]) -> None:
 
 def _edit_keys(state: Any, label: str, fn) -> bool:
     """Run ``fn(curves, keys, handles) -> tracks`` as one undoable edit."""
-    keys, handles = _editable_keys(state), _editable_handles(state)
+    keys, handles = editable_keys(state), editable_handles(state)
     if not keys and not handles:
         state.notify("No keys selected")
         return False
@@ -1059,7 +919,7 @@ def set_handle_type(state: Any, kind: str) -> bool:
 
 
 def _selected_tracks(state: Any, drawn: list[int]) -> list[int]:
-    tracks = ke.tracks_of(_editable_keys(state), _editable_handles(state))
+    tracks = ke.tracks_of(editable_keys(state), editable_handles(state))
     if not tracks and state.selection.active_track is not None:
         tracks = {state.selection.active_track}
     if not tracks:
@@ -1084,7 +944,7 @@ def set_cycles(state: Any, drawn: list[int], before: str, after: str) -> None:
 
 def delete_selected(state: Any) -> int:
     """Delete the selected keys; a track left without keys is removed."""
-    keys = _editable_keys(state)
+    keys = editable_keys(state)
     if not keys:
         return 0
     with state.edit("Delete keys"):
@@ -1175,7 +1035,7 @@ def paste(state: Any) -> int:
 
 def duplicate_selected(state: Any, drawn: list[int]) -> bool:
     """Shift+D: copies of the selected keys, then move them (G)."""
-    keys = _editable_keys(state)
+    keys = editable_keys(state)
     if not keys:
         return False
     ui = ui_for(state)
@@ -1184,14 +1044,9 @@ def duplicate_selected(state: Any, drawn: list[int]) -> bool:
     refs = ke.duplicate_keys(curves, keys)
     new_keys, _ = refs.resolve(curves)
     state.selection.keys, state.selection.handles = new_keys, set()
-    targets = [k.frame for t in drawn for i, k in enumerate(curves[t].keys)
-               if (t, i) not in new_keys]
-    ui.drag = ke.KeyDrag(curves, new_keys, snap_targets=np.asarray(targets, float))
-    io = imgui.get_io()
-    ui.drag_origin = (io.mouse_pos.x, io.mouse_pos.y)
-    ui.drag_applied = None
-    ui.frozen_mappings = True
-    _touched(ui, state, settle_drag(state, ui.drag))
+    drag = ke.KeyDrag(curves, new_keys, snap_targets=_snap_targets(curves, drawn, new_keys))
+    mouse = imgui.get_io().mouse_pos
+    _start_move(state, ui, drag, (mouse.x, mouse.y))
     return True
 
 
@@ -1213,7 +1068,7 @@ _CYCLE_LABELS = {"none": "No cycles", "repeat": "Repeat", "repeat_offset": "Repe
 
 
 def _first_selected_key(state: Any):
-    refs = sorted(_editable_keys(state) | {r[:2] for r in _editable_handles(state)})
+    refs = sorted(editable_keys(state) | {r[:2] for r in editable_handles(state)})
     for t, k in refs:
         if k < len(state.fcurve(t).keys):
             return state.fcurve(t).keys[k]
@@ -1251,7 +1106,7 @@ def menu_easing(state: Any) -> None:
             state.begin_drag(f"Easing {name}")
         if changed:
             curves = curves_of(state)
-            keys = _editable_keys(state) | {r[:2] for r in _editable_handles(state)}
+            keys = editable_keys(state) | {r[:2] for r in editable_handles(state)}
             state.touch(ke.set_easing(curves, keys, None, **{name: v}))
         if imgui.is_item_deactivated():
             state.end_drag()
@@ -1318,7 +1173,7 @@ def _popups(state: Any, ui: GraphEditorUI, drawn: list[int]) -> None:
 
 
 def _context_menu(state: Any, ui: GraphEditorUI, drawn: list[int]) -> None:
-    has_keys = bool(_editable_keys(state) or _editable_handles(state))
+    has_keys = bool(editable_keys(state) or editable_handles(state))
     for label, fn in (("Interpolation Mode", menu_interpolation),
                       ("Easing Mode", menu_easing),
                       ("Handle Type", menu_handles),
@@ -1365,8 +1220,9 @@ def _draw_canvas(state: Any, ui: GraphEditorUI, drawn: list[int], x0, y0, x1, y1
     handles = _handles_drawn(state, ui, drawn)
     active = state.selection.active_track
     order = sorted(drawn, key=lambda t: t == active)  # the active curve on top
+    colors = channel_colors(state)
     for t in order:
-        _draw_curve(dl, state, ui, t, active == t)
+        _draw_curve(dl, state, ui, t, colors[t], active == t)
     for t in order:
         if t in handles:
             _draw_handles(dl, state, ui, t, handles[t])
@@ -1374,13 +1230,7 @@ def _draw_canvas(state: Any, ui: GraphEditorUI, drawn: list[int], x0, y0, x1, y1
     _draw_value_labels(dl, view, x0, gy0, y1)
     playback.draw_ruler(dl, view, x0, y0, x1, state)
     playback.draw_frame_indicator(dl, view, y0, y1, state, x0, x1)
-    p = ui.press
-    if p is not None and p.kind == "box" and p.moved:
-        mouse = imgui.get_io().mouse_pos
-        a = (min(p.x, mouse.x), min(p.y, mouse.y))
-        b = (max(p.x, mouse.x), max(p.y, mouse.y))
-        dl.add_rect_filled(a, b, BOX_FILL)
-        dl.add_rect(a, b, BOX_LINE, 0.0, 1.0)
+    pc.draw_box(dl, ui.press)
     _draw_hint(dl, state, ui, drawn, x0, y1)
     dl.pop_clip_rect()
 
@@ -1451,14 +1301,14 @@ def _samples(state: Any, ui: GraphEditorUI, t: int) -> list[tuple[list, bool]]:
     return out
 
 
-def _draw_curve(dl, state: Any, ui: GraphEditorUI, t: int, active: bool) -> None:
-    target = state.doc.tracks[t].target
+def _draw_curve(dl, state: Any, ui: GraphEditorUI, t: int, color: tuple, active: bool
+                ) -> None:
     locked = state.is_locked(t)
     strong = 1.0 if active else 0.8
     for points, extrapolated in _samples(state, ui, t):
         alpha = strong * (0.4 if extrapolated else 1.0) * (0.6 if locked else 1.0)
         width = (2.0 if active else 1.5) if not extrapolated else 1.2
-        dl.add_polyline(points, channel_color(target, alpha), width, 0)
+        dl.add_polyline(points, rgba(*color, alpha), width, 0)
 
 
 def _visible(view: GraphView, xs: np.ndarray, ys: np.ndarray, pad: float = 8.0) -> np.ndarray:
@@ -1490,15 +1340,9 @@ def _draw_keys(dl, state: Any, ui: GraphEditorUI, t: int) -> None:
         pts = np.unique(np.round(np.column_stack([xs[mask], ys[mask]])), axis=0)
         if dense:
             # Overlapping diamonds would bury the curve: small, half-transparent dots.
-            q = 2.2
-            col = fill if sel_pass else KEY_DENSE
-            for x, y in pts.tolist():
-                dl.add_quad_filled((x - q, y), (x, y - q), (x + q, y), (x, y + q), col)
-            continue
-        for x, y in pts.tolist():
-            dl.add_quad_filled((x - r - 1.2, y), (x, y - r - 1.2), (x + r + 1.2, y),
-                               (x, y + r + 1.2), outline)
-            dl.add_quad_filled((x - r, y), (x, y - r), (x + r, y), (x, y + r), fill)
+            pc.draw_diamonds(dl, pts.tolist(), 2.2, fill if sel_pass else KEY_DENSE)
+        else:
+            pc.draw_diamonds(dl, pts.tolist(), r, fill, outline, rim=1.2)
 
 
 def _draw_handles(dl, state: Any, ui: GraphEditorUI, t: int, mask: np.ndarray) -> None:

@@ -241,18 +241,27 @@ class EditorState:
         """Call after mutating the document.
 
         Re-runs ``fcurve.update()`` (sorting, handle recalculation,
-        coefficients) on the given tracks, or all tracks when None, rebuilds
-        the scene evaluator, marks the document dirty and bumps the revision.
-        ``geometry=True`` says shapes, colours, names or the object list
-        changed too (the viewport then rebuilds its GPU geometry; otherwise it
-        only re-reads the animation).
+        coefficients) on the given tracks, or all tracks when None, brings
+        the scene evaluator up to date, marks the document dirty and bumps
+        the revision. ``geometry=True`` says shapes, colours, names or the
+        object list changed too (the viewport then rebuilds its GPU geometry;
+        otherwise it only re-reads the animation).
+
+        Given tracks only (the common case while dragging keys): just their
+        curves are re-packed in the evaluator, which checks itself that
+        nothing else changed. None, an empty list (the convention for edits
+        to objects, paths or the track list) or ``geometry=True``: the
+        evaluator is rebuilt.
         """
         tracks = self.doc.tracks
         indices = range(len(tracks)) if track_indices is None else track_indices
-        for i in indices:
-            if 0 <= i < len(tracks):
-                track_fcurve(tracks[i]).update()
-        self.scene.rebuild()
+        touched = [i for i in indices if 0 <= i < len(tracks)]
+        for i in touched:
+            track_fcurve(tracks[i]).update()
+        if track_indices is None or geometry or not touched:
+            self.scene.rebuild()
+        else:
+            self.scene.tracks_changed(touched)
         self.revision += 1
         if geometry:
             self.geometry_revision = self.revision

@@ -22,9 +22,10 @@ from collections.abc import Sequence
 import moderngl
 import numpy as np
 
-from app.gl.shaders import load_program, set_uniforms
-from app.render.camera import Camera, mat3_bytes
-from app.render.gpu import RESTART_INDEX, GrowingBuffer, use_premultiplied_blend
+from app.gl.shaders import load_program
+from app.render.camera import Camera
+from app.render.gpu import RESTART_INDEX, GrowingBuffer
+from app.render.gpu_batch import TrackingVertexArray, drawing_camera, prepare_draw
 
 
 def pack_polylines(polylines: Sequence, colors) -> tuple[np.ndarray, np.ndarray]:
@@ -106,8 +107,12 @@ class LineBatch:
         self.program = load_program(ctx, "lines")
         self._vbo = GrowingBuffer(ctx)
         self._ibo = GrowingBuffer(ctx)
-        self._vao = None
-        self._generations = None
+        self._vao = TrackingVertexArray((self._vbo, self._ibo), lambda: ctx.vertex_array(
+            self.program,
+            [(self._vbo.buffer, "2f 4f", "in_pos", "in_color")],
+            index_buffer=self._ibo.buffer,
+            index_element_size=4,
+        ))
         self.count = 0
         self.update(polylines, colors)
 
@@ -117,34 +122,16 @@ class LineBatch:
         self._vbo.write(vertices.tobytes())
         self._ibo.write(indices.tobytes())
         self.count = len(indices)
-        generations = (self._vbo.generation, self._ibo.generation)
-        if self._vao is None or generations != self._generations:
-            if self._vao is not None:
-                self._vao.release()
-            self._vao = self.ctx.vertex_array(
-                self.program,
-                [(self._vbo.buffer, "2f 4f", "in_pos", "in_color")],
-                index_buffer=self._ibo.buffer,
-                index_element_size=4,
-            )
-            self._generations = generations
 
     def draw(self, view: np.ndarray, viewport: tuple[int, int], width: float) -> None:
         """Draw with ``view`` (3×3, point space → NDC), ``width`` in pixels."""
         if self.count == 0:
             return
-        use_premultiplied_blend(self.ctx)
-        set_uniforms(
-            self.program,
-            u_view=mat3_bytes(view),
-            u_viewport=(float(viewport[0]), float(viewport[1])),
-            u_width=float(width),
-        )
-        self._vao.render(moderngl.LINE_STRIP_ADJACENCY, vertices=self.count)
+        prepare_draw(self.ctx, self.program, view, viewport, u_width=float(width))
+        self._vao.current().render(moderngl.LINE_STRIP_ADJACENCY, vertices=self.count)
 
     def release(self) -> None:
-        if self._vao is not None:
-            self._vao.release()
+        self._vao.release()
         self._vbo.release()
         self._ibo.release()
 
@@ -170,9 +157,7 @@ class LineDrawer:
         camera: Camera | None = None,
     ) -> None:
         """Draw polylines now (``color`` (4,) or one RGBA per polyline; width in pixels)."""
-        camera = camera or self.camera
-        if camera is None:
-            raise ValueError("LineDrawer.draw needs a camera (render once or pass camera=)")
+        camera = drawing_camera(self.camera, camera, "LineDrawer")
         self._batch.update(polylines, color)
         self._batch.draw(view_for(camera, space), camera.size, width)
 

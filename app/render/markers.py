@@ -15,9 +15,10 @@ from __future__ import annotations
 import moderngl
 import numpy as np
 
-from app.gl.shaders import load_program, set_uniforms
-from app.render.camera import Camera, mat3_bytes
-from app.render.gpu import GrowingBuffer, use_premultiplied_blend
+from app.gl.shaders import load_program
+from app.render.camera import Camera
+from app.render.gpu import GrowingBuffer
+from app.render.gpu_batch import TrackingVertexArray, drawing_camera, prepare_draw
 from app.render.lines import view_for
 
 SHAPES = {"circle": 0.0, "square": 1.0, "diamond": 2.0}
@@ -63,8 +64,21 @@ class MarkerBatch:
         corners = np.array([[-1, -1], [1, -1], [-1, 1], [1, 1]], np.float32)
         self._quad = ctx.buffer(corners.tobytes())
         self._instances = GrowingBuffer(ctx)
-        self._vao = None
-        self._generation = None
+        self._vao = TrackingVertexArray((self._instances,), lambda: ctx.vertex_array(
+            self.program,
+            [
+                (self._quad, "2f", "in_corner"),
+                (
+                    self._instances.buffer,
+                    "2f 1f 1f 4f 1f/i",
+                    "in_center",
+                    "in_size",
+                    "in_shape",
+                    "in_color",
+                    "in_selected",
+                ),
+            ],
+        ))
         self.count = 0
         self.update(positions, **style)
 
@@ -73,43 +87,16 @@ class MarkerBatch:
         rows = pack_markers(positions, **style)
         self._instances.write(rows.tobytes())
         self.count = len(rows)
-        if self._vao is None or self._generation != self._instances.generation:
-            if self._vao is not None:
-                self._vao.release()
-            self._vao = self.ctx.vertex_array(
-                self.program,
-                [
-                    (self._quad, "2f", "in_corner"),
-                    (
-                        self._instances.buffer,
-                        "2f 1f 1f 4f 1f/i",
-                        "in_center",
-                        "in_size",
-                        "in_shape",
-                        "in_color",
-                        "in_selected",
-                    ),
-                ],
-            )
-            self._generation = self._instances.generation
 
     def draw(self, view: np.ndarray, viewport: tuple[int, int]) -> None:
         if self.count == 0:
             return
-        use_premultiplied_blend(self.ctx)
-        set_uniforms(
-            self.program,
-            u_view=mat3_bytes(view),
-            u_viewport=(float(viewport[0]), float(viewport[1])),
-            u_outline_color=OUTLINE_COLOR,
-            u_selected_color=SELECTED_COLOR,
-            u_outline_width=OUTLINE_WIDTH,
-        )
-        self._vao.render(moderngl.TRIANGLE_STRIP, vertices=4, instances=self.count)
+        prepare_draw(self.ctx, self.program, view, viewport, u_outline_color=OUTLINE_COLOR,
+                     u_selected_color=SELECTED_COLOR, u_outline_width=OUTLINE_WIDTH)
+        self._vao.current().render(moderngl.TRIANGLE_STRIP, vertices=4, instances=self.count)
 
     def release(self) -> None:
-        if self._vao is not None:
-            self._vao.release()
+        self._vao.release()
         self._quad.release()
         self._instances.release()
 
@@ -132,9 +119,7 @@ class MarkerDrawer:
         camera: Camera | None = None,
     ) -> None:
         """Draw markers now (see :func:`pack_markers` for per-marker arguments)."""
-        camera = camera or self.camera
-        if camera is None:
-            raise ValueError("MarkerDrawer.draw needs a camera (render once or pass camera=)")
+        camera = drawing_camera(self.camera, camera, "MarkerDrawer")
         self._batch.update(positions, shape=shape, size=size, color=color, selected=selected)
         self._batch.draw(view_for(camera, space), camera.size)
 

@@ -93,6 +93,30 @@ def scene_file(tmp_path, scene_doc) -> Path:
 
 
 @pytest.fixture
+def panel_doc() -> Document:
+    """What the Graph Editor and Timeline tests edit: a ball with two location channels
+    (4 and 2 keys) and a box with one rotation channel."""
+    return Document.from_dict(_panel_dict(), "<panel test document>")
+
+
+def _panel_dict() -> dict:
+    return {
+        "format": "inbetween", "version": 1, "fps": 24, "frame_start": 1, "frame_end": 48,
+        "objects": [{"name": "ball", "kind": "circle", "radius": 0.5},
+                    {"name": "box", "kind": "rectangle", "width": 1, "height": 1}],
+        "tracks": [
+            {"target": "ball/location.y",
+             "keys": [{"frame": 1, "value": 0}, {"frame": 12, "value": 4},
+                      {"frame": 24, "value": 0}, {"frame": 36, "value": 2}]},
+            {"target": "ball/location.x",
+             "keys": [{"frame": 1, "value": -1}, {"frame": 40, "value": 3}]},
+            {"target": "box/rotation",
+             "keys": [{"frame": 1, "value": 0}, {"frame": 30, "value": 90}]},
+        ],
+    }  # fmt: skip
+
+
+@pytest.fixture
 def open_editor(gl_ctx):
     """Factory: ``ui = open_editor(doc_or_path, size=(w, h), scale=1)``; closed afterwards."""
     opened: list[EditorHarness] = []

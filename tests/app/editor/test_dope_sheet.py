@@ -2,32 +2,14 @@
 
 from __future__ import annotations
 
-import json
-
 import pytest
 
-from app.document import loads
 from app.editor import dope_sheet as ds
-
-DOC = {
-    "format": "inbetween", "version": 1, "fps": 24, "frame_start": 1, "frame_end": 48,
-    "objects": [{"name": "ball", "kind": "circle", "radius": 0.5},
-                {"name": "box", "kind": "rectangle", "width": 1, "height": 1}],
-    "tracks": [
-        {"target": "ball/location.y",
-         "keys": [{"frame": 1, "value": 0}, {"frame": 12, "value": 4},
-                  {"frame": 24, "value": 0}, {"frame": 36, "value": 2}]},
-        {"target": "ball/location.x",
-         "keys": [{"frame": 1, "value": -1}, {"frame": 40, "value": 3}]},
-        {"target": "box/rotation",
-         "keys": [{"frame": 1, "value": 0}, {"frame": 30, "value": 90}]},
-    ],
-}  # fmt: skip
 
 
 @pytest.fixture
-def ui(open_editor):
-    ui = open_editor(loads(json.dumps(DOC)), size=(1280, 1080))
+def ui(open_editor, panel_doc):
+    ui = open_editor(panel_doc, size=(1280, 1080))
     ds.ui_for(ui.state).collapsed.add("box")  # summary, ball, its two channels: all in view
     ui.frames(2)
     return ui

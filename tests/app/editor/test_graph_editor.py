@@ -2,34 +2,20 @@
 
 from __future__ import annotations
 
-import json
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from app.document import loads
+from app.editor import dope_sheet as ds
 from app.editor import graph_editor as ge
-
-DOC = {
-    "format": "inbetween", "version": 1, "fps": 24, "frame_start": 1, "frame_end": 48,
-    "objects": [{"name": "ball", "kind": "circle", "radius": 0.5},
-                {"name": "box", "kind": "rectangle", "width": 1, "height": 1}],
-    "tracks": [
-        {"target": "ball/location.y",
-         "keys": [{"frame": 1, "value": 0}, {"frame": 12, "value": 4},
-                  {"frame": 24, "value": 0}, {"frame": 36, "value": 2}]},
-        {"target": "ball/location.x",
-         "keys": [{"frame": 1, "value": -1}, {"frame": 40, "value": 3}]},
-        {"target": "box/rotation",
-         "keys": [{"frame": 1, "value": 0}, {"frame": 30, "value": 90}]},
-    ],
-}  # fmt: skip
 
 
 @pytest.fixture
-def ui(open_editor):
-    """The editor on DOC with the ball selected, so the Graph Editor shows its curves."""
-    ui = open_editor(loads(json.dumps(DOC)), size=(1280, 900))
+def ui(open_editor, panel_doc):
+    """The editor on the panel document with the ball selected: the Graph Editor shows
+    the ball's curves."""
+    ui = open_editor(panel_doc, size=(1280, 900))
     ui.state.selection.select_object("ball")
     ui.key("home")  # frame the curves now shown (the mouse is not over the panel yet)
     ui.move_mouse(*ui.center("graph:canvas"))
@@ -445,3 +431,44 @@ def test_grid_steps_are_one_two_five_and_labels_fit_the_step():
     assert nice_step(0.2, minimum=1.0) == 1.0
     assert format_tick(2.5, 0.5) == "2.5" and format_tick(-0.0, 0.1) == "0"
     assert format_tick(30.0, 10.0) == "30"
+
+
+# -- channel colours --------------------------------------------------------------------
+ASSETS = Path(__file__).resolve().parents[3] / "assets"
+
+
+def _swatch_rgb(ui, target: str) -> np.ndarray:
+    """The colour swatch left of a channel's eye toggle, as drawn (0..1)."""
+    x0, y0, _, y1 = ui.rect(f"graph:visible:{target}")
+    # The swatch spans 2..8 px right of the row start, which is 12 px left of the eye.
+    px = ui.runner.read_rgb()[int((y0 + y1) / 2), int(x0 - 7)]
+    return px / 255.0
+
+
+@pytest.mark.parametrize("name", ["lamp.json", "ball.json"])
+def test_every_channel_has_its_own_colour_kept_when_others_are_hidden(open_editor, name):
+    ui = open_editor(ASSETS / name, size=(1280, 1600))
+    state = ui.state
+    targets = [t.target for t in state.doc.tracks]
+    # Same-property channels of different objects (four bone rotations in the lamp)
+    # must not look alike: every pair clearly apart.
+    drawn = np.array([_swatch_rgb(ui, t) for t in targets])
+    dist = np.linalg.norm(drawn[:, None, :] - drawn[None, :, :], axis=2)
+    np.fill_diagonal(dist, np.inf)
+    assert dist.min() > 0.2, targets[int(np.argmin(dist)) // len(targets)]
+    # The Dope Sheet paints each channel row in the same colour.
+    sheet = ds.ui_for(state)
+    rgb = ui.runner.read_rgb()
+    in_view = 0
+    for t, target in enumerate(targets):
+        y = ds.row_center(state, ds.track_row(state, t))
+        if sheet.area[1] <= y < sheet.area[3] - 2:
+            x = int(sheet.area[0] - ds.NAME_WIDTH + 26)  # the row's swatch
+            assert np.abs(rgb[int(y), x] / 255.0 - drawn[t]).max() < 2.5 / 255, target
+            in_view += 1
+    assert in_view >= 3
+    # Hiding a channel leaves every other channel's colour as it was.
+    state.channel_visible[targets[0]] = False
+    ui.frames(2)
+    after = np.array([_swatch_rgb(ui, t) for t in targets[1:]])
+    np.testing.assert_allclose(after, drawn[1:], atol=1.5 / 255)

@@ -175,13 +175,20 @@ def key_drag_1000() -> None:
     renders_before = ui.app.viewport.renders
     partial_before = ui.app.renderer.frames_partial
     counter = BufferCounter(ctx)
+    with_scene, without_scene = [], []
     for i in range(60):
+        renders = ui.app.viewport.renders
         t0 = time.perf_counter()
         ui.move_mouse(x + 6 + (i % 20), y - (i % 7))
         ctx.finish()
         times.append(time.perf_counter() - t0)
+        (with_scene if ui.app.viewport.renders > renders else without_scene).append(times[-1])
     ui.mouse_up()
     print(f"dragging a key of a 1,000-key track         : {_ms(times)}   (goal <= 16.7 ms)")
+    # The viewport follows a panel drag every other frame or less often: both kinds.
+    for label, part in (("with a scene render", with_scene), ("without", without_scene)):
+        if part:
+            print(f"  frames {label:<19}: {len(part):2d}, {_ms(part)}")
     print(f"  viewport renders during the drag: {ui.app.viewport.renders - renders_before} "
           f"of {len(times)} frames; UI frames drawn in part: "
           f"{ui.app.renderer.frames_partial - partial_before}; GPU objects created: "

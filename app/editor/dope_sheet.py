@@ -564,7 +564,7 @@ def _draw_row_keys(dl, state: Any, view: GraphView, row: Row, cy: float,
                    selected_by_track: dict[int, set[int]]) -> None:
     if row.kind == "track":
         t = row.tracks[0]
-        frames = ke.key_frames(state.fcurve(t))
+        frames = pc.key_arrays(state, t)[0]
         chosen = selected_by_track.get(t, set())
         selected = np.zeros(len(frames), dtype=bool)
         if chosen:
@@ -573,7 +573,7 @@ def _draw_row_keys(dl, state: Any, view: GraphView, row: Row, cy: float,
     else:
         frames_all, sel_all = [], []
         for t in row.tracks:
-            fr = ke.key_frames(state.fcurve(t))
+            fr = pc.key_arrays(state, t)[0]
             chosen = selected_by_track.get(t, set())
             s = np.zeros(len(fr), dtype=bool)
             if chosen:
@@ -594,7 +594,7 @@ def _draw_row_keys(dl, state: Any, view: GraphView, row: Row, cy: float,
     xs = view.frame_to_x(frames)
     if row.kind == "track" and len(xs) > 1:
         # Held values (two equal neighbouring keys) get a bar, as in Blender.
-        vals = ke.key_values(state.fcurve(row.tracks[0]))
+        vals = pc.key_arrays(state, row.tracks[0])[1]
         same = np.flatnonzero(np.isclose(vals[1:], vals[:-1]))
         for i in same.tolist():
             dl.add_rect_filled((float(xs[i]), cy - 2), (float(xs[i + 1]), cy + 2), SPAN_LINE)

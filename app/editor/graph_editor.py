@@ -14,7 +14,9 @@ are mapped to pixels with numpy and culled to the visible range.
 
 from __future__ import annotations
 
+from collections import defaultdict
 from dataclasses import dataclass, field
+from operator import attrgetter
 from typing import Any
 
 import numpy as np
@@ -177,11 +179,16 @@ def _track_data(ui: GraphEditorUI, state: Any, t: int) -> _TrackData:
     d = ui.data.get(t)
     if d is not None and d.fc is fc and d.revision == state.revision:
         return d
-    frames, values = ke.key_frames(fc), ke.key_values(fc)
+    frames, values = pc.key_arrays(state, t)
     handles = np.asarray(fc.handles(), dtype=float).reshape(len(frames), 2, 2)
-    code = {name: i for i, name in enumerate(HANDLE_TYPE_ORDER)}
-    types = np.array([(code.get(k.handle_left_type, 0), code.get(k.handle_right_type, 0))
-                      for k in fc.keys], dtype=np.int8).reshape(len(frames), 2)
+    # Type codes (an unknown name counts as the first), read without a Python loop
+    # per key: this runs on every frame of a drag.
+    code = defaultdict(int, {name: i for i, name in enumerate(HANDLE_TYPE_ORDER)})
+    n = len(fc.keys)
+    types = np.empty((n, 2), dtype=np.int8)
+    for side, attr in enumerate(("handle_left_type", "handle_right_type")):
+        types[:, side] = np.fromiter(map(code.__getitem__, map(attrgetter(attr), fc.keys)),
+                                     dtype=np.int8, count=n)
     d = _TrackData(fc, frames, values, handles, ke.handle_shown(fc), types, state.revision)
     ui.data[t] = d
     return d

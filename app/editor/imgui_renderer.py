@@ -104,6 +104,7 @@ class ImGuiRenderer:
         self._last_frame: tuple | None = None   # what the framebuffer holds (see _damage)
         self.partial = True            # redraw only damaged regions of offscreen targets
         self._marks_cache: dict = {}
+        self._classes_cache: dict = {}   # per draw list signature: its triangle classes
         self.frames_partial = 0
         self._white_uv = (0.0, 0.0)
         self.buffer_reallocations = 0  # growth events, counted for the benchmark
@@ -241,7 +242,8 @@ class ImGuiRenderer:
         if clear is not None:
             for region in regions or (None,):
                 framebuffer.clear(*clear, 1.0, viewport=region)
-        self._draw(draw_data, framebuffer, packed, regions)
+        # A forced frame classifies every triangle afresh (no reuse of earlier frames).
+        self._draw(draw_data, framebuffer, packed, regions, None if force else lists)
         self.frames_drawn += 1
         self.frames_partial += regions is not None
         return True
@@ -327,7 +329,7 @@ class ImGuiRenderer:
         )
         return vtx, idx, cmds, (hash(bytes(vtx)), hash(bytes(idx)), cmds)
 
-    def _draw(self, draw_data, framebuffer, packed, regions=None) -> None:
+    def _draw(self, draw_data, framebuffer, packed, regions=None, lists=None) -> None:
         ctx = self.ctx
         fb_w, fb_h = framebuffer.size
         dx, dy = draw_data.display_pos.x, draw_data.display_pos.y
@@ -356,7 +358,8 @@ class ImGuiRenderer:
         self._ensure_capacity(vertices.nbytes, indices.nbytes)
         self.vbo.write(vertices)
         self.ibo.write(indices)
-        classes = self._triangle_classes(vertices, indices, commands)
+        classes = (self._triangle_classes(vertices, indices, commands) if lists is None
+                   else self._list_classes(lists))
         try:
             for region in regions or (None,):
                 self._draw_commands(commands, classes, (dx, dy), (sx, sy), fb_h, region)
@@ -385,6 +388,25 @@ class ImGuiRenderer:
         if not commands:
             return None, None, [], per_list
         return np.concatenate(vtx_parts), np.concatenate(idx_parts), commands, per_list
+
+    def _list_classes(self, lists) -> np.ndarray:
+        """:meth:`_triangle_classes` of the packed lists, list by list: an unchanged
+        list (same signature, white texel and textures) reuses last frame's classes."""
+        textures = (self._white_uv, tuple(sorted(self._textures)), tuple(sorted(self._atlas_ids)))
+        known = self._classes_cache
+        self._classes_cache = {}
+        parts = []
+        for vtx, idx, cmds, sig in lists:
+            if not cmds:
+                continue
+            key = (sig, textures)
+            classes = known.get(key)
+            if classes is None:
+                classes = self._triangle_classes(np.frombuffer(vtx, dtype=_VERT_DTYPE),
+                                                 np.frombuffer(idx, dtype=np.uint32), cmds)
+            self._classes_cache[key] = classes
+            parts.append(classes)
+        return np.concatenate(parts) if parts else np.zeros(0, dtype=np.int8)
 
     def _triangle_classes(self, verts: np.ndarray, indices: np.ndarray, cmds) -> np.ndarray:
         """Per triangle: bit 0 = may be drawn without blending, bit 1 = solid colour.

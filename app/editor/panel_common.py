@@ -8,6 +8,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Generic, TypeVar
 
+import numpy as np
 from imgui_bundle import imgui
 
 from app.editor import key_edit as ke
@@ -273,6 +274,27 @@ def shared_shortcuts(state: Any, ui: KeyPanelUI, io: Any, *, select_all: Callabl
     return True
 
 
+# -- key arrays, shared by the panels ---------------------------------------------
+# Per curve: (document revision, frames, values). Both panels read the same keys
+# several times a frame; while a drag edits the document, reading them once per
+# revision keeps the per-key Python out of all but one of those reads.
+_KEY_ARRAYS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def key_arrays(state: Any, track: int) -> tuple[np.ndarray, np.ndarray]:
+    """Frames and values of a track's keys, shapes (n,) and (n,), read-only arrays
+    cached per curve and document revision."""
+    fc = state.fcurve(track)
+    hit = _KEY_ARRAYS.get(fc)
+    if hit is not None and hit[0] == state.revision and len(hit[1]) == len(fc.keys):
+        return hit[1], hit[2]
+    frames, values = ke.key_frames(fc), ke.key_values(fc)
+    frames.flags.writeable = False
+    values.flags.writeable = False
+    _KEY_ARRAYS[fc] = (state.revision, frames, values)
+    return frames, values
+
+
 # -- drawing --------------------------------------------------------------------------
 def draw_box(dl: Any, press: Press | None) -> None:
     """The rubber band of a box selection being dragged."""
@@ -289,8 +311,12 @@ def draw_diamonds(dl: Any, points, r: float, fill: int, outline: int | None = No
                   rim: float = 1.2) -> None:
     """Key diamonds of half-diagonal ``r`` at (x, y) points, framed ``rim`` px wide in
     ``outline`` (none: no frame)."""
+    quad = dl.add_quad_filled
+    if outline is None:
+        for x, y in points:
+            quad((x - r, y), (x, y - r), (x + r, y), (x, y + r), fill)
+        return
+    o = r + rim
     for x, y in points:
-        if outline is not None:
-            o = r + rim
-            dl.add_quad_filled((x - o, y), (x, y - o), (x + o, y), (x, y + o), outline)
-        dl.add_quad_filled((x - r, y), (x, y - r), (x + r, y), (x, y + r), fill)
+        quad((x - o, y), (x, y - o), (x + o, y), (x, y + o), outline)
+        quad((x - r, y), (x, y - r), (x + r, y), (x, y + r), fill)

@@ -26,7 +26,7 @@ from app.editor import commands
 from app.editor.state import OVERLAY_NAMES, EditorState
 
 FULL_SAMPLES = 1             # the shaders smooth edges themselves; MSAA costs ~4x on software GL
-DRAG_BUDGET_S = 0.006        # scene render time above which drags elsewhere throttle it
+DRAG_BUDGET_S = 0.002        # scene render time per frame, spread, during other panels' drags
 PICK_RADIUS_PX = 7.0         # how close (pixels) a click must be to a point or a bone
 ZOOM_STEP = 1.15             # one wheel notch
 MIN_HEIGHT, MAX_HEIGHT = 1e-3, 1e5
@@ -289,10 +289,13 @@ class Viewport:
         )
         if key == self._render_key:
             return
-        # While another panel drags (keys in the Graph Editor), a slow scene render is
-        # done every other frame or so: the panel being dragged stays immediate.
-        if state.dragging and self.drag is None and self._render_seconds > DRAG_BUDGET_S:
-            every = min(int(self._render_seconds / DRAG_BUDGET_S) + 1, 4)
+        # While another panel drags (keys in the Graph Editor or Dope Sheet), the scene
+        # follows every other frame, a slow one less often (its cost spread to about
+        # DRAG_BUDGET_S a frame, at most every 4th): the panel being dragged stays
+        # immediate. The frame after the drag differs from the last one drawn (the
+        # drag moved something), so the picture is exact once the drag ends.
+        if state.dragging and self.drag is None:
+            every = min(max(int(self._render_seconds / DRAG_BUDGET_S) + 1, 2), 4)
             self._skipped += 1
             if self._skipped < every:
                 return

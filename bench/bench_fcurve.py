@@ -112,7 +112,7 @@ def bench_trackset(mixed, repeat=51):
     bake = _median_time(lambda: ts.bake(bake_frames), 3)
     print(f"    bake x {bake_frames.size} frames: {bake * 1e3:.0f} ms; packing into the TrackSet "
           f"{t_pack * 1e3:.0f} ms")
-    print(f"(c) update() of the {len(curves)} curves of 8 keys, one by one: "
+    print(f"(u) update() of the {len(curves)} curves of 8 keys, one by one: "
           f"{t_update * 1e3:.0f} ms ({t_update / len(curves) * 1e6:.0f} us per curve)")
 
 
@@ -129,7 +129,7 @@ def bench_update(repeat=31):
 
         t = _median_time(drag, repeat)
         goal = f", ratio to the 1 ms goal {t / 1e-3:.2f}" if smoothing == "none" else ""
-        print(f"(c) update() of 1 curve x 1000 keys, auto_smoothing={smoothing}: "
+        print(f"(u) update() of 1 curve x 1000 keys, auto_smoothing={smoothing}: "
               f"{t * 1e3:.2f} ms{goal}")
 
 

@@ -6,7 +6,7 @@
 (b) 10,000 tracks x 8 keys evaluated at one frame through ``TrackSet``
     (default keys, and a mix of interpolations, cycles and smoothing modes);
     also baking them over 100 frames and packing them;
-(c) ``FCurve.update()`` (sort, clamp, merge, handle recalculation) of one
+(u) ``FCurve.update()`` (sort, clamp, merge, handle recalculation) of one
     1,000-key curve, the editor's cost per mouse move while dragging a key, and
     of 10,000 curves of 8 keys one after the other.
 

@@ -9,10 +9,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from app.editor import key_edit
 from app.editor.state import EditorState
-
-# Two keys closer than this (in frames) are the same key: inserting replaces it.
-SAME_FRAME = 1e-4
 
 
 def new_document():
@@ -63,13 +61,6 @@ def current_value(state: EditorState, target: str) -> float:
     return float(state.doc.static_value(target))
 
 
-def key_index_at(fcurve, frame: float) -> int | None:
-    for i, key in enumerate(fcurve.keys):
-        if abs(key.frame - frame) < SAME_FRAME:
-            return i
-    return None
-
-
 def _set_static(doc, target: str, value: float) -> None:
     obj_name, bone, prop = split_target(target)
     obj = doc.object(obj_name)
@@ -95,16 +86,11 @@ def insert_key(state: EditorState, target: str, frame: float | None = None,
             state.doc.tracks.append(track)
             index = len(state.doc.tracks) - 1
         else:
-            fc = state.fcurve(index)
-            k = key_index_at(fc, frame)
-            if k is not None:
-                fc.keys[k].value = value
-            else:
-                from spline.fcurve import Key
-
-                fc.keys.append(Key(frame=frame, value=value))
+            # one insert for every panel: an existing key keeps its settings and its
+            # handles move with the new value, as Blender's Insert Keyframe does
+            key_edit.insert_key(state.fcurve(index), frame, value)
         state.touch([index])
-    key = key_index_at(state.fcurve(index), frame)
+    key = key_edit.find_key(state.fcurve(index), frame)
     return index, key if key is not None else 0
 
 
@@ -116,7 +102,7 @@ def delete_key(state: EditorState, target: str, frame: float | None = None) -> b
     if index is None:
         return False
     fc = state.fcurve(index)
-    k = key_index_at(fc, frame)
+    k = key_edit.find_key(fc, frame)
     if k is None:
         return False
     with state.edit(f"Delete key {target}"):
@@ -151,7 +137,7 @@ def set_value(state: EditorState, target: str, value: float,
                 state.touch([])
         return True
     create = state.auto_key if create_key is None else create_key
-    if not create and key_index_at(state.fcurve(index), state.frame) is None:
+    if not create and key_edit.find_key(state.fcurve(index), state.frame) is None:
         return False
     insert_key(state, target, value=value)
     return True

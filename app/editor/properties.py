@@ -12,7 +12,7 @@ from collections.abc import Callable
 
 from imgui_bundle import imgui
 
-from app.editor import commands
+from app.editor import commands, key_edit
 from app.editor.state import EditorState
 
 INTERPOLATIONS = ("constant", "linear", "bezier", "sine", "quad", "cubic", "quart", "quint",
@@ -112,7 +112,7 @@ def _key_button(state: EditorState, target: str) -> None:
     """Diamond: yellow = key here, blue = animated, grey = not animated. Click toggles."""
     index = state.track_index(target)
     keyed_here = index is not None and \
-        commands.key_index_at(state.fcurve(index), state.frame) is not None
+        key_edit.find_key(state.fcurve(index), state.frame) is not None
     size = imgui.get_frame_height()
     pos = imgui.get_cursor_screen_pos()
     clicked = imgui.invisible_button(f"##key{target}", imgui.ImVec2(size, size))

@@ -127,6 +127,19 @@ def test_insert_key_replaces_a_key_on_the_same_frame(state):
     assert [key.frame for key in fc.keys] == [1.0, 24.0] and fc.keys[k].value == 4.0
 
 
+def test_inserting_over_a_key_with_free_handles_moves_them_with_the_value(state):
+    t = state.track_index("dot/location.y")
+    key = state.fcurve(t).keys[1]
+    key.handle_left_type = key.handle_right_type = "free"
+    key.handle_left, key.handle_right = (20.0, key.value), (28.0, key.value)
+    state.touch([t])
+    _, k = commands.insert_key(state, "dot/location.y", frame=24, value=4.0)
+    key = state.fcurve(t).keys[k]
+    assert key.handle_left_type == "free"  # the key keeps its settings
+    assert key.handle_left == pytest.approx((20.0, 4.0))
+    assert key.handle_right == pytest.approx((28.0, 4.0))
+
+
 def test_renaming_refuses_bad_names(state):
     with pytest.raises(commands.EditRefused, match="exists"):
         commands.rename_object(state, "box", "dot")

@@ -89,21 +89,6 @@ def trs_matrices(tx, ty, rotation_deg, sx, sy) -> np.ndarray:
     return m
 
 
-def translation(x: float, y: float) -> np.ndarray:
-    """3×3 translation matrix."""
-    return trs_matrices(x, y, 0.0, 1.0, 1.0)
-
-
-def rotation(degrees: float) -> np.ndarray:
-    """3×3 counter-clockwise rotation matrix."""
-    return trs_matrices(0.0, 0.0, degrees, 1.0, 1.0)
-
-
-def scaling(sx: float, sy: float) -> np.ndarray:
-    """3×3 scale matrix."""
-    return trs_matrices(0.0, 0.0, 0.0, sx, sy)
-
-
 def stretch_matrices(direction: np.ndarray, factor: np.ndarray) -> np.ndarray:
     """Area-keeping stretch: ``factor`` along ``direction``, ``1/factor`` across.
 

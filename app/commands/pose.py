@@ -47,8 +47,6 @@ def run(args) -> int:
         doc = load(args.file)
     except DocumentError as error:
         return _error(str(error))
-    except OSError as error:
-        return _error(f"{args.file}: {error.strerror or error}")
     try:
         evaluator = SceneEvaluator(doc)
         report = pose_report(evaluator, args.frame, vertices=args.vertices)

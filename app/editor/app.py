@@ -577,11 +577,8 @@ class EditorApp:
 
         try:
             doc = load(path)
-        except DocumentError as exc:
+        except DocumentError as exc:  # unreadable files come as DocumentError too
             self.dialogs.message("Cannot open the document", str(exc))
-            return False
-        except OSError as exc:
-            self.dialogs.message("Cannot open the document", f"{path}: {exc.strerror or exc}")
             return False
         self.state.replace_document(doc, path)
         self.viewport.reset_view()
@@ -660,8 +657,6 @@ def _initial_state(file: str | None) -> tuple[EditorState | None, str | None]:
         return EditorState(load(path), path), None
     except DocumentError as exc:
         return None, str(exc)
-    except OSError as exc:
-        return None, f"{file}: {exc.strerror or exc}"
 
 
 def _run_script(script: str, app: EditorApp, ui) -> None:

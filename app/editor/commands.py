@@ -26,14 +26,6 @@ def split_target(target: str) -> tuple[str, str | None, str]:
     return parse_target(target)
 
 
-def property_targets(doc, obj_name: str, bone: str | None = None) -> list[str]:
-    from app.document import BONE_PROPERTIES, OBJECT_PROPERTIES
-
-    if bone is None:
-        return [f"{obj_name}/{p}" for p in OBJECT_PROPERTIES]
-    return [f"{obj_name}/{bone}/{p}" for p in BONE_PROPERTIES]
-
-
 TRANSFORM_PROPERTIES = ("location.x", "location.y", "rotation", "scale.x", "scale.y")
 
 

@@ -163,9 +163,6 @@ class GlfwWindow:
     def cancel_close(self) -> None:
         glfw.set_window_should_close(self.window, False)
 
-    def request_close(self) -> None:
-        glfw.set_window_should_close(self.window, True)
-
     def set_title(self, title: str) -> None:
         if title != self._title:
             self._title = title

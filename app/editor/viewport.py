@@ -24,6 +24,7 @@ from imgui_bundle import imgui
 
 from app.editor import commands
 from app.editor.state import OVERLAY_NAMES, EditorState
+from app.skinning import skin_vertices
 
 FULL_SAMPLES = 1             # the shaders smooth edges themselves; MSAA costs ~4x on software GL
 DRAG_BUDGET_S = 0.002        # scene render time per frame, spread, during other panels' drags
@@ -723,15 +724,9 @@ def _mesh_world_vertices(obj, pose) -> np.ndarray | None:
     verts = np.asarray(obj.vertices, float)
     if len(verts) == 0:
         return None
-    homo = np.hstack([verts, np.ones((len(verts), 1))])
     skin_m = pose.skin_matrices.get(obj.name)
     if obj.skin is not None and skin_m is not None and len(skin_m):
-        joints = np.asarray(obj.skin.joints, int)
-        weights = np.asarray(obj.skin.weights, float)
-        # Linear blend skinning: Σ_j w_j · (M_j · v), all vertices at once.
-        moved = np.einsum("bij,vj->vbi", skin_m, homo)[:, :, :2]      # (V, n_bones, 2)
-        picked = np.take_along_axis(moved, joints[:, :, None], axis=1)  # (V, 4, 2)
-        return (picked * weights[:, :, None]).sum(axis=1)
+        return skin_vertices(verts, obj.skin.joints, obj.skin.weights, skin_m)
     m = pose.world.get(obj.name)
     if m is None:
         return None

@@ -341,15 +341,6 @@ class _Fitter:
             self.tol = saved
         return [left, ramp, right]
 
-    def _worst_error(self, t0: float, t1: float) -> float:
-        """Largest sample error of the best segment from t0 to t1 (fitting or not)."""
-        saved, self.tol = self.tol, np.inf
-        try:
-            self.free_segment(t0, t1)
-        finally:
-            self.tol = saved
-        return self.last_worst
-
     # -- the greedy sweep ----------------------------------------------------
 
     def run(self) -> list[_Segment]:

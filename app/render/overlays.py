@@ -204,11 +204,6 @@ class Overlays:
         self._charts_stale = True
         self._doc_camera = Camera.from_document(self.doc, (1280, 720))
 
-    @property
-    def _trails(self) -> dict[str, np.ndarray]:
-        """Per-frame positions of every charted object (the current-position dots)."""
-        return {name: chart.positions for name, chart in self._charts.items()}
-
     # -- static batches ------------------------------------------------------
 
     def _batch(self, name: str, build, source=None) -> list:

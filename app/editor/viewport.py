@@ -24,6 +24,7 @@ from imgui_bundle import imgui
 
 from app.editor import commands
 from app.editor.state import OVERLAY_NAMES, EditorState
+from app.render.scene_layer import RenderError
 from app.skinning import skin_vertices
 
 FULL_SAMPLES = 1             # the shaders smooth edges themselves; MSAA costs ~4x on software GL
@@ -66,6 +67,7 @@ class Viewport:
         self.renderer = None
         self._renderer_doc = None
         self._seen_revision = -1
+        self._render_problem: tuple[int, int] | None = None
         self._seen_geometry = -1
         self.size = (0, 0)            # framebuffer pixels
         self.texture: moderngl.Texture | None = None
@@ -305,8 +307,19 @@ class Viewport:
         started = time.perf_counter()
         camera = self.camera
         self.renderer.samples = min(samples, self.ctx.max_samples) or 1
-        self.renderer.render(state.frame, self.fbo, self.size, self._overlay_set(state),
-                             camera=camera, pose=state.pose)
+        try:
+            self.renderer.render(state.frame, self.fbo, self.size, self._overlay_set(state),
+                                 camera=camera, pose=state.pose)
+        except RenderError as exc:
+            # e.g. a texture file that is missing: say so once per document state and show
+            # an empty viewport; the rest of the editor keeps working
+            problem = (id(state.doc), state.revision)
+            if problem != self._render_problem:
+                self._render_problem = problem
+                state.notify(f"Cannot draw the scene: {exc}")
+            self.fbo.clear(0.0, 0.0, 0.0, 1.0)
+            self.gui.texture_changed()
+            return
         self._draw_editor_overlays(state, camera)
         self._render_seconds = time.perf_counter() - started
         # Hand the scene to the rasterizer now: a software one fills it on its own

@@ -69,10 +69,16 @@ class SceneLayer:
             for o in objects
             if field(o, "kind") == "armature"
         }
-        for obj in draw_order(objects):
-            item = self._build(obj, bone_counts)
-            if item is not None:
-                self.items.append(item)
+        try:
+            for obj in draw_order(objects):
+                item = self._build(obj, bone_counts)
+                if item is not None:
+                    self.items.append(item)
+        except BaseException:
+            # a bad object (e.g. a missing texture) must not leave the GPU objects of
+            # the ones before it behind: the next attempt builds them all again
+            self.release()
+            raise
 
     # -- building ----------------------------------------------------------
 

@@ -483,6 +483,26 @@ def test_missing_texture_is_a_clear_error(gl_ctx, tmp_path):
         render(gl_ctx, doc, base_dir=tmp_path)
 
 
+def test_a_failed_scene_build_releases_what_it_had_made(gl_ctx, tmp_path, monkeypatch):
+    from app.render.scene_layer import SceneLayer
+
+    made = []
+    for factory in ("buffer", "vertex_array", "texture"):
+        real = getattr(gl_ctx, factory)
+
+        def recording(*args, _real=real, **kwargs):
+            made.append(_real(*args, **kwargs))
+            return made[-1]
+
+        monkeypatch.setattr(gl_ctx, factory, recording)
+    circle = {"name": "dot", "kind": "circle", "radius": 1.0}
+    doc = document([circle, _quad_mesh("nowhere.png")])   # the circle builds, the mesh fails
+    with pytest.raises(RenderError):
+        SceneLayer(gl_ctx, doc, base_dir=tmp_path)
+    assert made  # the circle's buffers were made before the failure...
+    assert all(isinstance(obj.mglo, moderngl.InvalidObject) for obj in made)  # ...and released
+
+
 # -- per-frame work -------------------------------------------------------------------------
 
 

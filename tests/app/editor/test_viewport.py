@@ -158,3 +158,23 @@ def test_dragging_a_path_rider_slides_it_along_its_path(open_editor, tmp_path, s
     nearest = np.hypot(*(samples - mouse).T).min()
     assert abs(np.hypot(*(rider - mouse)) - nearest) < 1e-3
     assert ui.state.doc.object("rider").props["path_offset"] > 0.2
+
+
+def test_a_missing_texture_is_reported_once_not_as_a_crash(open_editor, tmp_path, scene_data):
+    from app.document import Document, save
+
+    scene_data["objects"].append(
+        {"name": "card", "kind": "mesh", "vertices": [[0, 0], [1, 0], [1, 1]],
+         "triangles": [[0, 1, 2]], "uvs": [[0, 0], [1, 0], [1, 1]], "texture": "gone.png"})
+    path = tmp_path / "textured.json"
+    save(Document.from_dict(scene_data, str(path)), path)
+    ui = open_editor(path)
+    ui.app.raise_errors = False
+    ui.frames(2)
+    problems = [m for m in ui.state.messages if "Cannot draw the scene" in m]
+    assert len(problems) == 1 and "gone.png" in problems[0]
+    assert not any("internal error" in m for m in ui.state.messages)
+    for frame in (3, 4, 5):        # every new frame tries again; the message is not repeated
+        ui.state.set_frame(frame)
+        ui.frames(1)
+    assert len([m for m in ui.state.messages if "Cannot draw the scene" in m]) == 1

@@ -112,8 +112,12 @@ def run(args) -> int:
 
 
 def render_frames(ctx, doc, base_dir, frames, size, overlays, out=None, gif=None, mp4=None,
-                  progress_stream=None) -> int:
-    """Render ``frames`` of ``doc`` and write them; returns the exit status (0)."""
+                  progress_stream=None, keep_going=None) -> int:
+    """Render ``frames`` of ``doc`` and write them; returns the exit status (0).
+
+    ``keep_going(done)``, when given, is asked after each frame; returning False stops
+    the render there (the editor's Cancel): the PNGs so far stay, no GIF is written.
+    """
     from app.render.output import FrameWriter, Progress, gif_palette, image_from_readback
     from app.render.renderer import Renderer
 
@@ -132,12 +136,16 @@ def render_frames(ctx, doc, base_dir, frames, size, overlays, out=None, gif=None
         palette = gif_palette(image_from_readback(draw(f), size) for f in samples)
     writer = FrameWriter(out, size, float(doc.fps), gif=gif, mp4=mp4, gif_palette=palette)
     progress = Progress(len(frames), stream=progress_stream)
+    stopped = False
     try:
-        for frame in frames:
+        for done, frame in enumerate(frames, start=1):
             writer.add(frame, draw(frame))
             progress.step()
+            if keep_going is not None and not keep_going(done):
+                stopped = True
+                break
     finally:
-        writer.close()
+        writer.close(finish_gif=not stopped)
         renderer.release()
         target.release()
     written = ", ".join(str(p) for p in (out, gif, mp4) if p is not None)

@@ -235,7 +235,6 @@ class RenderJob:
         self.error: str | None = None
         self.finished = False
         self.reported = False
-        self.written: list[Path] = []
         self._cancel = threading.Event()
         self._thread = threading.Thread(target=self._run, name="inbetween-render", daemon=True)
 
@@ -261,55 +260,29 @@ class RenderJob:
             self.finished = True
 
     def _render(self) -> None:
-        from PIL import Image
+        import io
 
+        from app.commands.render import render_frames
         from app.gl.context import create_headless_context
-        from app.render import Renderer
 
         s = self.settings
         out = Path(s.directory)
         out.mkdir(parents=True, exist_ok=True)
+        frames = range(s.first, s.last + 1)
         ctx = create_headless_context()
+
+        def keep_going(done: int) -> bool:
+            self.done = done
+            return not self._cancel.is_set()
+
         try:
-            renderer = Renderer(ctx, self.doc, base_dir=self.base_dir) \
-                if _accepts(Renderer, "base_dir") else Renderer(ctx, self.doc)
-            size = (int(s.width), int(s.height))
-            color = ctx.renderbuffer(size, 4)
-            fbo = ctx.framebuffer(color_attachments=[color])
-            overlays = {k for k, v in s.overlays.items() if v}
-            frames_for_gif = []
-            for frame in range(s.first, s.last + 1):
-                if self._cancel.is_set():
-                    break
-                renderer.render(float(frame), fbo, size, overlays)
-                data = fbo.read(components=3, alignment=1)
-                img = Image.frombytes("RGB", size, data).transpose(Image.FLIP_TOP_BOTTOM)
-                path = out / f"frame_{frame:04d}.png"
-                img.save(path, compress_level=1)
-                self.written.append(path)
-                if s.gif:
-                    frames_for_gif.append(img)
-                self.done += 1
-            if s.gif and frames_for_gif and not self._cancel.is_set():
-                duration = int(round(1000 / float(self.doc.fps)))
-                frames_for_gif[0].save(out / "animation.gif", save_all=True,
-                                       append_images=frames_for_gif[1:], duration=duration,
-                                       loop=0)
-            fbo.release()
-            color.release()
-            if hasattr(renderer, "release"):
-                renderer.release()
+            # the same code as `inbetween render`: PNG names, shared GIF palette, encoding
+            render_frames(ctx, self.doc, self.base_dir, frames, (int(s.width), int(s.height)),
+                          {k for k, v in s.overlays.items() if v}, out=out,
+                          gif=out / "animation.gif" if s.gif else None,
+                          progress_stream=io.StringIO(), keep_going=keep_going)
         finally:
             ctx.release()
-
-
-def _accepts(cls, name: str) -> bool:
-    import inspect
-
-    try:
-        return name in inspect.signature(cls).parameters
-    except (TypeError, ValueError):
-        return False
 
 
 # ---------------------------------------------------------------------------
@@ -500,7 +473,7 @@ class Dialogs:
                     label += " (cancelled)" if job.cancelled else \
                         (" (failed)" if job.error else " done")
                 imgui.progress_bar(fraction, imgui.ImVec2(-1, 0), label)
-                if job.finished and job.written and not job.error:
+                if job.finished and job.done and not job.error:
                     imgui.text_disabled(f"Written to {Path(s.directory).resolve()}")
             if busy:
                 if _buttons("Cancel", record=self.record) == "Cancel":

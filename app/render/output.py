@@ -93,12 +93,13 @@ class FrameWriter:
             return image.quantize(255, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
         return image.quantize(palette=self.gif_palette, dither=Image.Dither.NONE)
 
-    def close(self) -> None:
-        """Finish every file (raises the first encoding error)."""
+    def close(self, finish_gif: bool = True) -> None:
+        """Finish every file (raises the first encoding error); ``finish_gif=False`` skips the
+        GIF of a render that was stopped early."""
         try:
             while self._pending:
                 self._pending.popleft().result()
-            if self.gif is not None and self._gif_frames:
+            if finish_gif and self.gif is not None and self._gif_frames:
                 frames = [f.result() for f in self._gif_frames]
                 duration = max(20, round(1000.0 / self.fps))  # browsers clamp faster GIFs
                 frames[0].save(self.gif, format="GIF", save_all=True, append_images=frames[1:],

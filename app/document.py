@@ -500,6 +500,21 @@ def save(doc: Document, path: str | os.PathLike) -> None:
     atomic_write_text(path, dumps(doc))
 
 
+def texture_candidates(name: str, base_dir: Path | None) -> list[Path]:
+    """Where a document's texture file is looked for: beside the document, then the
+    bundled assets."""
+    import importlib.resources
+
+    candidates = [] if base_dir is None else [Path(base_dir) / name]
+    candidates.append(Path(str(importlib.resources.files("assets"))) / name)
+    return candidates
+
+
+def find_texture(name: str, base_dir: Path | None) -> Path | None:
+    """The first of :func:`texture_candidates` that exists, or None."""
+    return next((c for c in texture_candidates(name, base_dir) if c.is_file()), None)
+
+
 def _read(source: str) -> bytes:
     try:
         return Path(source).read_bytes()

@@ -23,13 +23,13 @@ Sampling, per channel (one node property, x and y tracks combined):
 
 from __future__ import annotations
 
-import importlib.resources
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from app.document import find_texture
 from app.interchange import DEFAULT_TOLERANCE, as_document, frame_range
 from app.interchange.gltf_io import (
     ARRAY_BUFFER,
@@ -450,13 +450,6 @@ def srgb_to_linear(c: np.ndarray) -> np.ndarray:
     """Document colours are sRGB (drawn as is); glTF's baseColorFactor is linear."""
     c = np.asarray(c, dtype=np.float64)
     return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
-
-
-def find_texture(name: str, base_dir: Path | None) -> Path | None:
-    """The texture file: beside the document first, then in the bundled assets."""
-    candidates = [] if base_dir is None else [Path(base_dir) / name]
-    candidates.append(Path(str(importlib.resources.files("assets"))) / name)
-    return next((c for c in candidates if c.is_file()), None)
 
 
 def _image_payload(path: Path) -> tuple[bytes, str]:

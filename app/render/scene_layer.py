@@ -13,13 +13,13 @@ programs anti-alias the outline analytically from it.
 
 from __future__ import annotations
 
-import importlib.resources
 from dataclasses import dataclass
 from pathlib import Path
 
 import moderngl
 import numpy as np
 
+from app.document import find_texture, texture_candidates
 from app.gl.shaders import load_program, set_uniforms
 from app.render import geometry
 from app.render.camera import Camera, mat3_bytes
@@ -189,17 +189,13 @@ class SceneLayer:
         return texture
 
     def _find_texture(self, file_name: str, object_name: str) -> Path:
-        candidates = []
-        if self.base_dir is not None:
-            candidates.append(Path(self.base_dir) / file_name)
-        candidates.append(Path(str(importlib.resources.files("assets"))) / file_name)
-        for candidate in candidates:
-            if candidate.is_file():
-                return candidate
-        looked = ", ".join(str(c.parent) for c in candidates)
-        raise RenderError(
-            f"object {object_name!r}: texture {file_name!r} not found (looked in {looked})"
-        )
+        path = find_texture(file_name, self.base_dir)
+        if path is None:
+            looked = ", ".join(str(c.parent) for c in texture_candidates(file_name, self.base_dir))
+            raise RenderError(
+                f"object {object_name!r}: texture {file_name!r} not found (looked in {looked})"
+            )
+        return path
 
     # -- drawing -----------------------------------------------------------
 

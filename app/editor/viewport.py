@@ -91,6 +91,7 @@ class Viewport:
         self.software_gl = any(n in renderer_name for n in ("llvmpipe", "softpipe",
                                                               "swiftshader"))
         self._outline_cache: dict[str, np.ndarray] = {}
+        self._points_cache: dict = {}
 
     # -- coordinates ----------------------------------------------------------
     @property
@@ -364,7 +365,7 @@ class Viewport:
             pts = []
             for name, index in sel.paths:
                 try:
-                    p = self._editable_points(doc.path(name))
+                    p = self._editable_points(state, doc.path(name))
                 except KeyError:
                     continue
                 if 0 <= index < len(p):
@@ -396,9 +397,16 @@ class Viewport:
             cache[obj.name] = _world_outline(obj, state.pose)
         return cache[obj.name]
 
-    @staticmethod
-    def _editable_points(path) -> np.ndarray:
-        return np.asarray(path.to_path2d().editable_points(), dtype=float)
+    def _editable_points(self, state: EditorState, path) -> np.ndarray:
+        """A path's draggable points, cached per document revision: building the Path2D
+        (arc-length table included) is too slow to repeat on every hovered frame."""
+        key = (id(state.doc), state.revision)
+        if self._points_cache.get("_key") != key:
+            self._points_cache = {"_key": key}
+        if path.name not in self._points_cache:
+            self._points_cache[path.name] = np.asarray(path.to_path2d().editable_points(),
+                                                       dtype=float)
+        return self._points_cache[path.name]
 
     def pick(self, state: EditorState, px: np.ndarray, exact: bool = False) -> Hit | None:
         """What a click at canvas pixel ``px`` selects.
@@ -422,7 +430,7 @@ class Viewport:
             best = None
             for path in doc.paths:
                 try:
-                    pts = self._editable_points(path)
+                    pts = self._editable_points(state, path)
                 except Exception:
                     continue
                 if len(pts) == 0:
@@ -592,7 +600,7 @@ class Viewport:
             target = f"{hit.name}/{hit.bone}/rotation"
             drag.start_values["rotation"] = commands.current_value(state, target)
         elif hit.kind == "path_point":
-            point = self._editable_points(state.doc.path(hit.name))[hit.index]
+            point = self._editable_points(state, state.doc.path(hit.name))[hit.index]
             drag.start_values["x"], drag.start_values["y"] = float(point[0]), float(point[1])
 
     def _drag_to(self, state: EditorState, drag: _Drag, px: np.ndarray) -> None:

@@ -393,22 +393,30 @@ class SceneEvaluator:
 
     def evaluate(self, frame: float) -> Pose:
         """The pose of the whole document at ``frame``."""
-        frame = float(frame)
-        batch = self._evaluate_batch(np.array([frame]))
+        return self.evaluate_poses([frame])[0]
+
+    def evaluate_poses(self, frames: Iterable[float]) -> list[Pose]:
+        """The poses at several frames, evaluated as one batch (onion skins, baking)."""
+        frames = np.asarray(list(frames) if not isinstance(frames, np.ndarray) else frames,
+                            dtype=np.float64).ravel()
+        batch = self._evaluate_batch(frames)
+        return [self._pose_of(batch, k, float(f)) for k, f in enumerate(frames)]
+
+    def _pose_of(self, batch: _Batch, k: int, frame: float) -> Pose:
+        """Column ``k`` of a batch as a :class:`Pose`."""
         pose = Pose(frame=frame)
-        values = batch.values[:, 0]
-        pose.values = dict(zip(self._targets, values.tolist(), strict=True))
+        pose.values = dict(zip(self._targets, batch.values[:, k].tolist(), strict=True))
         for i, plan in enumerate(self._plans):
-            pose.world[plan.name] = batch.world[i, 0]
-            pose.opacity[plan.name] = float(batch.opacity[i, 0])
+            pose.world[plan.name] = batch.world[i, k]
+            pose.opacity[plan.name] = float(batch.opacity[i, k])
         for armature, plan in self._armatures.items():
-            worlds = batch.bones[armature][:, 0]
+            worlds = batch.bones[armature][:, k]
             for j, bone in enumerate(plan.bones):
                 m = worlds[j]
                 tail = m @ np.array([bone.length, 0.0, 1.0])
                 pose.bones[(armature, bone.name)] = BonePose(m[:2, 2].copy(), tail[:2], m)
         for mesh, armature in self._skins.items():
-            worlds = batch.bones[armature][:, 0]
+            worlds = batch.bones[armature][:, k]
             pose.skin_matrices[mesh] = worlds @ self._armatures[armature].inverse_rest
         return pose
 

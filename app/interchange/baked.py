@@ -70,7 +70,6 @@ def bake_document(doc, frames=None) -> dict:
         JSON-ready (plain lists and floats); see docs/interchange.md.
     """
     from app.scene import SceneEvaluator
-    from spline.batch import TrackSet
 
     doc = as_document(doc)
     if frames is None:
@@ -82,14 +81,10 @@ def bake_document(doc, frames=None) -> dict:
         raise ValueError("frames must be finite numbers")
     fps = float(doc.fps)
 
-    tracks: dict[str, list[float]] = {}
-    if doc.tracks:
-        values = np.asarray(TrackSet([t.fcurve for t in doc.tracks]).bake(frames))
-        tracks = {t.target: values[i].tolist() for i, t in enumerate(doc.tracks)}
-
-    evaluator = SceneEvaluator(doc)
-    worlds = evaluator.world_many(frames)
-    poses = [evaluator.evaluate(f) for f in frames]  # bones and opacity: one pose per frame
+    poses = SceneEvaluator(doc).evaluate_poses(frames)  # one batch for every frame
+    tracks = {t.target: [pose.values[t.target] for pose in poses] for t in doc.tracks}
+    worlds = {obj.name: np.stack([pose.world[obj.name] for pose in poses])
+              for obj in doc.objects}
 
     objects: dict[str, dict] = {}
     for obj in doc.objects:

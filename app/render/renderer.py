@@ -234,13 +234,16 @@ class Renderer:
         end = float(field(self.doc, "frame_end", frame))
         layer = self._scene_layer()
         # Farthest first, so nearer ghosts sit on top.
+        ghosts = []
         for k in range(self.onion_frames, 0, -1):
             alpha = ONION_ALPHA * (1.0 - (k - 1) / self.onion_frames)
             for sign, tint in ((-1, ONION_BEFORE), (1, ONION_AFTER)):
                 ghost = frame + sign * k * self.onion_step
                 if start <= ghost <= end:
-                    layer.draw(self.scene.evaluate(ghost), camera, (*tint, ONION_TINT), alpha,
-                               only=names)
+                    ghosts.append((ghost, tint, alpha))
+        poses = self.scene.evaluate_poses([g[0] for g in ghosts]) if ghosts else []
+        for pose, (_, tint, alpha) in zip(poses, ghosts, strict=True):
+            layer.draw(pose, camera, (*tint, ONION_TINT), alpha, only=names)
 
     def _onion_objects(self) -> set[str]:
         """Objects that move (own or parent's animation, or a posed armature's skin)."""

@@ -387,3 +387,23 @@ def test_every_target_has_a_value():
     doc = make_doc([ARMATURE, {"name": "b", "kind": "circle"}])
     pose = SceneEvaluator(doc).evaluate(1)
     assert set(pose.values) == set(doc.animatable_targets())
+
+
+def test_poses_of_a_batch_equal_poses_one_frame_at_a_time():
+    from pathlib import Path
+
+    from app.document import load
+
+    assets = Path(__file__).resolve().parents[2] / "assets"
+    for demo in ("ball", "lamp"):
+        evaluator = SceneEvaluator(load(assets / f"{demo}.json"))
+        frames = [1.0, 7.5, 30.0, 71.0]
+        for pose, frame in zip(evaluator.evaluate_poses(frames), frames, strict=True):
+            single = evaluator.evaluate(frame)
+            assert pose.frame == frame and pose.values == single.values
+            for name, m in single.world.items():
+                np.testing.assert_array_equal(pose.world[name], m)
+            for key, bone in single.bones.items():
+                np.testing.assert_array_equal(pose.bones[key].matrix, bone.matrix)
+            for mesh, mats in single.skin_matrices.items():
+                np.testing.assert_array_equal(pose.skin_matrices[mesh], mats)

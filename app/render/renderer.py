@@ -83,6 +83,7 @@ class Renderer:
         self._msaa: tuple[tuple[int, int], moderngl.Framebuffer] | None = None
         self._backdrop: tuple | None = None  # (size/format, view drawn, framebuffer)
         self._onion_names: set[str] | None = None
+        self._textures: dict = {}  # decoded images by file, kept across invalidate()
         self._revision = getattr(doc, "revision", None)
 
     # -- document changes ----------------------------------------------------
@@ -218,7 +219,7 @@ class Renderer:
 
     def _scene_layer(self) -> SceneLayer:
         if self._layer is None:
-            self._layer = SceneLayer(self.ctx, self.doc, self.base_dir)
+            self._layer = SceneLayer(self.ctx, self.doc, self.base_dir, self._textures)
         return self._layer
 
     def _grid_pass(self) -> GridPass:
@@ -277,6 +278,9 @@ class Renderer:
         """Free every GPU resource this renderer made."""
         if self._layer is not None:
             self._layer.release()
+        for texture in self._textures.values():
+            texture.release()
+        self._textures.clear()
         self._overlays.release()
         self.lines.release()
         self.markers.release()

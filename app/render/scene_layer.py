@@ -58,11 +58,15 @@ def draw_order(objects: list) -> list:
 class SceneLayer:
     """GPU resources of every drawable object of a document."""
 
-    def __init__(self, ctx: moderngl.Context, doc, base_dir: Path | None = None):
+    def __init__(self, ctx: moderngl.Context, doc, base_dir: Path | None = None,
+                 textures: dict[Path, moderngl.Texture] | None = None):
         self.ctx = ctx
         self.base_dir = base_dir
         self.items: list[DrawItem] = []
-        self._textures: dict[Path, moderngl.Texture] = {}
+        # A renderer passes its own texture cache so that rebuilding the layer after an
+        # edit (a colour, a radius) does not decode every image again; it then owns them.
+        self._owns_textures = textures is None
+        self._textures: dict[Path, moderngl.Texture] = {} if textures is None else textures
         objects = list(field(doc, "objects", []) or [])
         bone_counts = {
             str(field(o, "name")): len(field(o, "bones", []) or [])
@@ -243,10 +247,11 @@ class SceneLayer:
                 buffer.release()
             if item.bones is not None:
                 item.bones.release()
-        for texture in self._textures.values():
-            texture.release()
         self.items.clear()
-        self._textures.clear()
+        if self._owns_textures:
+            for texture in self._textures.values():
+                texture.release()
+            self._textures.clear()
 
 
 def unindexed(columns: list[np.ndarray], triangles) -> np.ndarray:

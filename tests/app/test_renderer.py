@@ -483,6 +483,30 @@ def test_missing_texture_is_a_clear_error(gl_ctx, tmp_path):
         render(gl_ctx, doc, base_dir=tmp_path)
 
 
+def test_rebuilding_the_scene_after_an_edit_reuses_decoded_textures(gl_ctx, tmp_path,
+                                                                    monkeypatch):
+    Image.new("RGBA", (16, 16), (200, 100, 50, 255)).save(tmp_path / "flat.png")
+    doc = document([{**_quad_mesh("flat.png"), "color": [1.0, 1.0, 1.0]}],
+                   background=[0, 0, 1])
+    uploads = []
+    real = gl_ctx.texture
+    monkeypatch.setattr(gl_ctx, "texture", lambda *a, **k: uploads.append(a) or real(*a, **k))
+    framebuffer = gl_ctx.simple_framebuffer((180, 180))
+    renderer = Renderer(gl_ctx, doc, base_dir=tmp_path, samples=1)
+    try:
+        renderer.render(1, framebuffer, (180, 180))
+        doc.objects[0].color = (0.5, 1.0, 1.0)   # an edit that rebuilds the shapes
+        renderer.invalidate()
+        renderer.render(1, framebuffer, (180, 180))
+        texture_uploads = [a for a in uploads if a and a[0] == (16, 16)]
+        assert len(texture_uploads) == 1
+        pixel = read_rgb(framebuffer, (180, 180))[90, 90]
+        np.testing.assert_allclose(pixel, [100, 100, 50], atol=1.5)  # the new tint shows
+    finally:
+        renderer.release()
+        framebuffer.release()
+
+
 def test_a_failed_scene_build_releases_what_it_had_made(gl_ctx, tmp_path, monkeypatch):
     from app.render.scene_layer import SceneLayer
 

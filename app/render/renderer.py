@@ -38,8 +38,8 @@ from app.render.model import field
 from app.render.overlays import Overlays
 from app.render.scene_layer import SceneLayer
 from app.scene import SceneEvaluator
+from app.validation import DEFAULT_BACKGROUND
 
-DEFAULT_BACKGROUND = (0.12, 0.12, 0.14)
 ONION_BEFORE = (0.95, 0.35, 0.35)   # past frames lean red, future frames green
 ONION_AFTER = (0.35, 0.85, 0.45)
 ONION_TINT = 0.65

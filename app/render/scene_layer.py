@@ -25,8 +25,8 @@ from app.render import geometry
 from app.render.camera import Camera, mat3_bytes
 from app.render.gpu import use_premultiplied_blend
 from app.render.model import field
+from app.validation import DEFAULT_COLOR
 
-DEFAULT_COLOR = (0.8, 0.8, 0.8)
 NO_TINT = (0.0, 0.0, 0.0, 0.0)
 BONE_BLOCK_BINDING = 0
 

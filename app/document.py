@@ -502,16 +502,36 @@ def save(doc: Document, path: str | os.PathLike) -> None:
 
 def texture_candidates(name: str, base_dir: Path | None) -> list[Path]:
     """Where a document's texture file is looked for: beside the document, then the
-    bundled assets."""
+    bundled assets. A name that would lead outside either folder (an absolute path,
+    ``..``, a symlink pointing out) is not looked for there."""
     import importlib.resources
 
-    candidates = [] if base_dir is None else [Path(base_dir) / name]
-    candidates.append(Path(str(importlib.resources.files("assets"))) / name)
+    from app.safe_io import UnsafePathError, resolve_inside
+
+    folders = [] if base_dir is None else [Path(base_dir)]
+    folders.append(Path(str(importlib.resources.files("assets"))))
+    candidates = []
+    for folder in folders:
+        try:
+            candidates.append(resolve_inside(folder, name))
+        except UnsafePathError:
+            continue
     return candidates
 
 
+def texture_refusal(name: str, base_dir: Path | None) -> str | None:
+    """Why the texture name ``name`` is refused outright (absolute, ``..`` escape), or None."""
+    from app.safe_io import UnsafePathError, resolve_inside
+
+    try:
+        resolve_inside(base_dir if base_dir is not None else ".", name)
+    except UnsafePathError as err:
+        return str(err)
+    return None
+
+
 def find_texture(name: str, base_dir: Path | None) -> Path | None:
-    """The first of :func:`texture_candidates` that exists, or None."""
+    """The first of :func:`texture_candidates` that is a regular file, or None."""
     return next((c for c in texture_candidates(name, base_dir) if c.is_file()), None)
 
 

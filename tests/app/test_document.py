@@ -342,12 +342,16 @@ def test_an_invalid_edit_is_reported_with_its_document_path():
     assert doc.track_for("ball/squash") == loads(example_text()).track_for("ball/squash")
 
 
-def test_saving_through_a_symlink_keeps_the_link(tmp_path):
+def test_saving_onto_a_symlink_is_refused_and_touches_nothing(tmp_path):
+    # A planted link must not redirect a save into the file it points to.
     real = tmp_path / "real.json"
     link = tmp_path / "link.json"
     save(new_document(), real)
+    before = real.read_bytes()
     link.symlink_to(real)
     doc = new_document()
     doc.fps = 30
-    save(doc, link)
-    assert link.is_symlink() and load(real).fps == 30
+    with pytest.raises(OSError, match="symbolic link"):
+        save(doc, link)
+    assert link.is_symlink() and real.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["link.json", "real.json"]

@@ -59,18 +59,17 @@ def read_regular_file(path: str | os.PathLike, max_bytes: int, what: str = "file
             raise UnsafePathError(
                 f"is {info.st_size:,} bytes, more than the limit of {max_bytes:,} for a {what}"
             )
-        chunks = []
-        remaining = info.st_size
-        # Read what fstat promised and one byte more, so a file that grows while
-        # being read cannot exceed the limit either.
-        while remaining >= 0:
-            chunk = os.read(fd, min(remaining + 1, 1 << 24))
+        chunks, remaining = [], info.st_size
+        while remaining > 0:
+            chunk = os.read(fd, min(remaining, 1 << 24))
             if not chunk:
                 break
             chunks.append(chunk)
             remaining -= len(chunk)
-        if remaining < 0 and sum(map(len, chunks)) > max_bytes:
-            raise UnsafePathError(f"grew past the limit of {max_bytes:,} bytes while being read")
+        # One byte more than fstat promised means the size is not what it says:
+        # a file that grows while read, or /proc and /sys files that report 0.
+        if os.read(fd, 1):
+            raise UnsafePathError(f"is not a regular {what} (its size changed while reading)")
         return b"".join(chunks)
     finally:
         os.close(fd)

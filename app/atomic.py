@@ -27,7 +27,7 @@ import time
 from pathlib import Path
 
 __all__ = ["STDOUT", "UnsafeDestinationError", "atomic_write_bytes", "atomic_write_text",
-           "check_destination", "remove_stale_temporaries"]
+           "check_destination", "remove_stale_temporaries", "remove_stale_temporaries_in"]
 
 #: The destination name that means standard output.
 STDOUT = "-"
@@ -62,12 +62,19 @@ def check_destination(path: str | os.PathLike) -> Path:
     return target
 
 
-def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
+def atomic_write_bytes(path: str | os.PathLike, data: bytes, *, durable: bool = True,
+                       clean_stale: bool = True) -> None:
     """Replace the file at ``path`` with ``data`` atomically (``-``: write to stdout).
 
     The file keeps the permission bits of the file it replaces (a new file gets
     the usual ``0o666 & ~umask``). On any error the original file is untouched,
     the temporary file is removed and the error propagates.
+
+    ``durable=False`` skips the fsyncs: the replacement is still atomic for
+    every reader and after a crash of the process, only a power cut may lose
+    it; for outputs that are cheap to remake, such as thousands of rendered
+    frames. ``clean_stale=False`` skips the scan for leftovers of killed writers,
+    for a caller that cleans the folder once (:func:`remove_stale_temporaries_in`).
     """
     if os.fspath(path) == STDOUT:
         sys.stdout.flush()
@@ -76,14 +83,16 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
         return
     target = check_destination(path)
     directory = target.parent
-    remove_stale_temporaries(target)
+    if clean_stale:
+        remove_stale_temporaries(target)
     fd, tmp_name = tempfile.mkstemp(
         prefix=f".{target.name}.{os.getpid()}-", suffix=".tmp", dir=directory)
     try:
         with os.fdopen(fd, "wb") as tmp:
             tmp.write(data)
             tmp.flush()
-            os.fsync(tmp.fileno())
+            if durable:
+                os.fsync(tmp.fileno())
         os.chmod(tmp_name, _mode_for(target))
         check_destination(target)  # again: it may have become a link meanwhile
         os.replace(tmp_name, target)
@@ -91,7 +100,8 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
         with contextlib.suppress(OSError):
             os.unlink(tmp_name)
         raise
-    _fsync_directory(directory)
+    if durable:
+        _fsync_directory(directory)
 
 
 def atomic_write_text(path: str | os.PathLike, text: str, encoding: str = "utf-8") -> None:
@@ -111,9 +121,22 @@ def remove_stale_temporaries(target: str | os.PathLike) -> int:
     they are ten minutes old. Errors are ignored: cleaning up must never stop a save.
     """
     target = Path(target)
-    prefix, removed = f".{target.name}.", 0
+    return _remove_stale(target.parent, f".{target.name}.", legacy=True)
+
+
+def remove_stale_temporaries_in(directory: str | os.PathLike) -> int:
+    """Remove every stale ``.NAME.PID-RANDOM.tmp`` of ours in ``directory``; return how many.
+
+    For writers of many files into one folder (rendered frames): one scan of the
+    folder instead of one per file.
+    """
+    return _remove_stale(Path(directory), ".", legacy=False)
+
+
+def _remove_stale(directory: Path, prefix: str, legacy: bool) -> int:
+    removed = 0
     try:
-        entries = list(os.scandir(target.parent))
+        entries = list(os.scandir(directory))
     except OSError:
         return 0
     now = time.time()
@@ -121,12 +144,16 @@ def remove_stale_temporaries(target: str | os.PathLike) -> int:
         name = entry.name
         if not (name.startswith(prefix) and name.endswith(".tmp")):
             continue
-        middle = name[len(prefix):-len(".tmp")]
+        # the part after the last "." before ".tmp": "PID-RANDOM" or a legacy "RANDOM"
+        middle = name[:-len(".tmp")].rpartition(".")[2]
         pid_text, dash, _ = middle.partition("-")
+        is_ours = bool(dash) and pid_text.isdigit()
+        if not (is_ours or (legacy and len(name) > len(prefix) + len(".tmp"))):
+            continue
         try:
             if not entry.is_file(follow_symlinks=False):
                 continue
-            if dash and pid_text.isdigit():
+            if is_ours:
                 if _process_alive(int(pid_text)):
                     continue
             elif now - entry.stat(follow_symlinks=False).st_mtime < _LEGACY_TEMP_AGE:

@@ -6,10 +6,15 @@ Each subcommand lives in ``app/commands/<module>.py`` and provides
 ``inbetween sample`` must start in well under a second and the non-drawing
 commands never load GL.
 
-Errors are one line on stderr, ``inbetween: error: <message>``, exit status 2.
-A command may return 2 after printing its own message, or raise
-:class:`CommandError` (or let a :class:`app.validation.DocumentError` escape)
-and let :func:`main` print it.
+Errors are one line on stderr, ``inbetween: error: <message>``, exit status 2,
+argparse's usage errors included. A command may return 2 after printing its own
+message, or raise :class:`CommandError` (or let a
+:class:`app.validation.DocumentError` escape) and let :func:`main` print it.
+The refusals of the safety policy (:class:`app.limits.LimitError`,
+:class:`app.safe_io.UnsafePathError`, :class:`app.atomic.UnsafeDestinationError`)
+and the ways Python itself gives up on hostile input (too deep, too large, too
+many digits, out of memory) are printed the same way. Any other exception is a
+bug and keeps its traceback, for whoever fixes it.
 """
 
 from __future__ import annotations
@@ -18,6 +23,7 @@ import argparse
 import importlib
 import os
 import sys
+import warnings
 from collections.abc import Sequence
 
 #: Subcommand modules, in the order ``--help`` lists them (module → command name).
@@ -41,9 +47,25 @@ class CommandError(Exception):
 
 
 def error(message: str) -> int:
-    """Print ``inbetween: error: MESSAGE`` on stderr and return the exit status 2."""
-    print(f"inbetween: error: {message}", file=sys.stderr)
+    """Print ``inbetween: error: MESSAGE`` on stderr and return the exit status 2.
+
+    Line breaks inside ``message`` (a driver's multi-line log, a name read from a
+    file) are flattened: whatever reads stderr gets exactly one line.
+    """
+    print(f"inbetween: error: {_one_line(message)}", file=sys.stderr)
     return EXIT_USAGE
+
+
+def _one_line(message: str) -> str:
+    return str(message).replace("\r\n", " ").replace("\n", " ").replace("\r", " ")
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with the house error format: one line, ``inbetween: error: …``, exit 2."""
+
+    def error(self, message):
+        self.exit(EXIT_USAGE, f"inbetween: error: {_one_line(message)} "
+                              f"(see '{self.prog} --help')\n")
 
 
 class _VersionAction(argparse.Action):
@@ -66,7 +88,7 @@ class _VersionAction(argparse.Action):
 
 def build_parser() -> argparse.ArgumentParser:
     """The full argument parser, with every subcommand registered."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="inbetween",
         description="Inbetween: keyframe animation with splines. Create, check, sample, "
                     "render and edit Inbetween documents (.json).",
@@ -92,12 +114,34 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help(sys.stderr)
         return EXIT_USAGE
 
+    from app.atomic import UnsafeDestinationError
+    from app.limits import LimitError
+    from app.safe_io import UnsafePathError
     from app.validation import DocumentError
 
+    source = getattr(args, "file", None)
+    where = f"{source}: " if isinstance(source, str) else ""
     try:
-        return int(func(args) or 0)
-    except (CommandError, DocumentError) as err:
+        with warnings.catch_warnings():
+            # numpy reports overflow and invalid values as RuntimeWarnings of two
+            # lines each; results that must be finite are checked where they are
+            # made, so the warnings would only break the one-line rule.
+            warnings.simplefilter("ignore", RuntimeWarning)
+            return int(func(args) or 0)
+    except (CommandError, DocumentError, LimitError, UnsafeDestinationError) as err:
         return error(str(err))
+    except UnsafePathError as err:  # its message is the reason alone
+        return error(f"{where}{err}")
+    except RecursionError:
+        return error(f"{where}nested too deeply to process")
+    except MemoryError:
+        return error(f"{where}out of memory: the input is too large for this machine")
+    except OverflowError as err:
+        return error(f"{where}a number is too large: {err}")
+    except ValueError as err:
+        if "integer string conversion" not in str(err):
+            raise  # a bug: keep the traceback
+        return error(f"{where}an integer has more than {sys.get_int_max_str_digits():,} digits")
     except KeyboardInterrupt:
         print("inbetween: interrupted", file=sys.stderr)
         return 130

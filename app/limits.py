@@ -90,8 +90,12 @@ def frame_count(first: float, last: float, step: float, what: str = "frames") ->
         raise LimitError(f"{what}: step must be a finite number > 0, got {step!r}")
     if last < first:
         raise LimitError(f"{what}: range ends before it starts ({first:g} > {last:g})")
+    span = (last - first) / step  # may be inf for a tiny step: that is over the limit too
+    if not span < MAX_FRAMES_PER_COMMAND:
+        raise LimitError(f"{what}: {first:g} to {last:g} by {step:g} would exceed the limit "
+                         f"of {MAX_FRAMES_PER_COMMAND:,} frames per command")
     # Rounding as np.arange would, without asking it to allocate first.
-    count = math.floor((last - first) / step + 1e-9) + 1
+    count = math.floor(span + 1e-9) + 1
     if count > MAX_FRAMES_PER_COMMAND:
         raise LimitError(
             f"{what}: {count:,} frames exceed the limit of {MAX_FRAMES_PER_COMMAND:,} per command"

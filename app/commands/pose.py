@@ -4,14 +4,19 @@ Prints every object's world transform (the 3×3 row-major matrix and its
 location / rotation / scale), every bone's head and tail, and with
 ``--vertices`` every mesh's vertices in world space (skinned meshes deformed
 by the numpy linear-blend-skinning reference). Nothing here touches GL.
+
+The output is strict JSON: a frame or a document whose values make the pose
+overflow (a location of 1e308 scaled by 10) is refused with the object and
+the frame named, never printed as ``NaN`` or ``Infinity``.
 """
 
 from __future__ import annotations
 
 import json
+import math
 import sys
 
-from app.commands.arguments import finite_number
+from app.commands.arguments import frame_number
 
 
 def register(subparsers) -> None:
@@ -23,8 +28,8 @@ def register(subparsers) -> None:
     )
     parser.add_argument("file", help="an Inbetween document (.json)")
     parser.add_argument(
-        "--frame", type=finite_number, required=True, metavar="F",
-        help="frame number (may be fractional)",
+        "--frame", type=frame_number, required=True, metavar="F",
+        help="frame number (may be fractional, within ±1e9)",
     )
     parser.add_argument(
         "--vertices",
@@ -34,26 +39,44 @@ def register(subparsers) -> None:
     parser.set_defaults(func=run)
 
 
-def _error(message: str) -> int:
-    print(f"inbetween: error: {message}", file=sys.stderr)
-    return 2
-
-
 def run(args) -> int:
+    from app.cli import error
     from app.document import DocumentError, load
     from app.scene import SceneEvaluator
 
     try:
         doc = load(args.file)
-    except DocumentError as error:
-        return _error(str(error))
+    except DocumentError as err:
+        return error(str(err))
     try:
         evaluator = SceneEvaluator(doc)
         report = pose_report(evaluator, args.frame, vertices=args.vertices)
-    except ValueError as error:
-        return _error(f"{args.file}: {error}")
+    except ValueError as err:
+        return error(f"{args.file}: {err}")
+    where = non_finite_path(report)
+    if where is not None:
+        return error(f"{args.file}: frame {args.frame!r}: {where}: evaluates to a non-finite "
+                     f"number (values too large for the pose to be computed)")
     sys.stdout.write(format_json(report) + "\n")
     return 0
+
+
+def non_finite_path(value, path: str = "") -> str | None:
+    """The JSON path of the first NaN or infinity in ``value`` (e.g.
+    ``objects.ball.matrix[0][2]``), or None when every number is finite."""
+    if isinstance(value, float):
+        return None if math.isfinite(value) else path
+    if isinstance(value, dict):
+        items = ((f"{path}.{k}" if path else str(k), v) for k, v in value.items())
+    elif isinstance(value, (list, tuple)):
+        items = ((f"{path}[{i}]", v) for i, v in enumerate(value))
+    else:
+        return None
+    for where, item in items:
+        found = non_finite_path(item, where)
+        if found is not None:
+            return found
+    return None
 
 
 def format_json(value, indent: int = 0) -> str:
@@ -72,10 +95,11 @@ def format_json(value, indent: int = 0) -> str:
         items = (pad + format_json(v, indent + 2) for v in value)
         return "[\n" + ",\n".join(items) + "\n" + " " * indent + "]"
     if isinstance(value, float):
-        return json.dumps(value + 0.0)  # + 0.0 turns -0.0 into 0.0
+        # + 0.0 turns -0.0 into 0.0; allow_nan=False: never print invalid JSON
+        return json.dumps(value + 0.0, allow_nan=False)
     if isinstance(value, list):
         return "[" + ", ".join(format_json(v) for v in value) + "]"
-    return json.dumps(value)
+    return json.dumps(value, allow_nan=False)
 
 
 def pose_report(evaluator, frame: float, vertices: bool = False) -> dict:

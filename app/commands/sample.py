@@ -11,18 +11,30 @@ separated by whitespace, commas or newlines). Output is JSON::
 (``handles`` only with ``--with-handles``: every key's handles after Blender's
 recalculation) or CSV with the header ``target,frame,value``. Numbers are
 printed with full precision (shortest text that reads back to the same double).
+The JSON is strict: a track that evaluates to NaN or infinity is refused with
+the track and the frame named, never printed as ``NaN``.
+
+At most :data:`app.limits.MAX_FRAMES_PER_COMMAND` frames, each within
+±:data:`app.limits.MAX_MAGNITUDE`; a frame file is read only when it is a
+regular file of at most :data:`MAX_FRAME_FILE_BYTES` (``/dev/zero`` would be
+read forever).
 """
 
 from __future__ import annotations
 
-import math
 import re
 import sys
+from argparse import ArgumentTypeError
+
+from app.commands.arguments import frame_number, quoted
+from app.limits import MAX_FRAMES_PER_COMMAND, LimitError, frame_count
 
 _NEGATIVE_FRAMES = re.compile(r"^-[\d.]+(?:[eE][-+]?\d+)?(?:[:,\s][-+\d.eE,:\s]*)?$")
+_TOKEN = re.compile(r"[^\s,]+")
 
-#: More samples than this is surely a typo in --frames (and would take minutes to print).
-MAX_SAMPLES = 10_000_000
+#: Largest --at-file (or standard input) read, in bytes: the limit's worth of
+#: frames at full precision with separators takes about 25 MB.
+MAX_FRAME_FILE_BYTES = 64 * 1024 * 1024
 
 
 def register(subparsers) -> None:
@@ -68,12 +80,9 @@ class FrameSpecError(ValueError):
 
 def _frame_number(text: str, what: str) -> float:
     try:
-        value = float(text)
-    except ValueError:
-        raise FrameSpecError(f"{what}: not a number: {text!r}") from None
-    if not math.isfinite(value):
-        raise FrameSpecError(f"{what}: must be a finite number: {text!r}")
-    return value
+        return frame_number(text)
+    except ArgumentTypeError as err:
+        raise FrameSpecError(f"{what}: {err}") from None
 
 
 def frame_range(spec: str) -> list[float]:
@@ -81,47 +90,63 @@ def frame_range(spec: str) -> list[float]:
 
     Each frame is ``START + i*STEP`` (no accumulated error), printed back
     rounded to 15 significant digits so that ``1:2:0.1`` gives 1.1, not
-    1.1000000000000001.
+    1.1000000000000001. The count is checked against the limit before the
+    list is made.
     """
     parts = spec.split(":")
     if len(parts) not in (2, 3):
-        raise FrameSpecError(f"--frames: expected START:STOP or START:STOP:STEP, got {spec!r}")
+        raise FrameSpecError(f"--frames: expected START:STOP or START:STOP:STEP, "
+                             f"got {quoted(spec)}")
     start = _frame_number(parts[0], "--frames START")
     stop = _frame_number(parts[1], "--frames STOP")
     step = _frame_number(parts[2], "--frames STEP") if len(parts) == 3 else 1.0
-    if step <= 0:
-        raise FrameSpecError(f"--frames: STEP must be > 0, got {parts[2]!r}")
-    if stop < start:
-        raise FrameSpecError(f"--frames: STOP ({parts[1]}) is before START ({parts[0]})")
-    # A relative slack so that 0:1:0.1 reaches 1 despite 1/0.1 = 9.999...
-    count = math.floor((stop - start) / step * (1 + 1e-12) + 1e-9) + 1
-    if count > MAX_SAMPLES:
-        raise FrameSpecError(f"--frames: {count} frames is more than the limit of {MAX_SAMPLES}")
+    try:
+        count = frame_count(start, stop, step, "--frames")
+    except LimitError as err:
+        raise FrameSpecError(str(err)) from None
     return [float(f"{start + i * step:.15g}") for i in range(count)]
 
 
 def frame_list(text: str, what: str) -> list[float]:
-    """Numbers separated by commas, whitespace or newlines."""
-    tokens = [t for t in re.split(r"[\s,]+", text) if t]
-    if not tokens:
+    """Numbers separated by commas, whitespace or newlines (at most the frame limit)."""
+    frames = []
+    for match in _TOKEN.finditer(text):  # lazily: a huge file never becomes a huge list
+        if len(frames) == MAX_FRAMES_PER_COMMAND:
+            raise FrameSpecError(f"{what}: more than the limit of "
+                                 f"{MAX_FRAMES_PER_COMMAND:,} frames per command")
+        frames.append(_frame_number(match.group(), what))
+    if not frames:
         raise FrameSpecError(f"{what}: no frames given")
-    if len(tokens) > MAX_SAMPLES:
-        raise FrameSpecError(f"{what}: more than {MAX_SAMPLES} frames")
-    return [_frame_number(t, what) for t in tokens]
+    return frames
+
+
+def _read_frame_file(path: str) -> str:
+    """The text of ``--at-file PATH`` (``-``: standard input), bounded in size."""
+    from app.safe_io import read_regular_file
+
+    if path == "-":
+        stream = getattr(sys.stdin, "buffer", sys.stdin)
+        data = stream.read(MAX_FRAME_FILE_BYTES + 1)
+        if len(data) > MAX_FRAME_FILE_BYTES:
+            raise FrameSpecError(f"--at-file -: standard input is longer than the limit of "
+                                 f"{MAX_FRAME_FILE_BYTES:,} bytes")
+    else:
+        data = read_regular_file(path, MAX_FRAME_FILE_BYTES, "file")
+    return data.decode("utf-8") if isinstance(data, bytes) else data
 
 
 def _frames(args) -> list[float]:
+    from app.safe_io import UnsafePathError
+
     if args.frames is not None:
         return frame_range(args.frames)
     if args.at is not None:
         return frame_list(args.at, "--at")
     what = f"--at-file {args.at_file}"
     try:
-        if args.at_file == "-":
-            text = sys.stdin.read()
-        else:
-            with open(args.at_file, encoding="utf-8") as f:
-                text = f.read()
+        text = _read_frame_file(args.at_file)
+    except UnsafePathError as err:
+        raise FrameSpecError(f"{what}: {err}") from None
     except (OSError, UnicodeDecodeError) as err:
         reason = getattr(err, "strerror", None) or err
         raise FrameSpecError(f"{what}: cannot read: {reason}") from None
@@ -178,6 +203,25 @@ def _sample(doc, targets: list[str], frames, with_handles: bool) -> dict[str, di
     return out
 
 
+def _non_finite(frames: list[float], results: dict[str, dict]) -> str | None:
+    """Where the first NaN or infinity of ``results`` is (track and frame), or None.
+
+    Strict JSON has no NaN, and a non-finite value means the document holds
+    values so large that the curve overflows: refuse rather than print it.
+    """
+    import numpy as np
+
+    for target, result in results.items():
+        bad = np.flatnonzero(~np.isfinite(result["values"]))
+        if bad.size:
+            return f"track {target!r} at frame {frames[bad[0]]!r}"
+        handles = result["handles"]
+        if handles is not None and not np.isfinite(handles).all():
+            key = int(np.flatnonzero(~np.isfinite(handles).all(axis=(1, 2)))[0])
+            return f"track {target!r}: handles of key {key}"
+    return None
+
+
 def _write_json(stream, frames: list[float], results: dict[str, dict], with_handles: bool) -> None:
     import json
 
@@ -225,6 +269,10 @@ def run(args) -> int:
     import numpy as np
 
     results = _sample(doc, targets, np.asarray(frames, dtype=float), args.with_handles)
+    where = _non_finite(frames, results)
+    if where is not None:
+        return error(f"{args.file}: {where}: evaluates to a non-finite number "
+                     f"(values too large for the curve to be computed)")
     if args.format == "csv":
         _write_csv(sys.stdout, frames, results)
     else:

@@ -10,16 +10,33 @@ GIF frames share one palette (from the first, middle and last frames) so colours
 do not flicker; Pillow merges identical consecutive frames into one longer frame,
 keeping the timing. The GIF's frames are held in memory until the end (about
 1 MB per 1280x720 frame): for long shots prefer ``--mp4`` or the PNG sequence.
+
+Every file is written atomically (:mod:`app.atomic`): a re-render that fails
+half-way (a full disk, a kill) leaves each frame either as it was or complete,
+and a planted symlink or device in the output folder is refused, never
+written through. :func:`check_outputs` checks every destination before the
+first frame is drawn. A GIF of ``-`` goes to standard output.
 """
 
 from __future__ import annotations
 
+import contextlib
+import io
 import os
 import sys
+import tempfile
 import time
 from collections import deque
 from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
+
+from app.atomic import (
+    STDOUT,
+    atomic_write_bytes,
+    check_destination,
+    remove_stale_temporaries,
+    remove_stale_temporaries_in,
+)
 
 # Level 1 is about twice as fast as the default 6 on flat animation frames, files ~30 % larger.
 PNG_COMPRESS_LEVEL = 1
@@ -37,8 +54,43 @@ def image_from_readback(data: bytes, size: tuple[int, int]):
     return Image.frombytes("RGB", size, data, "raw", "RGB", 0, -1)
 
 
+def png_bytes(data: bytes, size: tuple[int, int]) -> bytes:
+    """The PNG file of an RGB readback (deterministic: fixed settings, no metadata)."""
+    buffer = io.BytesIO()
+    image_from_readback(data, size).save(buffer, format="PNG", compress_level=PNG_COMPRESS_LEVEL)
+    return buffer.getvalue()
+
+
 def encode_png(data: bytes, size: tuple[int, int], path: Path) -> None:
-    image_from_readback(data, size).save(path, format="PNG", compress_level=PNG_COMPRESS_LEVEL)
+    # Frames are cheap to remake: atomic for every reader and after a crash, but
+    # without an fsync per frame (that made long renders of small frames 5x slower);
+    # the folder is cleaned of stale temporaries once, when the writer starts.
+    atomic_write_bytes(path, png_bytes(data, size), durable=False, clean_stale=False)
+
+
+def gif_durations(count: int, fps: float) -> list[int]:
+    """Per-frame GIF delays in milliseconds whose sum is exactly ``count / fps`` seconds
+    to the nearest 1/100 s.
+
+    GIF stores delays in 1/100 s, so 24 fps (4.1667 cs a frame) cannot be one
+    delay: each frame ends at its rounded exact time (40, 40, 50, 40, 40, 50 ms …)
+    as encoders do. At least 20 ms a frame, since browsers slow down faster GIFs.
+    """
+    ends = [max(2 * (i + 1), round((i + 1) * 100.0 / fps)) for i in range(count)]
+    return [10 * (end - start) for start, end in zip([0, *ends[:-1]], ends, strict=True)]
+
+
+def check_outputs(out_dir, frames, gif=None, mp4=None) -> None:
+    """Raise :class:`app.atomic.UnsafeDestinationError` for the first destination of
+    a render that may not be replaced (a symlink, a device, a folder), before any
+    frame is drawn; ``-`` (standard output) is fine for the GIF."""
+    if out_dir is not None:
+        out_dir = Path(out_dir)
+        for frame in frames:
+            check_destination(out_dir / frame_file_name(frame))
+    for path in (gif, mp4):
+        if path is not None and os.fspath(path) != STDOUT:
+            check_destination(path)
 
 
 class FrameWriter:
@@ -60,7 +112,7 @@ class FrameWriter:
         self.out_dir = Path(out_dir) if out_dir is not None else None
         self.size = (int(size[0]), int(size[1]))
         self.fps = float(fps)
-        self.gif = Path(gif) if gif is not None else None
+        self.gif = gif
         self.gif_palette = gif_palette
         workers = workers or max(2, min(4, os.cpu_count() or 2))
         self._pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="encode")
@@ -68,6 +120,8 @@ class FrameWriter:
         self._max_pending = 2 * workers  # bounds memory: frames waiting to be encoded
         self._gif_frames: list[Future] = []
         self._mp4 = _open_mp4(mp4, self.size, self.fps) if mp4 is not None else None
+        if self.out_dir is not None:
+            remove_stale_temporaries_in(self.out_dir)
 
     def add(self, frame: int, data: bytes) -> None:
         """Queue one frame (raw RGB readback, bottom row first)."""
@@ -94,20 +148,25 @@ class FrameWriter:
         return image.quantize(palette=self.gif_palette, dither=Image.Dither.NONE)
 
     def close(self, finish_gif: bool = True) -> None:
-        """Finish every file (raises the first encoding error); ``finish_gif=False`` skips the
-        GIF of a render that was stopped early."""
+        """Finish every file (raises the first encoding error). ``finish_gif=False`` (a
+        render stopped early or failed) writes no GIF and discards the MP4; the PNGs
+        written so far stay, each one complete."""
+        finished = False
         try:
             while self._pending:
                 self._pending.popleft().result()
             if finish_gif and self.gif is not None and self._gif_frames:
                 frames = [f.result() for f in self._gif_frames]
-                duration = max(20, round(1000.0 / self.fps))  # browsers clamp faster GIFs
-                frames[0].save(self.gif, format="GIF", save_all=True, append_images=frames[1:],
+                duration = gif_durations(len(frames), self.fps)
+                buffer = io.BytesIO()
+                frames[0].save(buffer, format="GIF", save_all=True, append_images=frames[1:],
                                duration=duration, loop=0, optimize=False, disposal=1)
+                atomic_write_bytes(self.gif, buffer.getvalue())
+            finished = finish_gif
         finally:
             self._pool.shutdown(wait=True)
             if self._mp4 is not None:
-                self._mp4.close()
+                self._mp4.close(keep=finished)
 
 
 def gif_palette(images):
@@ -136,18 +195,59 @@ def mp4_available() -> bool:
 
 
 def _open_mp4(path, size, fps):
-    import imageio_ffmpeg
+    return _Mp4(path, size, fps)
 
-    writer = imageio_ffmpeg.write_frames(
-        str(path), size, fps=fps, codec="libx264", pix_fmt_in="rgb24", pix_fmt_out="yuv420p",
-        quality=None, bitrate=None, macro_block_size=2,
-        # Same input, same bytes: no encoder tag or creation time, one thread.
-        output_params=["-crf", "18", "-map_metadata", "-1", "-fflags", "+bitexact",
-                       "-flags:v", "+bitexact", "-threads", "1"],
-        ffmpeg_log_level="error",
-    )
-    writer.send(None)  # start the generator
-    return writer
+
+class _Mp4:
+    """An MP4 encoded by ffmpeg into a temporary file beside ``path`` and renamed
+    over it only when complete (as :mod:`app.atomic` does for files made in memory;
+    a movie is too large to hold). The temporary name follows app.atomic's
+    ``.NAME.PID-RANDOM.tmp``, so a killed render's leftover is cleaned up later."""
+
+    def __init__(self, path, size, fps):
+        import imageio_ffmpeg
+
+        self.path = check_destination(path)
+        remove_stale_temporaries(self.path)
+        fd, self._tmp = tempfile.mkstemp(prefix=f".{self.path.name}.{os.getpid()}-",
+                                         suffix=".tmp", dir=self.path.parent)
+        os.close(fd)
+        try:
+            self._writer = imageio_ffmpeg.write_frames(
+                self._tmp, size, fps=fps, codec="libx264", pix_fmt_in="rgb24",
+                pix_fmt_out="yuv420p", quality=None, bitrate=None, macro_block_size=2,
+                # "-f mp4": the temporary name does not say the format. Same input, same
+                # bytes: no encoder tag or creation time, one thread.
+                output_params=["-f", "mp4", "-crf", "18", "-map_metadata", "-1",
+                               "-fflags", "+bitexact", "-flags:v", "+bitexact",
+                               "-threads", "1"],
+                ffmpeg_log_level="error",
+            )
+            self._writer.send(None)  # start the generator
+        except BaseException:
+            self._discard()
+            raise
+
+    def send(self, data: bytes) -> None:
+        self._writer.send(data)
+
+    def close(self, keep: bool = True) -> None:
+        try:
+            self._writer.close()
+            if keep:
+                fd = os.open(self._tmp, os.O_RDONLY)
+                try:
+                    os.fsync(fd)  # the frames reach the disk before the name does
+                finally:
+                    os.close(fd)
+                check_destination(self.path)  # again: it may have become a link meanwhile
+                os.replace(self._tmp, self.path)
+        finally:
+            self._discard()
+
+    def _discard(self) -> None:
+        with contextlib.suppress(OSError):
+            os.unlink(self._tmp)
 
 
 class Progress:

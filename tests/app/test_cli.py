@@ -236,10 +236,10 @@ def test_sample_unknown_target(capsys, linear_file, args, message):
 
 @pytest.mark.parametrize("args, message", [
     (["--frames", "1:x"], "--frames STOP: not a number: 'x'"),
-    (["--frames", "5:1"], "--frames: STOP (1) is before START (5)"),
-    (["--frames", "1:5:0"], "--frames: STEP must be > 0"),
+    (["--frames", "5:1"], "--frames: range ends before it starts (5 > 1)"),
+    (["--frames", "1:5:0"], "--frames: step must be a finite number > 0"),
     (["--frames", "1"], "--frames: expected START:STOP or START:STOP:STEP"),
-    (["--frames", "0:1e9:0.0001"], "more than the limit"),
+    (["--frames", "0:1e9:0.0001"], "exceed the limit of 1,000,000 frames per command"),
     (["--at", "1,nan"], "--at: must be a finite number: 'nan'"),
     (["--at", ","], "--at: no frames given"),
     (["--at-file", "/no/such/file"], "cannot read: No such file or directory"),

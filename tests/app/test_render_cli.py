@@ -1,6 +1,7 @@
 """``inbetween render`` end to end on a small document."""
 
 import json
+from pathlib import Path
 
 import moderngl
 import pytest
@@ -149,6 +150,7 @@ def test_mp4_gets_every_frame_top_row_first(doc_file, tmp_path, monkeypatch):
                     sent.append(data)
         except GeneratorExit:
             calls["closed"] = True
+            Path(path).write_bytes(b"MP4" + b"".join(sent))  # what ffmpeg would have written
 
     fake = types.ModuleType("imageio_ffmpeg")
     fake.write_frames = write_frames
@@ -156,8 +158,13 @@ def test_mp4_gets_every_frame_top_row_first(doc_file, tmp_path, monkeypatch):
     movie = tmp_path / "shot.mp4"
     assert run(doc_file, "--out", tmp_path / "f", "--frames", "2-4", "--size", "48x30",
                "--mp4", movie) == 0
-    assert calls["path"] == str(movie) and calls["size"] == (48, 30) and calls["fps"] == 12
+    # ffmpeg writes beside the movie, which is renamed into place once complete
+    assert Path(calls["path"]).parent == tmp_path and calls["path"] != str(movie)
+    assert calls["size"] == (48, 30) and calls["fps"] == 12
+    assert calls["output_params"][:2] == ["-f", "mp4"]  # the temporary name has no .mp4
     assert calls["closed"]
+    assert movie.read_bytes() == b"MP4" + b"".join(sent)
+    assert not list(tmp_path.glob(".shot.mp4.*"))  # no temporary file left
     assert len(sent) == 3
     for frame, data in zip((2, 3, 4), sent, strict=True):
         with Image.open(tmp_path / "f" / f"frame_{frame:04d}.png") as png:

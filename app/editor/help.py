@@ -8,7 +8,10 @@ from app.editor.shortcuts import AREAS, SHORTCUTS
 
 
 def draw(state, visible: bool) -> bool:
-    """Draw the window; returns whether it stays open (rows recorded as ``help:ACTION``)."""
+    """Draw the window; returns whether it stays open (rows recorded as ``help:ACTION``).
+
+    Esc closes it while it has the focus (it takes the focus when it opens).
+    """
     em = imgui.get_font_size()
     imgui.set_next_window_size(imgui.ImVec2(em * 34, em * 36), imgui.Cond_.first_use_ever)
     vp = imgui.get_main_viewport()
@@ -16,6 +19,8 @@ def draw(state, visible: bool) -> bool:
                               imgui.ImVec2(0.5, 0.5))
     opened, visible = imgui.begin("Keyboard Shortcuts", visible,
                                   imgui.WindowFlags_.no_docking.value)
+    if opened and _escape_pressed():
+        visible = False
     if opened:
         pos, size = imgui.get_window_pos(), imgui.get_window_size()
         state.record_rect("panel:Keyboard Shortcuts", pos.x, pos.y, pos.x + size.x,
@@ -42,3 +47,9 @@ def draw(state, visible: bool) -> bool:
                 imgui.end_table()
     imgui.end()
     return visible
+
+
+def _escape_pressed() -> bool:
+    """Esc went down while this window (or a child of it) has the keyboard focus."""
+    focused = imgui.is_window_focused(imgui.FocusedFlags_.root_and_child_windows)
+    return focused and imgui.is_key_pressed(imgui.Key.escape, False)

@@ -21,6 +21,9 @@ import moderngl
 import numpy as np
 from imgui_bundle import imgui
 
+from app.gl.shaders import load_program
+from app.render.camera import mat3_bytes
+
 # ImDrawVert: pos 2×f32, uv 2×f32, col 4×u8 (RGBA); indices are 32-bit in imgui-bundle.
 VERTEX_SIZE = 20
 INDEX_SIZE = imgui.INDEX_SIZE
@@ -31,45 +34,6 @@ OPAQUE_MIN_AREA = 600.0
 FLAT_MIN_AREA = 40.0
 # Damage covering more than this share of the framebuffer is drawn as a full frame.
 PARTIAL_MAX_SHARE = 0.5
-
-_VERTEX_SHADER = """
-#version 330
-uniform vec2 u_offset;   // display_pos
-uniform vec2 u_scale;    // 2 / display_size
-in vec2 in_pos;
-in vec2 in_uv;
-in vec4 in_col;
-out vec2 v_uv;
-out vec4 v_col;
-void main() {
-    v_uv = in_uv;
-    v_col = in_col;
-    vec2 p = (in_pos - u_offset) * u_scale;
-    gl_Position = vec4(p.x - 1.0, 1.0 - p.y, 0.0, 1.0);
-}
-"""
-
-# Solid shapes (the atlas's white texel) need no texture fetch: on a software
-# rasterizer the fetch is most of the cost of a pixel, so they get this program.
-_FLAT_FRAGMENT_SHADER = """
-#version 330
-in vec4 v_col;
-out vec4 f_color;
-void main() {
-    f_color = v_col;
-}
-"""
-
-_FRAGMENT_SHADER = """
-#version 330
-uniform sampler2D u_texture;
-in vec2 v_uv;
-in vec4 v_col;
-out vec4 f_color;
-void main() {
-    f_color = v_col * texture(u_texture, v_uv);
-}
-"""
 
 
 class ImGuiRenderer:
@@ -85,10 +49,12 @@ class ImGuiRenderer:
         io = imgui.get_io()
         # We implement the texture protocol, so ImGui may grow the atlas itself.
         io.backend_flags |= imgui.BackendFlags_.renderer_has_textures.value
-        self.program = ctx.program(vertex_shader=_VERTEX_SHADER, fragment_shader=_FRAGMENT_SHADER)
+        # Programs come from shaders/imgui.glsl, cached per context (not released here).
+        self.program = load_program(ctx, "imgui")
         self.program["u_texture"].value = 0
-        self.flat_program = ctx.program(vertex_shader=_VERTEX_SHADER,
-                                        fragment_shader=_FLAT_FRAGMENT_SHADER)
+        # Solid shapes (the atlas's white texel) need no texture fetch: on a software
+        # rasterizer the fetch is most of the cost of a pixel, so they get this program.
+        self.flat_program = load_program(ctx, "imgui", defines={"FLAT": 1})
         self._vbo_capacity = 1 << 16
         self._ibo_capacity = 1 << 16
         self.vbo = ctx.buffer(reserve=self._vbo_capacity, dynamic=True)
@@ -337,9 +303,9 @@ class ImGuiRenderer:
         sx, sy = draw_data.framebuffer_scale.x, draw_data.framebuffer_scale.y
         framebuffer.use()
         ctx.viewport = (0, 0, fb_w, fb_h)
+        view = mat3_bytes(display_to_ndc(dx, dy, dw, dh))
         for program in (self.program, self.flat_program):
-            program["u_offset"].value = (dx, dy)
-            program["u_scale"].value = (2.0 / dw, 2.0 / dh)
+            program["u_view"].write(view)
         ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
         ctx.blend_func = (
             moderngl.SRC_ALPHA,
@@ -476,10 +442,17 @@ class ImGuiRenderer:
         self._textures.clear()
         self.vao.release()
         self.flat_vao.release()
-        self.flat_program.release()
         self.vbo.release()
         self.ibo.release()
-        self.program.release()
+
+
+def display_to_ndc(x: float, y: float, width: float, height: float) -> np.ndarray:
+    """The 3×3 matrix from ImGui display coordinates (origin (x, y) at the top left,
+    y down, ``width`` × ``height``) to normalized device coordinates (y up)."""
+    sx, sy = 2.0 / width, 2.0 / height
+    return np.array([[sx, 0.0, -x * sx - 1.0],
+                     [0.0, -sy, y * sy + 1.0],
+                     [0.0, 0.0, 1.0]])
 
 
 def _scissor_box(clip, origin, scale, fb_h: int) -> tuple[int, int, int, int] | None:

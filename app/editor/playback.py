@@ -17,6 +17,9 @@ from imgui_bundle import imgui
 from app.editor.graph_view import GraphView
 
 RULER_HEIGHT = 22.0
+# Frame numbers keep this many pixels clear of the current-frame badge.
+BADGE_CLEARANCE = 3.0
+
 
 def rgba(r: float, g: float, b: float, a: float = 1.0) -> int:
     """ImGui colour from floats 0..1."""
@@ -43,9 +46,23 @@ def frame_under(view: GraphView, x: float) -> float:
     return float(round(float(view.x_to_frame(x))))
 
 
+def frame_badge(view: GraphView, frame: float) -> tuple[str, float, float]:
+    """The current-frame badge on the ruler: its text and left and right edges."""
+    text = f"{frame:g}"
+    x = float(view.frame_to_x(frame))
+    w = max(imgui.calc_text_size(text).x + 10, 24.0)
+    lo = x - w / 2
+    return text, lo, lo + w
+
+
 def draw_ruler(dl: Any, view: GraphView, x0: float, y0: float, x1: float, state: Any) -> None:
-    """Frame numbers, ticks and the scene's frame range over [x0, x1] at y0."""
+    """Frame numbers, ticks and the scene's frame range over [x0, x1] at y0.
+
+    A number the current-frame badge would cover is left out (the badge, drawn
+    over the ruler, shows where time is; a half-hidden number reads wrong).
+    """
     y1 = y0 + RULER_HEIGHT
+    _, badge_lo, badge_hi = frame_badge(view, state.frame)
     dl.add_rect_filled((x0, y0), (x1, y1), RULER_BG)
     dl.add_line((x0, y1 - 0.5), (x1, y1 - 0.5), rgba(0.09, 0.09, 0.10), 1.0)
     step, ticks = view.frame_grid(min_px=56.0)
@@ -61,6 +78,8 @@ def draw_ruler(dl: Any, view: GraphView, x0: float, y0: float, x1: float, state:
         dl.add_line((x, y1 - 8), (x, y1 - 1), RULER_TICK, 1.0)
         text = f"{f:.0f}"
         w = imgui.calc_text_size(text).x
+        if x + w / 2 + BADGE_CLEARANCE > badge_lo and x - w / 2 - BADGE_CLEARANCE < badge_hi:
+            continue
         dl.add_text((x - w / 2, y0 + 2), RULER_TEXT, text)
     doc = state.doc
     for f in (doc.frame_start, doc.frame_end):
@@ -95,11 +114,9 @@ def draw_frame_indicator(dl: Any, view: GraphView, ruler_y: float, y1: float, st
     if x < x0 - 30 or x > x1 + 30:
         return
     dl.add_line((x, ruler_y + RULER_HEIGHT), (x, y1), FRAME_LINE, 2.0)
-    text = f"{state.frame:g}"
+    text, bx0, bx1 = frame_badge(view, state.frame)
     size = imgui.calc_text_size(text)
-    w = max(size.x + 10, 24.0)
-    bx0 = x - w / 2
-    dl.add_rect_filled((bx0, ruler_y + 2), (bx0 + w, ruler_y + RULER_HEIGHT - 2),
+    dl.add_rect_filled((bx0, ruler_y + 2), (bx1, ruler_y + RULER_HEIGHT - 2),
                        FRAME_LABEL_BG, 4.0)
     dl.add_text((x - size.x / 2, ruler_y + (RULER_HEIGHT - size.y) / 2), FRAME_LABEL_TEXT, text)
 

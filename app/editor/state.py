@@ -13,7 +13,8 @@ from __future__ import annotations
 
 import copy
 import math
-from collections.abc import Iterable, Iterator
+import time
+from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -22,6 +23,12 @@ from typing import Any
 from app.editor.history import History
 
 OVERLAY_NAMES = ("paths", "handles", "bones", "ticks", "onion")
+
+# A status-bar message is shown this long (seconds), or until the next recorded edit:
+# long enough to read, never so long that it describes an older document ("Undo: Move
+# keys" after several more edits).
+STATUS_SECONDS = 4.0
+MESSAGE_LOG_SIZE = 20
 
 
 @dataclass
@@ -117,7 +124,12 @@ class EditorState:
         self.overlays: dict[str, bool] = {name: True for name in OVERLAY_NAMES}
         self.overlays["onion"] = False
         self.auto_key = False
-        self.messages: list[str] = []
+        # Messages for the status bar: (serial, time posted, text), the last
+        # MESSAGE_LOG_SIZE; see ``messages`` for which are still shown.
+        self._notes: list[tuple[int, float, str]] = []
+        self._note_serial = 0
+        self._notes_shown_from = 0  # serial of the oldest note not outdated by an edit
+        self.clock: Callable[[], float] = time.monotonic  # seconds; tests may replace it
         # Screen rectangles (x0, y0, x1, y1) of panels and notable widgets, recorded while
         # drawing each frame: tests and scripts find what to click by name.
         self.ui_rects: dict[str, tuple[float, float, float, float]] = {}
@@ -208,7 +220,7 @@ class EditorState:
         self._edit_depth -= 1
         if outer:
             before, self._edit_before = self._edit_before, None
-            self.history.push(label, before, self.text())
+            self._push(label, before)
 
     def begin_drag(self, label: str) -> None:
         """Start a continuous edit: everything until :meth:`end_drag` is one entry."""
@@ -226,7 +238,12 @@ class EditorState:
             return
         label, before = self._drag_label, self._drag_before
         self._drag_label = self._drag_before = None
-        self.history.push(label, before, self.text())
+        self._push(label, before)
+
+    def _push(self, label: str, before: str) -> None:
+        """Record an edit in the history; messages posted before it are outdated."""
+        if self.history.push(label, before, self.text()):
+            self._notes_shown_from = self._note_serial
 
     def cancel_drag(self) -> None:
         """Abandon a drag (Esc / right click): the document returns to its state before."""
@@ -407,5 +424,22 @@ class EditorState:
 
     def notify(self, text: str) -> None:
         """A one-line message for the status bar."""
-        self.messages.append(text)
-        del self.messages[:-20]
+        self._notes.append((self._note_serial, self.clock(), text))
+        self._note_serial += 1
+        del self._notes[:-MESSAGE_LOG_SIZE]
+
+    @property
+    def messages(self) -> list[str]:
+        """Messages still worth showing, newest last (the status bar shows the last).
+
+        A message goes after ``STATUS_SECONDS`` or at the next recorded edit, whichever
+        comes first; ``message_log`` keeps them all.
+        """
+        now = self.clock()
+        return [text for serial, posted, text in self._notes
+                if serial >= self._notes_shown_from and now - posted < STATUS_SECONDS]
+
+    @property
+    def message_log(self) -> list[str]:
+        """The last ``MESSAGE_LOG_SIZE`` messages, shown or not, newest last."""
+        return [text for _, _, text in self._notes]

@@ -24,6 +24,8 @@ from imgui_bundle import imgui
 
 from app.editor import commands
 from app.editor.state import OVERLAY_NAMES, EditorState
+from app.render import geometry
+from app.render.overlays import SELECTION_COLOR, draw_selection, outline_loops
 from app.render.scene_layer import RenderError
 from app.skinning import skin_vertices
 
@@ -32,11 +34,9 @@ DRAG_BUDGET_S = 0.002        # scene render time per frame, spread, during other
 PICK_RADIUS_PX = 7.0         # how close (pixels) a click must be to a point or a bone
 ZOOM_STEP = 1.15             # one wheel notch
 MIN_HEIGHT, MAX_HEIGHT = 1e-3, 1e5
-SELECT_COLOR = (1.0, 0.62, 0.15, 1.0)
-ACTIVE_COLOR = (1.0, 0.82, 0.45, 1.0)
 HOVER_COLOR = (1.0, 1.0, 1.0, 0.35)
 CAMERA_FRAME_COLOR = (1.0, 1.0, 1.0, 0.18)
-CIRCLE_SEGMENTS = 64
+EMPTY_AXES_PX = 9.0          # half-length of the cross that shows a selected empty
 
 
 @dataclass
@@ -90,7 +90,8 @@ class Viewport:
         # comes back for the still image (as DCC tools degrade during interaction).
         self.software_gl = any(n in renderer_name for n in ("llvmpipe", "softpipe",
                                                               "swiftshader"))
-        self._outline_cache: dict[str, np.ndarray] = {}
+        self._outline_cache: dict = {}
+        self._loops_cache: dict = {}
         self._points_cache: dict = {}
 
     # -- coordinates ----------------------------------------------------------
@@ -134,8 +135,9 @@ class Viewport:
                 pts.extend(traj)
         except Exception:  # an odd document must not stop the view from framing
             pass
-        for outline in self._outlines(state).values():
-            pts.extend(outline)
+        for loops in self._outlines(state).values():
+            for loop in loops:
+                pts.extend(loop)
         for path in doc.paths:
             pts.extend(np.asarray(path.points, float))
         arr = np.asarray(pts, dtype=float).reshape(-1, 2)
@@ -288,6 +290,7 @@ class Viewport:
             id(state.doc), state.revision, state.frame, self.size, float(self.center[0]),
             float(self.center[1]), self.height, tuple(sorted(self._overlay_set(state))),
             tuple(sorted(sel.objects)), tuple(sorted(sel.bones)), tuple(sorted(sel.paths)),
+            sel.active_object, sel.active_bone,
             None if self.hover is None else (self.hover.kind, self.hover.name, self.hover.bone,
                                              self.hover.index),
         )
@@ -340,24 +343,21 @@ class Viewport:
                                [c[0] - half[0], c[1] + half[1]], c - half])
         lines.draw([frame_rect], CAMERA_FRAME_COLOR, 1.0, camera=camera)
         sel = state.selection
-        hov = self.hover
-        wanted = set(sel.objects)
-        if hov is not None and hov.kind == "object":
-            wanted.add(hov.name)
-        # Only the outlines drawn are computed (in document order, as before).
-        outlines = {o.name: line for o in doc.objects if o.name in wanted
-                    and (line := self._outline(state, o)) is not None}
-        chosen = [outlines[n] for n in sel.objects if n in outlines and not _is_armature(doc, n)]
-        if chosen:
-            lines.draw(chosen, SELECT_COLOR, 2.0, camera=camera)
-        if hov is not None and hov.kind == "object" and hov.name in outlines \
-                and hov.name not in sel.objects:
-            lines.draw([outlines[hov.name]], HOVER_COLOR, 1.5, camera=camera)
+        selected, active = [], []
+        for name in sorted(sel.objects):
+            (active if name == sel.active_object else selected).extend(
+                self._highlight(state, name, camera))
         pose = state.pose
-        bones = [pose.bones[b] for b in sel.bones if b in pose.bones]
-        if bones:
-            lines.draw([_bone_outline(b.head, b.tail) for b in bones], SELECT_COLOR, 2.5,
-                       camera=camera)
+        for ref in sorted(sel.bones):
+            if ref in pose.bones:
+                outline = _bone_outline(pose.bones[ref].head, pose.bones[ref].tail)
+                (active if ref == sel.active_bone else selected).append(outline)
+        draw_selection(lines, selected, active, camera=camera, scale=self.scale)
+        hov = self.hover
+        if hov is not None and hov.kind == "object" and hov.name not in sel.objects:
+            hovered = self._highlight(state, hov.name, camera)
+            if hovered:
+                lines.draw(hovered, HOVER_COLOR, 1.5 * self.scale, camera=camera)
         if hov is not None and hov.kind == "bone" and (hov.name, hov.bone) in pose.bones:
             b = pose.bones[(hov.name, hov.bone)]
             lines.draw([_bone_outline(b.head, b.tail)], HOVER_COLOR, 2.0, camera=camera)
@@ -371,11 +371,47 @@ class Viewport:
                 if 0 <= index < len(p):
                     pts.append(p[index])
             if pts:
-                markers.draw(pts, "circle", 9.0, SELECT_COLOR, selected=True, camera=camera)
+                markers.draw(pts, "circle", 9.0, SELECTION_COLOR, selected=True, camera=camera)
+
+    def _highlight(self, state: EditorState, name: str, camera) -> list[np.ndarray]:
+        """The world polylines that show object ``name`` selected (or hovered).
+
+        A shape: its outline. An armature: all its bones (none when some of its
+        bones are selected: those are highlighted one by one). An empty has no
+        shape of its own: the outline of the shapes it carries, for a click on a
+        shape selects the animated rig above it (the ball under ``ball_rig``) and
+        the animator must see what was picked; a carried shape lying inside
+        another (the ball's highlight spot) adds no line, as the outline of their
+        union would not. An empty that carries no shape shows as a small cross.
+        """
+        doc = state.doc
+        try:
+            obj = doc.object(name)
+        except KeyError:
+            return []
+        own = self._outline(state, obj)
+        if own is not None:
+            return own
+        pose = state.pose
+        if obj.kind == "armature":
+            if any(arm == name for arm, _ in state.selection.bones):
+                return []  # its selected bones are highlighted one by one
+            return [_bone_outline(b.head, b.tail) for (arm, _), b in pose.bones.items()
+                    if arm == name]
+        if obj.kind != "empty" or name not in pose.world:
+            return []
+        carried = [loop for d in _descendants(doc, name)
+                   for loop in (self._outline(state, d) or [])]
+        if carried:
+            return _outermost(carried)
+        reach = EMPTY_AXES_PX * self.scale / camera.pixels_per_unit
+        o = pose.world[name][:2, 2]
+        return [np.array([o - (reach, 0.0), o + (reach, 0.0)]),
+                np.array([o - (0.0, reach), o + (0.0, reach)])]
 
     # -- geometry for picking and outlines ---------------------------------------
-    def _outlines(self, state: EditorState) -> dict[str, np.ndarray]:
-        """World outline polyline of every shape at the current pose (closed loops)."""
+    def _outlines(self, state: EditorState) -> dict[str, list[np.ndarray]]:
+        """World outline loops of every shape at the current pose."""
         out = {}
         for obj in state.doc.objects:
             outline = self._outline(state, obj)
@@ -383,8 +419,9 @@ class Viewport:
                 out[obj.name] = outline
         return out
 
-    def _outline(self, state: EditorState, obj) -> np.ndarray | None:
-        """World outline of one shape at the current pose, cached per revision and frame.
+    def _outline(self, state: EditorState, obj) -> list[np.ndarray] | None:
+        """World outline loops of one shape at the current pose (None: not a shape),
+        cached per revision and frame.
 
         Computed on demand: a frame draws the outlines of the selection only, and
         picking asks for the rest just when the mouse is over the canvas.
@@ -394,8 +431,19 @@ class Viewport:
             self._outline_cache = {"_key": key}
         cache = self._outline_cache
         if obj.name not in cache:
-            cache[obj.name] = _world_outline(obj, state.pose)
+            loops = self._mesh_loops(state, obj) if obj.kind == "mesh" else None
+            cache[obj.name] = _world_outline(obj, state.pose, loops)
         return cache[obj.name]
+
+    def _mesh_loops(self, state: EditorState, obj) -> list[np.ndarray]:
+        """A mesh's outline as vertex-index loops: topology only, so cached until the
+        geometry changes (a posed or skinned mesh keeps its loops)."""
+        key = (id(state.doc), state.geometry_revision)
+        if self._loops_cache.get("_key") != key:
+            self._loops_cache = {"_key": key}
+        if obj.name not in self._loops_cache:
+            self._loops_cache[obj.name] = outline_loops(obj.vertices, obj.triangles)
+        return self._loops_cache[obj.name]
 
     def _editable_points(self, state: EditorState, path) -> np.ndarray:
         """A path's draggable points, cached per document revision: building the Path2D
@@ -456,7 +504,7 @@ class Viewport:
                 if obj.kind == "mesh":
                     if _point_in_mesh(world, obj, pose):
                         return Hit("object", obj.name)
-                elif _point_in_polygon(world, outlines[obj.name]):
+                elif _point_in_polygon(world, outlines[obj.name][0]):
                     return Hit("object", obj.name)
             elif obj.kind == "empty" and obj.name in pose.world:
                 if np.hypot(*(pose.world[obj.name][:2, 2] - world)) <= tol_world * 1.5:
@@ -699,13 +747,6 @@ def _animated_owner(state: EditorState, name: str) -> str:
     return name
 
 
-def _is_armature(doc, name: str) -> bool:
-    try:
-        return doc.object(name).kind == "armature"
-    except KeyError:
-        return False
-
-
 def _drag_label(hit: Hit) -> str:
     if hit.kind == "bone":
         return f"Rotate {hit.bone}"
@@ -714,31 +755,66 @@ def _drag_label(hit: Hit) -> str:
     return f"Move {hit.name}"
 
 
+def _descendants(doc, name: str) -> list:
+    """Every object below ``name`` in the hierarchy, in document order."""
+    children: dict[str | None, list] = {}
+    for obj in doc.objects:
+        children.setdefault(obj.parent, []).append(obj)
+    found, stack = [], [name]
+    while stack:  # the document has no parent cycles (checked on load)
+        for child in children.get(stack.pop(), ()):
+            found.append(child)
+            stack.append(child.name)
+    order = {o.name: i for i, o in enumerate(doc.objects)}
+    return sorted(found, key=lambda o: order[o.name])
+
+
 def _local_outline(obj) -> np.ndarray | None:
+    """The closed outline of a circle, rectangle or polygon in its own coordinates, as
+    the renderer tessellates it (so the highlight follows the drawn edge)."""
     if obj.kind == "circle":
-        t = np.linspace(0.0, 2 * np.pi, CIRCLE_SEGMENTS + 1)
-        return np.stack([np.cos(t), np.sin(t)], axis=1) * obj.radius
+        ring = geometry.circle(obj.radius)[0][1:]
+        return np.vstack([ring, ring[:1]])
     if obj.kind == "rectangle":
-        w, h = obj.width / 2, obj.height / 2
-        return np.array([[-w, -h], [w, -h], [w, h], [-w, h], [-w, -h]])
+        corners = geometry.rectangle(obj.width, obj.height)[0]
+        return np.vstack([corners, corners[:1]])
     if obj.kind == "polygon" and len(obj.points) >= 3:
         pts = np.asarray(obj.points, float)
         return np.vstack([pts, pts[:1]])
-    if obj.kind == "mesh" and obj.vertices:
-        return np.asarray(obj.vertices, float)
     return None
 
 
-def _world_outline(obj, pose) -> np.ndarray | None:
-    """The closed world outline of a shape at ``pose`` (None: no shape or not posed)."""
-    local = _local_outline(obj)
-    if local is None or obj.name not in pose.world:
+def _world_outline(obj, pose, mesh_loops=None) -> list[np.ndarray] | None:
+    """The closed world outline loops of a shape at ``pose`` (None: no shape or not
+    posed); a mesh's from its vertex-index ``mesh_loops``."""
+    if obj.name not in pose.world:
         return None
     if obj.kind == "mesh":
         world = _mesh_world_vertices(obj, pose)
-        return None if world is None else _boundary_loop(world, obj.triangles)
+        if world is None or not mesh_loops:
+            return None
+        return [world[loop] for loop in mesh_loops]
+    local = _local_outline(obj)
+    if local is None:
+        return None
     m = pose.world[obj.name]
-    return local @ m[:2, :2].T + m[:2, 2]
+    return [local @ m[:2, :2].T + m[:2, 2]]
+
+
+def _outermost(loops: list[np.ndarray]) -> list[np.ndarray]:
+    """The loops that do not lie wholly inside another of them."""
+    if len(loops) < 2:
+        return loops
+    lo = np.array([loop.min(axis=0) for loop in loops])
+    hi = np.array([loop.max(axis=0) for loop in loops])
+    # Only a loop whose box holds another's can hold that loop: the point test, which
+    # costs points × edges, runs on those pairs alone (many carried shapes stay cheap).
+    holds = (lo[:, None] <= lo[None]).all(axis=2) & (hi[:, None] >= hi[None]).all(axis=2)
+    np.fill_diagonal(holds, False)
+    inside = [any(len(loops[j]) > 3 and _points_in_polygon(loop, loops[j]).all()
+                  for j in np.flatnonzero(holds[:, i]))
+              for i, loop in enumerate(loops)]
+    return [loop for loop, hidden in zip(loops, inside, strict=True) if not hidden]
 
 
 def _mesh_world_vertices(obj, pose) -> np.ndarray | None:
@@ -755,35 +831,24 @@ def _mesh_world_vertices(obj, pose) -> np.ndarray | None:
 
 
 def _boundary_loop(world: np.ndarray, triangles) -> np.ndarray:
-    """Boundary edges of a triangle mesh as one polyline (NaN-free, edge by edge)."""
-    tris = np.asarray(triangles, int).reshape(-1, 3)
-    if len(tris) == 0:
-        return world
-    edges = np.concatenate([tris[:, [0, 1]], tris[:, [1, 2]], tris[:, [2, 0]]])
-    key = np.sort(edges, axis=1)
-    _, inverse, counts = np.unique(key, axis=0, return_inverse=True, return_counts=True)
-    boundary = edges[counts[inverse.ravel()] == 1]
-    if len(boundary) == 0:
-        return world
-    # Chain the boundary edges into a loop (walk next[] from the first vertex).
-    nxt = {int(a): int(b) for a, b in boundary}
-    start = int(boundary[0, 0])
-    order = [start]
-    cur = nxt.get(start)
-    while cur is not None and cur != start and len(order) <= len(boundary):
-        order.append(cur)
-        cur = nxt.get(cur)
-    order.append(start)
-    return world[order]
+    """The longest outline loop of a mesh as points (all of them: :func:`outline_loops`)."""
+    loops = outline_loops(world, triangles)
+    return world[max(loops, key=len)] if loops else np.asarray(world)
+
+
+def _points_in_polygon(points: np.ndarray, loop: np.ndarray) -> np.ndarray:
+    """Even-odd rule on a closed polyline, vectorized over points × edges."""
+    p = np.asarray(points, float).reshape(-1, 2)[:, None, :]
+    a, b = loop[None, :-1], loop[None, 1:]
+    crosses = (a[..., 1] > p[..., 1]) != (b[..., 1] > p[..., 1])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x_at = a[..., 0] + (p[..., 1] - a[..., 1]) * (b[..., 0] - a[..., 0]) \
+            / (b[..., 1] - a[..., 1])
+    return np.count_nonzero(crosses & (p[..., 0] < x_at), axis=1) % 2 == 1
 
 
 def _point_in_polygon(p: np.ndarray, loop: np.ndarray) -> bool:
-    """Even-odd rule on a closed polyline (vectorized over edges)."""
-    a, b = loop[:-1], loop[1:]
-    crosses = (a[:, 1] > p[1]) != (b[:, 1] > p[1])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        x_at = a[:, 0] + (p[1] - a[:, 1]) * (b[:, 0] - a[:, 0]) / (b[:, 1] - a[:, 1])
-    return bool(np.count_nonzero(crosses & (p[0] < x_at)) % 2)
+    return bool(_points_in_polygon(p, loop)[0])
 
 
 def _point_in_mesh(p: np.ndarray, obj, pose) -> bool:

@@ -1,4 +1,5 @@
-"""Overlays drawn over the scene: motion paths, handles, spacing ticks, bones.
+"""Overlays drawn over the scene: motion paths, handles, spacing ticks, bones, and the
+editor's selection highlight.
 
 Paths, handles and spacing ticks depend only on the document, so they are built
 once into GPU batches (:class:`~app.render.lines.LineBatch`,
@@ -9,6 +10,11 @@ through the shared immediate drawers.
 Ticks are an animator's spacing chart: one short mark across each animated
 object's trajectory per frame (longer and warmer on the frames where that object
 has keys), so closely packed ticks read as slow and wide gaps as fast.
+
+The selection highlight (:func:`draw_selection`) is Blender's: a thick line along
+the outline of each selected shape (:func:`outline_loops` for meshes) in the
+selection colour, the active one lighter, over a dark halo that keeps it readable
+on a shape of about the same colour.
 """
 
 from __future__ import annotations
@@ -17,9 +23,10 @@ import math
 
 import numpy as np
 
+from app.render import geometry
 from app.render.camera import Camera
 from app.render.lines import LineBatch, LineDrawer
-from app.render.markers import MarkerBatch, MarkerDrawer
+from app.render.markers import SELECTED_COLOR, MarkerBatch, MarkerDrawer
 from app.render.model import field
 
 PATH_COLOR = (0.45, 0.72, 1.0, 0.9)
@@ -35,6 +42,13 @@ CURRENT_COLOR = (1.0, 0.62, 0.15, 1.0)
 BONE_COLOR = (0.86, 0.89, 0.97, 0.95)
 BONE_HALO_COLOR = (0.05, 0.05, 0.08, 0.55)
 JOINT_COLOR = (0.86, 0.89, 0.97, 1.0)
+# The theme's selection colour (selected keys and points use it too); the active
+# object is lighter, as in Blender.
+SELECTION_COLOR = SELECTED_COLOR
+ACTIVE_SELECTION_COLOR = (1.0, 0.8, 0.38, 1.0)
+SELECTION_HALO_COLOR = (0.03, 0.03, 0.05, 0.75)
+SELECTION_WIDTH = 3.0      # pixels
+SELECTION_HALO_WIDTH = 7.0
 
 FLATTEN_PIXELS = 0.2       # flattening tolerance, in pixels of the document camera at 720 p
 TICK_HALF = 0.011          # tick half-length, in document-camera heights
@@ -122,6 +136,82 @@ def _nearest_true(flags: np.ndarray) -> np.ndarray:
     after_ok = next_ < len(flags)
     use_after = after_ok & (~before_ok | (next_ - idx < idx - last))
     return np.where(use_after, next_, last)
+
+
+def outline_loops(vertices, triangles) -> list[np.ndarray]:
+    """The outline of a triangle mesh as closed loops of vertex indices.
+
+    The edges are those :func:`app.render.geometry.outline_edges` puts on the
+    outline (the edges the renderer anti-aliases), chained head to tail: one loop
+    per island and per hole, so every outline edge is in exactly one loop.
+
+    Parameters
+    ----------
+    vertices : (n, 2) array
+    triangles : (m, 3) int array, either winding
+
+    Returns
+    -------
+    list of int arrays, each ending with its first index (closed).
+    """
+    tris = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
+    pts = np.asarray(vertices, dtype=np.float64).reshape(-1, 2)
+    if len(tris) == 0:
+        return []
+    mask = geometry.outline_edges(pts, tris).astype(np.int64)
+    tri_index, edge_index = np.nonzero((mask[:, None] >> np.arange(3)) & 1)
+    a = tris[tri_index, edge_index]
+    b = tris[tri_index, (edge_index + 1) % 3]
+    # Direct every edge with the inside on its left, so that a walk from edge to
+    # edge goes round the outline rather than back along it.
+    corners = pts[tris[tri_index]]
+    e1, e2 = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]
+    clockwise = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0] < 0
+    tail, head = np.where(clockwise, b, a), np.where(clockwise, a, b)
+    # Vertices at the same position are one (a mesh split at a texture seam has one
+    # outline), rounded as outline_edges rounds them.
+    _, ids = np.unique(np.round(pts, 9), axis=0, return_inverse=True)
+    ids = ids.reshape(-1)
+    outgoing: dict[int, list[int]] = {}
+    for edge, vertex in enumerate(ids[tail].tolist()):
+        outgoing.setdefault(vertex, []).append(edge)
+    head_ids = ids[head].tolist()
+    used = [False] * len(tail)
+    loops = []
+    for first in range(len(tail)):
+        if used[first]:
+            continue
+        loop = [int(tail[first])]
+        edge: int | None = first
+        while edge is not None:
+            used[edge] = True
+            loop.append(int(head[edge]))
+            # Where the outline touches itself a vertex has two ways on: take either
+            # unused one, the other is walked later.
+            edge = next((e for e in outgoing.get(head_ids[edge], ()) if not used[e]), None)
+        if ids[loop[-1]] == ids[loop[0]]:
+            loop[-1] = loop[0]  # closed on the very same point: drawn with a join
+        loops.append(np.asarray(loop, dtype=np.int64))
+    return loops
+
+
+def draw_selection(lines: LineDrawer, selected, active=(), camera: Camera | None = None,
+                   scale: float = 1.0) -> None:
+    """The selection highlight: ``selected`` and ``active`` polylines (world space) drawn
+    thick in the selection colour, the active ones lighter, over one dark halo.
+
+    ``scale`` is framebuffer pixels per UI pixel (the widths follow the UI).
+    """
+    selected, active = list(selected), list(active)
+    if not selected and not active:
+        return
+    # One halo under everything: where two highlighted shapes cross, both stay whole.
+    lines.draw(selected + active, SELECTION_HALO_COLOR, SELECTION_HALO_WIDTH * scale,
+               camera=camera)
+    if selected:
+        lines.draw(selected, SELECTION_COLOR, SELECTION_WIDTH * scale, camera=camera)
+    if active:
+        lines.draw(active, ACTIVE_SELECTION_COLOR, SELECTION_WIDTH * scale, camera=camera)
 
 
 def _stack(arrays: list) -> np.ndarray:

@@ -83,10 +83,81 @@ def test_ball_bounces_on_the_floor_with_squash():
         # squashed: wider than tall at the contact
         assert np.linalg.norm(m[:2, 0]) > np.linalg.norm(m[:2, 1]) * 1.05
     # slow in / slow out at the top of each arc: the fall starts slower than it ends
-    y = evaluator.evaluate_many(frames_of(doc, 0.5))["ball"][:, 1]
+    # (measured on the rig, the contact point, which the squash does not move)
+    fall = np.arange(doc.frame_start, contacts[0] + 0.25, 0.5)
+    y = evaluator.evaluate_many(fall)["ball_rig"][:, 1]
     speed = np.abs(np.diff(y))
-    top = int(np.argmax(y[: 2 * int(contacts[0] - doc.frame_start)]))
-    assert speed[top] < 0.25 * speed[2 * int(contacts[0] - doc.frame_start) - 1]
+    top = int(np.argmax(y))
+    assert top == 0 and speed[top] < 0.25 * speed.max()
+
+
+def _axes(matrix):
+    """Major axis angle (degrees, modulo 180, in -90..90) and the major / minor ratio of a
+    world matrix's linear part: how a round shape under it is stretched."""
+    u, s, _ = np.linalg.svd(matrix[:2, :2])
+    angle = math.degrees(math.atan2(u[1, 0], u[0, 0]))
+    return (angle + 90.0) % 180.0 - 90.0, s[0] / s[1]
+
+
+def _axis_gap(a, b):
+    """Angle between two undirected axes, degrees (0..90)."""
+    return abs((a - b + 90.0) % 180.0 - 90.0)
+
+
+def test_ball_contact_squash_is_level_with_the_floor():
+    """At each contact the pancake lies flat on the floor: the squash and the auto
+    stretch (along the sliding contact point's motion) share the floor's axes."""
+    doc = load(ASSETS / "ball.json")
+    evaluator = SceneEvaluator(doc)
+    squash = doc.track_for("ball_rig/squash").fcurve
+    contacts = [k.frame for k in squash.keys if k.value < 1.0]
+    for frame in contacts:
+        tilt, ratio = _axes(evaluator.evaluate(frame).world["ball"])
+        assert ratio > 1.1, frame                     # visibly squashed...
+        assert abs(tilt) < 0.5, (frame, tilt)         # ...and level
+
+
+def _airborne(doc, evaluator, frames):
+    """Frames whose whole auto-stretch velocity window (±half a frame) has the ball's
+    rig, its contact point, above the floor."""
+    from app.scene import VELOCITY_HALF_STEP
+
+    floor_top = doc.object("floor").props["location.y"] + doc.object("floor").height / 2
+    offsets = np.linspace(-VELOCITY_HALF_STEP, VELOCITY_HALF_STEP, 9)
+    rig = evaluator.evaluate_many((frames[:, None] + offsets).ravel())["ball_rig"]
+    return (rig[:, 1].reshape(len(frames), -1) > floor_top + 1e-9).all(axis=1)
+
+
+def test_ball_squash_channel_rests_while_the_ball_is_in_the_air():
+    """The squash key only acts on the floor; in the air the auto stretch alone shapes
+    the ball, so the two never fight over its axes."""
+    doc = load(ASSETS / "ball.json")
+    evaluator = SceneEvaluator(doc)
+    frames = frames_of(doc, 0.25)
+    airborne = _airborne(doc, evaluator, frames)
+    assert airborne.mean() > 0.6
+    squash = doc.track_for("ball_rig/squash").fcurve.evaluate(frames)
+    np.testing.assert_allclose(squash[airborne], 1.0, atol=1e-9)
+
+
+def test_ball_stretches_along_its_direction_of_travel_off_the_floor():
+    doc = load(ASSETS / "ball.json")
+    evaluator = SceneEvaluator(doc)
+    frames = frames_of(doc, 0.25)
+    airborne = _airborne(doc, evaluator, frames)
+    h = 1e-3
+    world = evaluator.world_many(frames)["ball"]
+    centre = {d: evaluator.evaluate_many(frames + d)["ball"] for d in (-h, h)}
+    velocity = (centre[h] - centre[-h]) / (2 * h)
+    checked = 0
+    for k in np.flatnonzero(airborne):
+        axis, ratio = _axes(world[k])
+        if ratio < 1.02:
+            continue  # round to the eye (the top of an arc): no axis to judge
+        travel = math.degrees(math.atan2(velocity[k, 1], velocity[k, 0]))
+        assert _axis_gap(axis, travel) < 4.0, (frames[k], axis, travel)
+        checked += 1
+    assert checked > 0.5 * len(frames)
 
 
 def test_ball_travels_an_arc_across_the_frame():
@@ -138,3 +209,14 @@ def test_pendulum_loops_seamlessly():
     # it really swings: the bob goes from one side to the other
     x = evaluator.evaluate_many(frames_of(doc))["bob"][:, 0]
     assert x.min() < -2 and x.max() > 2
+
+
+def test_pendulum_bob_keeps_its_shape_through_the_swing():
+    """A rigid weight on a rod: it swings without stretching, and stays on the rod's end."""
+    doc = load(ASSETS / "pendulum.json")
+    worlds = SceneEvaluator(doc).world_many(frames_of(doc, 0.25))
+    stretch = np.linalg.svd(worlds["bob"][:, :2, :2], compute_uv=False)
+    np.testing.assert_allclose(stretch, 1.0, atol=1e-9)
+    reach = np.hypot(*(worlds["bob"][:, :2, 2] - worlds["pivot"][:, :2, 2]).T)
+    rod = doc.object("rod")
+    np.testing.assert_allclose(reach, rod.height, atol=1e-9)

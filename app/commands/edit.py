@@ -9,7 +9,30 @@
 
 from __future__ import annotations
 
-from app.commands.arguments import image_size, positive_number
+import argparse
+import os
+from pathlib import Path
+
+from app.commands.arguments import (
+    finite_number,
+    frame_number,
+    image_size,
+    non_negative_int,
+    positive_number,
+    quoted,
+)
+from app.limits import MAX_FRAMES_PER_COMMAND
+
+#: UI scales --scale accepts: beyond them the UI is either sub-pixel or so large
+#: that ImGui's layout has no room left (a zero-sized dock space is an assertion).
+MIN_SCALE, MAX_SCALE = 0.25, 8.0
+
+
+def ui_scale(text: str) -> float:
+    value = finite_number(text)
+    if not MIN_SCALE <= value <= MAX_SCALE:
+        raise argparse.ArgumentTypeError(f"must be {MIN_SCALE:g}..{MAX_SCALE:g}: {quoted(text)}")
+    return value
 
 
 def register(subparsers) -> None:
@@ -28,15 +51,16 @@ def register(subparsers) -> None:
     parser.add_argument("--size", type=image_size(64, 8192), default=None, metavar="WxH",
                         help="UI size in pixels (headless: default 1280x720; window: the "
                              "initial window size)")
-    parser.add_argument("--scale", type=positive_number, default=1.0,
-                        help="headless: framebuffer pixels per UI pixel (simulates high DPI)")
+    parser.add_argument("--scale", type=ui_scale, default=1.0,
+                        help=f"headless: framebuffer pixels per UI pixel (simulates high DPI; "
+                             f"{MIN_SCALE:g}..{MAX_SCALE:g})")
     parser.add_argument("--screenshot", metavar="OUT.png",
                         help="write a PNG of the whole editor after the layout settles "
                              "(with a window: then quit)")
-    parser.add_argument("--frame", type=float, default=None, metavar="N",
+    parser.add_argument("--frame", type=frame_number, default=None, metavar="N",
                         help="current frame to show")
     parser.add_argument("--play", action="store_true", help="start playing")
-    parser.add_argument("--frames", type=int, default=None, metavar="N",
+    parser.add_argument("--frames", type=non_negative_int, default=None, metavar="N",
                         help="UI frames to run before the screenshot / before quitting "
                              "(default 6 headless)")
     parser.add_argument("--python", metavar="SCRIPT",
@@ -52,10 +76,40 @@ def register(subparsers) -> None:
 def run(args) -> int:
     from app.cli import error
 
-    if args.frames is not None and args.frames < 1:
-        return error("--frames must be at least 1")
+    if args.frames is not None and not 1 <= args.frames <= MAX_FRAMES_PER_COMMAND:
+        return error(f"--frames must be 1..{MAX_FRAMES_PER_COMMAND:,}")
     if args.headless and not (args.screenshot or args.python):
         return error("--headless needs --screenshot OUT.png and/or --python SCRIPT")
+    if args.screenshot:
+        problem = screenshot_problem(args.screenshot)
+        if problem is not None:
+            return error(problem)
     from app.editor.app import launch
 
     return launch(args)
+
+
+def screenshot_problem(out: str) -> str | None:
+    """Why the screenshot could not be written to ``out``, known before the editor
+    starts (seconds of start-up, then a failure); None when it looks writable.
+
+    The write itself goes through :mod:`app.atomic` and checks again.
+    """
+    from app.atomic import STDOUT, UnsafeDestinationError, check_destination
+
+    if out == STDOUT:
+        return None
+    folder = Path(out).parent
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent  # missing folders are created: the nearest one that is
+    if not folder.is_dir():
+        return f"{out}: cannot write: {folder} is not a folder"
+    if not os.access(folder, os.W_OK | os.X_OK):
+        return f"{out}: cannot write: no permission to write in {folder}"
+    try:
+        check_destination(out)  # a symlink, a directory, a device: refused
+    except UnsafeDestinationError as exc:
+        return str(exc)
+    except OSError as exc:
+        return f"{out}: cannot write: {exc.strerror or exc}"
+    return None

@@ -6,14 +6,24 @@ every panel, then draw ImGui's output with our moderngl renderer. The window
 (:mod:`app.editor.platform`) and the headless runner
 (:mod:`app.editor.headless`) both call it, so screenshots and tests exercise
 exactly what a user sees.
+
+The frame loop never dies with unsaved work: an exception anywhere in a frame
+(a panel, a menu action, a save, a dialog, the renderer) costs that part one
+frame. The document goes to the recovery file first, then the error is shown
+in a modal and on stderr, and the loop goes on (see :meth:`EditorApp.contain`).
 """
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import inspect
 import json
+import math
 import os
+import sys
+import traceback
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -57,26 +67,35 @@ class EditorConfig:
 
     @classmethod
     def load(cls, directory: Path | None) -> EditorConfig:
+        """The remembered settings; defaults for anything missing, damaged or odd.
+
+        The file is ours but lives in the user's home, where anything may end up:
+        every value is checked, and no content of it can stop the editor starting.
+        """
         cfg = cls()
         if directory is None:
             return cfg
         try:
-            data = json.loads((directory / "editor.json").read_text(encoding="utf-8"))
-        except (OSError, ValueError):
+            data = json.loads(read_setting(directory / "editor.json").decode("utf-8"))
+        except Exception:
             return cfg  # first run or a damaged file: defaults, never an error
         if not isinstance(data, dict):
             return cfg
         window = data.get("window")
         if isinstance(window, dict) and _valid_size(window.get("size")):
-            cfg.window.update(window)
+            pos = window.get("pos")
+            cfg.window = {"size": list(window["size"]),
+                          "pos": list(pos) if _valid_position(pos) else None,
+                          "maximized": window.get("maximized") is True}
         if isinstance(data.get("recent"), list):
-            cfg.recent = [str(p) for p in data["recent"] if isinstance(p, str)][:10]
+            cfg.recent = [p for p in data["recent"] if isinstance(p, str) and _encodable(p)][:10]
         if isinstance(data.get("overlays"), dict):
             cfg.overlays = {str(k): bool(v) for k, v in data["overlays"].items()}
         if isinstance(data.get("layout_version"), int):
             cfg.layout_version = data["layout_version"]
-        if isinstance(data.get("autosave_seconds"), int | float) and data["autosave_seconds"] > 0:
-            cfg.autosave_seconds = float(data["autosave_seconds"])
+        seconds = data.get("autosave_seconds")
+        if isinstance(seconds, int | float) and math.isfinite(seconds) and seconds > 0:
+            cfg.autosave_seconds = float(seconds)
         return cfg
 
     def save(self, directory: Path | None) -> None:
@@ -96,13 +115,40 @@ class EditorConfig:
 
     def add_recent(self, path: Path) -> None:
         text = str(Path(path).resolve())
+        if not _encodable(text):
+            return  # a file name that is not UTF-8 cannot be shown in a menu
         self.recent = [text] + [p for p in self.recent if p != text]
         del self.recent[10:]
 
 
+#: Largest settings file read (editor.json, layout.ini): ours are a few KB.
+MAX_SETTINGS_BYTES = 1 << 20
+
+
+def read_setting(path: Path) -> bytes:
+    """A settings file's bytes: regular files only, bounded (a FIFO there cannot hang
+    the start-up, a huge file cannot fill the memory)."""
+    from app.safe_io import read_regular_file
+
+    return read_regular_file(path, MAX_SETTINGS_BYTES, "settings file")
+
+
 def _valid_size(size: Any) -> bool:
     return (isinstance(size, list) and len(size) == 2
-            and all(isinstance(v, int) and 200 <= v <= 16384 for v in size))
+            and all(type(v) is int and 200 <= v <= 16384 for v in size))
+
+
+def _valid_position(pos: Any) -> bool:
+    return (isinstance(pos, list) and len(pos) == 2
+            and all(type(v) is int and abs(v) <= 100_000 for v in pos))
+
+
+def _encodable(text: str) -> bool:
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:
+        return False
+    return True
 
 
 # ---------------------------------------------------------------------------
@@ -224,6 +270,101 @@ def load_fonts() -> None:
 
 
 # ---------------------------------------------------------------------------
+# Failures: how they are worded, and how ImGui is put back together after one
+# ---------------------------------------------------------------------------
+
+#: Longest exception text quoted in a message (characters): a 5,000-digit
+#: number or a whole document in an exception must not fill the screen.
+MAX_REASON_CHARS = 300
+
+
+def _shorten(text: str) -> str:
+    text = text.strip().splitlines()[0] if text.strip() else ""
+    if len(text) > MAX_REASON_CHARS:
+        text = text[:MAX_REASON_CHARS - 1] + "…"
+    return text
+
+
+def describe(exc: BaseException) -> str:
+    """``TypeName: first line of the message``, shortened (for unexpected errors)."""
+    text = _shorten(str(exc))
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+
+
+def _reason(exc: BaseException, path=None) -> str:
+    """What went wrong, as a user reads it: an OS error by its own words. The caller
+    names ``path`` already, so a message that starts with it loses that start."""
+    if isinstance(exc, OSError) and exc.strerror:
+        return exc.strerror
+    text = describe(exc) if not isinstance(exc, OSError) else _shorten(str(exc))
+    return text.removeprefix(f"{path}: ") if path is not None else text
+
+
+def write_problem(path, exc: BaseException) -> str:
+    """One line for an output that could not be written: ``PATH: cannot write: ...``."""
+    return f"{path}: cannot write: {_reason(exc, path)}"
+
+
+def load_problem(source, exc: BaseException) -> str:
+    """One line for a document or recovery file that cannot be used: ``SOURCE: ...``."""
+    from app.safe_io import UnsafePathError
+    from app.validation import DocumentError
+
+    if isinstance(exc, DocumentError):
+        # Re-sourced: a check made while building on the document names it
+        # "<document being saved>", but the user knows it as this file.
+        return str(DocumentError(str(source), exc.path, _shorten(exc.reason)))
+    if isinstance(exc, UnsafePathError):
+        return f"{source}: {_shorten(str(exc))}"
+    if isinstance(exc, OSError):
+        return f"{source}: cannot read: {_reason(exc)}"
+    return f"{source}: {describe(exc)}"
+
+
+def save_problem(exc: BaseException, path=None) -> str:
+    """Why a save to ``path`` failed, without the path (the caller names the file)."""
+    from app.validation import DocumentError
+
+    if isinstance(exc, DocumentError):
+        return ": ".join(p for p in (exc.path, _shorten(exc.reason)) if p)
+    if isinstance(exc, UnicodeEncodeError):
+        bad = exc.object[exc.start:exc.end] if isinstance(exc.object, str) else ""
+        return f"the document holds text that UTF-8 cannot encode ({ascii(bad)})"
+    return _reason(exc, path)
+
+
+@contextlib.contextmanager
+def _imgui_recovering(log: bool = True):
+    """ImGui's error recovery reports what it repairs by raising and with a tooltip;
+    here it must do neither (our own report is the modal). ``log``: its line on
+    stdout too (not for a failure that repeats every frame)."""
+    io = imgui.get_io()
+    before = (io.config_error_recovery_enable_assert, io.config_error_recovery_enable_tooltip,
+              io.config_error_recovery_enable_debug_log)
+    io.config_error_recovery_enable_assert = False
+    io.config_error_recovery_enable_tooltip = False
+    io.config_error_recovery_enable_debug_log = log and before[2]
+    try:
+        yield
+    finally:
+        (io.config_error_recovery_enable_assert, io.config_error_recovery_enable_tooltip,
+         io.config_error_recovery_enable_debug_log) = before
+
+
+def _repair_imgui(saved, log: bool = True) -> None:
+    """Close what a failed part of the UI left open (windows, children, style pushes)."""
+    with _imgui_recovering(log), contextlib.suppress(Exception):
+        imgui.internal.error_recovery_try_to_recover_state(saved)
+
+
+def _end_frame_in_progress() -> None:
+    """End an ImGui frame a failure left open, so the next ``new_frame`` is legal."""
+    with _imgui_recovering(), contextlib.suppress(Exception):
+        if imgui.get_current_context().within_frame_scope:
+            imgui.end_frame()
+
+
+# ---------------------------------------------------------------------------
 # The application
 # ---------------------------------------------------------------------------
 
@@ -257,14 +398,15 @@ class EditorApp:
         # Keyboard navigation would steal Space / arrows from the animation shortcuts.
         io.config_flags &= ~imgui.ConfigFlags_.nav_enable_keyboard.value
         io.config_windows_move_from_title_bar_only = True
-        if self.config_directory is not None:
-            self.config_directory.mkdir(parents=True, exist_ok=True)
-            io.set_ini_filename(str(self.config_directory / "layout.ini"))
-        else:
-            io.set_ini_filename(None)
-        self._layout_needs_build = self.config.layout_version != LAYOUT_VERSION or not (
-            self.config_directory is not None and (self.config_directory / "layout.ini").exists()
-        )
+        # The layout is read and written here, not by ImGui: ImGui would write
+        # through a planted symlink and not atomically (see app.atomic).
+        io.set_ini_filename(None)
+        self._reported: set[tuple[str, str]] = set()   # internal errors already shown
+        self._settings_error: str | None = None
+        layout = self._read_layout()
+        if layout is not None:
+            imgui.load_ini_settings_from_memory(layout)
+        self._layout_needs_build = self.config.layout_version != LAYOUT_VERSION or layout is None
         self.ui_scale = ui_scale
         load_fonts()
         apply_theme(ui_scale)
@@ -291,6 +433,46 @@ class EditorApp:
             "Timeline": self._optional_panel("app.editor.dope_sheet"),
         }
         self.autosave.offer_recovery(self.dialogs)
+
+    # -- the layout file (~/.config/inbetween/layout.ini) ----------------------
+    def _read_layout(self) -> str | None:
+        if self.config_directory is None:
+            return None
+        try:
+            return read_setting(self.config_directory / "layout.ini").decode("utf-8")
+        except Exception:
+            return None  # none yet, or damaged: the default layout is built
+
+    def _write_layout(self) -> None:
+        from app.atomic import atomic_write_text
+
+        if self.config_directory is None:
+            return
+        imgui.set_current_context(self.imgui_ctx)
+        self.config_directory.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(self.config_directory / "layout.ini",
+                          imgui.save_ini_settings_to_memory())
+
+    def _save_layout_if_due(self) -> None:
+        """ImGui asks every few seconds after the layout changed (it has no file name)."""
+        io = imgui.get_io()
+        if not io.want_save_ini_settings:
+            return
+        io.want_save_ini_settings = False
+        try:
+            self._write_layout()
+        except Exception as exc:
+            self._settings_failed(exc)
+
+    def _settings_failed(self, exc: BaseException) -> None:
+        """Settings that cannot be written cost the settings, never the session:
+        said once in the status bar and on stderr."""
+        message = f"Cannot save the editor settings in {self.config_directory}: {_reason(exc)}"
+        if message == self._settings_error:
+            return
+        self._settings_error = message
+        self.state.notify(message)
+        print(f"inbetween: warning: {message}", file=sys.stderr)
 
     # -- panels written as separate modules ---------------------------------
     def _optional_panel(self, module_name: str):
@@ -323,25 +505,44 @@ class EditorApp:
         """Run one UI frame and draw it into ``framebuffer``.
 
         Returns False when the picture is exactly the previous one and was not
-        drawn again (the framebuffer still holds it; a window skips its swap).
+        drawn again (the framebuffer still holds it; a window skips its swap),
+        and for a frame that failed outside the parts :meth:`contain` guards.
         """
         imgui.set_current_context(self.imgui_ctx)
+        try:
+            return self._frame(dt, framebuffer, force)
+        except Exception as exc:
+            if self.raise_errors:
+                raise
+            _end_frame_in_progress()
+            # A failure while playing would come back every frame; stopping gives the
+            # user a still editor in which to read the message and save.
+            self.state.playing = False
+            self.internal_error("The editor", exc)
+            return False
+        finally:
+            self.frame_count += 1
+
+    def _frame(self, dt: float, framebuffer, force: bool) -> bool:
         self.state.advance_playback(dt)
         self.autosave.tick(dt)
         self.dialogs.poll_background()
         imgui.new_frame()
         self.state.ui_rects.clear()
-        self._handle_global_shortcuts()
-        menus.draw_main_menu(self)
-        self._draw_status_bar()
-        self._draw_dockspace()
+        # Each part on its own: a broken menu must not take the panels with it.
+        self.contain("A keyboard shortcut", self._handle_global_shortcuts)
+        self.contain("The main menu", lambda: menus.draw_main_menu(self))
+        self.contain("The status bar", self._draw_status_bar)
+        self.contain("The dock space", self._draw_dockspace)
         self._draw_panels()
-        self.dialogs.draw()
         if self.show_help:
-            self.show_help = help_window.draw(self.state, self.show_help)
+            self.contain("The Help window", self._draw_help)
         if self.show_metrics:
             self.show_metrics = imgui.show_metrics_window(self.show_metrics) or False
+        # Dialogs last: the report of anything that failed above shows in this frame.
+        self.contain("A dialog", self.dialogs.draw)
         imgui.render()
+        self._save_layout_if_due()
         bg = imgui.get_style().color_(imgui.Col_.docking_empty_bg)
         target = self._ui_target(framebuffer)
         drawn = self.renderer.render(imgui.get_draw_data(), target,
@@ -353,8 +554,57 @@ class EditorApp:
             # changed regions are drawn again); the window gets a copy.
             self.ctx.copy_framebuffer(framebuffer, target)
             drawn = True
-        self.frame_count += 1
         return drawn
+
+    def _draw_help(self) -> None:
+        self.show_help = help_window.draw(self.state, self.show_help)
+
+    # -- when something fails ---------------------------------------------
+    def contain(self, where: str, draw: Callable[[], Any]) -> bool:
+        """Run ``draw`` (UI code inside a frame); a bug in it costs one frame of that
+        part, not the user's work. Returns False when it raised.
+
+        ImGui's begin/end stack is repaired and :meth:`internal_error` reports it.
+        ``raise_errors`` (tests) lets the exception propagate instead.
+        """
+        if self.raise_errors:
+            draw()
+            return True
+        saved = imgui.internal.ErrorRecoveryState()
+        imgui.internal.error_recovery_store_state(saved)
+        try:
+            draw()
+        except Exception as exc:
+            _repair_imgui(saved, log=(where, describe(exc)) not in self._reported)
+            self.internal_error(where, exc)
+            return False
+        return True
+
+    def internal_error(self, where: str, exc: BaseException) -> None:
+        """Something failed inside a frame: keep the work, say so, carry on.
+
+        The recovery file is written before anything else is tried (the report
+        itself could fail). Each distinct failure is shown once in a modal and
+        once with its traceback on stderr; a failure that repeats every frame
+        stays in the status bar only.
+        """
+        state = self.state
+        if state.dragging:
+            with contextlib.suppress(Exception):  # back to the settled document
+                state.cancel_drag()
+        safe = self.autosave.rescue()
+        summary = describe(exc)
+        note = f"{where}: internal error ({summary})"
+        if not state.messages or state.messages[-1] != note:
+            state.notify(note)
+        key = (where, summary)
+        if key in self._reported:
+            return
+        self._reported.add(key)
+        traceback.print_exception(exc)
+        self.dialogs.message("Internal error",
+                             f"{where} failed: {summary}\n\n{safe}\n\nThe editor goes on; "
+                             "the details are on standard error.")
 
     def _ui_target(self, framebuffer):
         """Where the UI is drawn: ``framebuffer``, or for a window's own framebuffer
@@ -453,37 +703,8 @@ class EditorApp:
             else:
                 visible = self._begin_panel(name)
             if visible:
-                self._guarded(name, contents[name])
+                self.contain(name, contents[name])
             imgui.end()
-
-    def _guarded(self, name: str, draw) -> None:
-        """Draw a panel; a bug in it costs that panel one frame, not the user's work.
-
-        The exception is reported on stderr and in the status bar, a drag in
-        progress is cancelled, and ImGui's begin/end stack is repaired.
-        ``raise_errors`` (tests) lets it propagate instead.
-        """
-        if self.raise_errors:
-            draw()
-            return
-        saved = imgui.internal.ErrorRecoveryState()
-        imgui.internal.error_recovery_store_state(saved)
-        try:
-            draw()
-        except Exception as exc:
-            import traceback
-
-            traceback.print_exc()
-            io = imgui.get_io()
-            asserting = io.config_error_recovery_enable_assert
-            io.config_error_recovery_enable_assert = False  # repair quietly, don't raise
-            try:
-                imgui.internal.error_recovery_try_to_recover_state(saved)
-            finally:
-                io.config_error_recovery_enable_assert = asserting
-            if self.state.dragging:
-                self.state.cancel_drag()
-            self.state.notify(f"{name}: internal error ({type(exc).__name__}: {exc})")
 
     def _draw_status_bar(self) -> None:
         vp = imgui.get_main_viewport()
@@ -511,10 +732,10 @@ class EditorApp:
                 status = self.autosave.status_text()
                 if status:
                     imgui.separator()
-                    imgui.text_disabled(status)
+                    imgui.text_disabled(dialogs.printable(status))
                 if state.messages:
                     imgui.separator()
-                    imgui.text_disabled(state.messages[-1])
+                    imgui.text_disabled(dialogs.printable(state.messages[-1]))
                 imgui.end_menu_bar()
         imgui.end()
 
@@ -573,21 +794,57 @@ class EditorApp:
 
     def open_document(self, path: Path) -> bool:
         """Load ``path``; a bad file shows its message in a modal and changes nothing."""
-        from app.document import DocumentError, load
+        from app.document import load
 
         try:
             doc = load(path)
-        except DocumentError as exc:  # unreadable files come as DocumentError too
-            self.dialogs.message("Cannot open the document", str(exc))
+        except Exception as exc:  # unreadable or invalid files come as DocumentError
+            self.dialogs.message("Cannot open the document", load_problem(path, exc))
             return False
-        self.state.replace_document(doc, path)
-        self.viewport.reset_view()
+        problem = self.adopt_document(doc, path)
+        if problem is not None:
+            self.dialogs.message("Cannot open the document", problem)
+            return False
         self.config.add_recent(path)
-        self.autosave.document_changed()
         self.autosave.offer_recovery(self.dialogs)
         return True
 
+    def recover(self, rec: Path) -> bool:
+        """Replace the document by the recovery file ``rec`` (kept dirty: not on disk yet);
+        a recovery file that cannot be used is reported and changes nothing."""
+        try:
+            doc = autosave.read_recovery(rec)
+        except Exception as exc:
+            self.dialogs.message("Cannot recover", load_problem(rec, exc))
+            return False
+        problem = self.adopt_document(doc, self.state.path, dirty=True, source=rec)
+        if problem is not None:
+            self.dialogs.message("Cannot recover", problem)
+            return False
+        self.state.notify(f"Recovered from {rec.name}")
+        return True
+
+    def adopt_document(self, doc, path: Path | None, dirty: bool = False,
+                       source: Path | None = None) -> str | None:
+        """Make ``doc`` the edited document; returns why it cannot be, or None.
+
+        A document that loads can still fail where the editor builds on it (the
+        scene, the canonical text for undo: a value whose handles overflow).
+        ``replace_document`` clears the undo history before it gets there, so
+        the same construction is tried on a throw-away state first: a document
+        that fails costs nothing of the one being edited.
+        """
+        try:
+            EditorState(doc, path)
+        except Exception as exc:
+            return load_problem(source or path or "<document>", exc)
+        self.state.replace_document(doc, path, dirty=dirty)
+        self.viewport.reset_view()
+        self.autosave.document_changed()
+        return None
+
     def save(self, path: Path | None = None) -> bool:
+        """Save to ``path`` (default: the document's); any failure becomes a message."""
         from app.document import save
 
         target = path or self.state.path
@@ -596,8 +853,11 @@ class EditorApp:
             return False
         try:
             save(self.state.doc, target)
-        except OSError as exc:
-            self.dialogs.message("Cannot save", f"{target}: {exc.strerror or exc}")
+        except Exception as exc:  # a document the saver refuses must not end the session
+            reason = save_problem(exc, target)
+            safe = self.autosave.rescue()
+            self.state.notify(f"Cannot save {Path(target).name}: {reason}")
+            self.dialogs.message("Cannot save", f"{target}: {reason}\n\n{safe}")
             return False
         old_path = self.state.path
         self.state.mark_saved(target)
@@ -620,10 +880,9 @@ class EditorApp:
         self.config.overlays = dict(self.state.overlays)
         try:
             self.config.save(self.config_directory)
-            if self.config_directory is not None:
-                imgui.save_ini_settings_to_disk(str(self.config_directory / "layout.ini"))
-        except OSError:
-            pass  # a read-only home must not stop the editor from quitting
+            self._write_layout()
+        except Exception as exc:  # a read-only home must not stop the editor from quitting
+            self._settings_failed(exc)
 
     def shutdown(self) -> None:
         self.dialogs.cancel_background()
@@ -641,8 +900,14 @@ SETTLE_FRAMES = 6   # docking builds in frame 1, windows size themselves over th
 
 
 def _initial_state(file: str | None) -> tuple[EditorState | None, str | None]:
-    """The state for FILE; (None, message) when it cannot be opened."""
-    from app.document import DocumentError, load
+    """The state for FILE and why FILE could not be opened (None when it was).
+
+    A file that cannot be read or is not a valid document still opens the
+    editor, on a new untitled document (so a save cannot overwrite the file
+    the user may want to repair), with the message shown in a dialog. Only
+    FILE being a directory is an error of the command line: (None, message).
+    """
+    from app.document import load
 
     if file is None:
         return EditorState(doc_commands.new_document(), None), None
@@ -655,8 +920,8 @@ def _initial_state(file: str | None) -> tuple[EditorState | None, str | None]:
         return state, None
     try:
         return EditorState(load(path), path), None
-    except DocumentError as exc:
-        return None, str(exc)
+    except Exception as exc:  # DocumentError, or where the editor builds on the document
+        return EditorState(doc_commands.new_document(), None), load_problem(file, exc)
 
 
 def _run_script(script: str, app: EditorApp, ui) -> None:
@@ -680,11 +945,23 @@ def launch(args) -> int:
     if args.python and not Path(args.python).is_file():
         return error(f"{args.python}: no such script")
     if args.headless:
-        return _launch_headless(args, state)
-    return _launch_window(args, state)
+        return _launch_headless(args, state, problem)
+    return _launch_window(args, state, problem)
 
 
-def _launch_headless(args, state: EditorState) -> int:
+def _show_open_problem(app: EditorApp, problem: str | None) -> None:
+    if problem is not None:
+        app.dialogs.message("Cannot open the document", problem, first=True)
+
+
+def _launch_headless(args, state: EditorState, problem: str | None) -> int:
+    """Run the headless editor: settle, run the script, take the screenshot.
+
+    A FILE that could not be opened is shown in its dialog (and in the
+    screenshot, as a user would see it), then reported as the command's error
+    (exit status 2): a batch job asked to work on that file did not. The script
+    is not run then: it was written for that document.
+    """
     from app.cli import error
     from app.editor.headless import HeadlessRunner, UIDriver
     from app.gl.context import GLUnavailable
@@ -696,31 +973,35 @@ def _launch_headless(args, state: EditorState) -> int:
         return error(str(exc))
     app = EditorApp(runner.ctx, state, remember=False, ui_scale=1.0,
                     autosave_seconds=args.autosave)
+    _show_open_problem(app, problem)
     ui = UIDriver(app, runner)
     try:
         ui.frames(args.frames or SETTLE_FRAMES)
-        if args.python:
+        if args.python and problem is None:
             try:
                 _run_script(args.python, app, ui)
             except Exception as exc:  # the user's script: show where it failed, then exit 2
-                import traceback
-
                 traceback.print_exc()
-                return error(f"{args.python}: {type(exc).__name__}: {exc}")
+                return error(f"{args.python}: {describe(exc)}")
             ui.frames(2)
         if args.screenshot:
             try:
                 runner.screenshot(args.screenshot)
-            except OSError as exc:
-                return error(f"{args.screenshot}: cannot write: {exc.strerror or exc}")
-            print(f"wrote {args.screenshot}")
+            except Exception as exc:
+                return error(write_problem(args.screenshot, exc))
+            _say_written(args.screenshot)
     finally:
         app.shutdown()
         runner.release()
-    return 0
+    return error(problem) if problem is not None else 0
 
 
-def _launch_window(args, state: EditorState) -> int:
+def _say_written(path: str) -> None:
+    if path != "-":  # the picture itself went to stdout
+        print(f"wrote {path}")
+
+
+def _launch_window(args, state: EditorState, problem: str | None) -> int:
     from app.cli import error
     from app.editor.platform import GlfwWindow, WindowUnavailable, run_window
 
@@ -735,8 +1016,10 @@ def _launch_window(args, state: EditorState) -> int:
         return error(f"{exc}; try --headless --screenshot OUT.png")
     app = EditorApp(window.ctx, state, config_directory=directory, remember=directory is not None,
                     ui_scale=window.content_scale, autosave_seconds=args.autosave)
+    _show_open_problem(app, problem)
     frames_left = [args.frames or (SETTLE_FRAMES if args.screenshot else None)]
     script_done = [args.python is None]
+    screenshot_failed: list[str] = []
 
     def frame(dt: float) -> bool:
         if window.should_close:
@@ -749,16 +1032,16 @@ def _launch_window(args, state: EditorState) -> int:
             try:
                 _run_script(args.python, app, None)
             except Exception as exc:  # the user's script; the editor stays open
-                import traceback
-
                 traceback.print_exc()
-                app.dialogs.message("Script failed", f"{args.python}: {type(exc).__name__}: "
-                                                     f"{exc}")
+                app.dialogs.message("Script failed", f"{args.python}: {describe(exc)}")
         if frames_left[0] is not None:
             frames_left[0] -= 1
             if frames_left[0] <= 0:
                 if args.screenshot:
-                    _save_window_screenshot(window, args.screenshot)
+                    try:
+                        _save_window_screenshot(window, args.screenshot)
+                    except Exception as exc:
+                        screenshot_failed.append(write_problem(args.screenshot, exc))
                 return False
         return not app.quit_requested
 
@@ -766,23 +1049,64 @@ def _launch_window(args, state: EditorState) -> int:
         return not (state.playing or state.dragging or app.dialogs.render_job is not None
                     and not app.dialogs.render_job.finished) and frames_left[0] is None
 
+    def survive(exc: Exception) -> bool:
+        # Outside EditorApp.frame (window events, the title, the swap): same rule.
+        app.internal_error("The window", exc)
+        return True
+
+    start_revision = state.revision
     try:
-        run_window(window, frame, idle)
+        with _signals_end_the_loop():
+            run_window(window, frame, idle, on_error=survive)
     finally:
-        app.remember(window.geometry())
+        if state.dirty and state.revision != start_revision and not app.quit_requested:
+            # Leaving without the user's say (Ctrl+C, SIGTERM, a failure nothing could
+            # contain): the latest work goes to the recovery file, offered next time.
+            app.autosave.write_now()
+        with contextlib.suppress(Exception):
+            app.remember(window.geometry())
         if not state.dirty:
             app.autosave.discard()  # saved, or nothing was ever changed
+        _end_frame_in_progress()
         app.shutdown()
         window.close()
+    if screenshot_failed:
+        return error(screenshot_failed[0])
     return 0
 
 
+@contextlib.contextmanager
+def _signals_end_the_loop():
+    """SIGTERM and SIGHUP (a closed terminal) end the editor through Python's unwinding,
+    so the ``finally`` above writes the recovery file; they would kill it outright."""
+    import signal
+
+    def leave(signum, _frame):
+        raise SystemExit(128 + signum)
+
+    previous = {}
+    for name in ("SIGTERM", "SIGHUP"):
+        number = getattr(signal, name, None)
+        if number is not None:
+            with contextlib.suppress(ValueError, OSError):  # not the main thread
+                previous[number] = signal.signal(number, leave)
+    try:
+        yield
+    finally:
+        for number, handler in previous.items():
+            with contextlib.suppress(ValueError, OSError, TypeError):
+                signal.signal(number, handler)
+
+
 def _save_window_screenshot(window, path: str) -> None:
-    from PIL import Image
+    import numpy as np
+
+    from app.editor.headless import write_image
 
     fbo = window.framebuffer
     w, h = fbo.size
     data = fbo.read(components=3, alignment=1)
     _ = window.ctx.error  # reading the default framebuffer may leave a GL error pending
-    Image.frombytes("RGB", (w, h), data).transpose(Image.FLIP_TOP_BOTTOM).save(path)
-    print(f"wrote {path}")
+    rgb = np.frombuffer(data, dtype=np.uint8).reshape(h, w, 3)[::-1]
+    write_image(path, np.ascontiguousarray(rgb))
+    _say_written(path)

@@ -6,14 +6,21 @@ While the document has unsaved changes, its text is written every
 atomically, so a crash or ``kill -9`` at any moment leaves either the
 previous recovery file or the new one. Saving deletes it. Opening a document
 whose recovery file is newer than the document offers to restore it.
+
+The recovery file is the last line of defence, so it is written even for a
+document that cannot be saved normally (:func:`recovery_bytes`): text that
+UTF-8 cannot encode (a lone surrogate) is escaped, and a document the saver
+refuses is written as plain JSON with every non-ASCII character escaped.
 """
 
 from __future__ import annotations
 
 import contextlib
+import json
 import os
 import time
 from pathlib import Path
+from typing import Any
 
 from app.editor.state import EditorState
 
@@ -33,6 +40,44 @@ def recovery_path(doc_path: Path | None, cache_directory: Path | None = None) ->
     return doc_path.with_name(doc_path.stem + RECOVERY_SUFFIX)
 
 
+def recovery_bytes(state: EditorState) -> bytes:
+    """The document as the bytes of a recovery file, for any document in memory.
+
+    Normally its canonical text. Characters UTF-8 cannot encode can only stand
+    inside JSON strings, where ``backslashreplace`` writes them as ``\\uXXXX``
+    escapes that read back to the same string. A document the canonical writer
+    refuses (it checks before writing) is dumped as it is, ASCII-only, so the
+    user's work survives even when something in it is wrong.
+    """
+    try:
+        text = state.text()
+    except Exception:
+        text = None
+    if text is not None:
+        return text.encode("utf-8", errors="backslashreplace")
+    data = state.doc.to_dict()
+    return (json.dumps(data, ensure_ascii=True, allow_nan=True, indent=1, default=_jsonable)
+            + "\n").encode("ascii")
+
+
+def _jsonable(value: Any) -> Any:
+    """Numpy scalars and arrays as plain values; anything else by its repr."""
+    if hasattr(value, "tolist"):
+        return value.tolist()
+    return repr(value)
+
+
+def read_recovery(rec: Path):
+    """The document in the recovery file ``rec``; raises what reading or checking
+    raises, with messages that name ``rec`` (not ``<string>``)."""
+    from app.document import loads
+    from app.limits import MAX_DOCUMENT_BYTES
+    from app.safe_io import read_regular_file
+
+    data = read_regular_file(rec, MAX_DOCUMENT_BYTES, "recovery file")
+    return loads(data, source=str(rec))
+
+
 class Autosave:
     """Drives autosaving from the frame clock (``tick(dt)``), not a thread.
 
@@ -50,6 +95,7 @@ class Autosave:
         self.last_written: float | None = None  # wall clock, for the status bar only
         self.writes = 0
         self.last_error: str | None = None
+        self._failed_revision: int | None = None
 
     @property
     def path(self) -> Path:
@@ -68,22 +114,44 @@ class Autosave:
         return self.write_now()
 
     def write_now(self) -> bool:
-        from app.atomic import atomic_write_text
+        """Write the recovery file now; never raises (a failure is ``last_error``)."""
+        from app.atomic import atomic_write_bytes
 
         target = self.path
-        try:
-            target.parent.mkdir(parents=True, exist_ok=True)
-            atomic_write_text(target, self.state.text())
-        except OSError as exc:
-            self.last_error = f"autosave failed: {exc.strerror or exc}"
-            self._elapsed = 0.0
-            return False
+        revision = self.state.revision
         self._elapsed = 0.0
-        self._written_revision = self.state.revision
+        try:
+            data = recovery_bytes(self.state)
+            target.parent.mkdir(parents=True, exist_ok=True)
+            atomic_write_bytes(target, data)
+        except Exception as exc:  # autosave runs inside the frame loop: it must not kill it
+            reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+            self.last_error = f"autosave failed: {reason or type(exc).__name__}"
+            self._failed_revision = revision
+            return False
+        self._written_revision = revision
+        self._failed_revision = None
         self.last_written = time.time()
         self.last_error = None
         self.writes += 1
         return True
+
+    def rescue(self) -> str:
+        """Make sure the unsaved work is in the recovery file (after an internal error).
+
+        Writes unless the file already holds this revision (or writing it failed
+        already: no retry every frame). Returns a sentence for the user saying
+        where the work is.
+        """
+        state = self.state
+        if not state.dirty:
+            return "Nothing unsaved was lost."
+        if self._failed_revision != state.revision and self._written_revision != state.revision:
+            self.write_now()
+        if self._written_revision == state.revision:
+            return f"Your unsaved changes are safe in {self.path}."
+        return (f"Your unsaved changes could not be written to {self.path} "
+                f"({self.last_error}): save them under another name.")
 
     def status_text(self) -> str:
         if self.last_error:
@@ -135,17 +203,3 @@ class Autosave:
         rec = self.pending_recovery()
         if rec is not None:
             dialogs.offer_recovery(rec)
-
-    def recover(self, rec: Path) -> str | None:
-        """Replace the document by the recovery file; returns an error message or None."""
-        from app.document import DocumentError, loads
-
-        try:
-            doc = loads(rec.read_text(encoding="utf-8"))
-        except (OSError, UnicodeDecodeError) as exc:
-            return f"{rec}: {exc}"
-        except DocumentError as exc:
-            return str(exc)
-        self.state.replace_document(doc, self.state.path, dirty=True)
-        self.document_changed()
-        return None

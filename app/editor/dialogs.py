@@ -24,6 +24,20 @@ if TYPE_CHECKING:
 BUTTON_WIDTH = 110.0
 
 
+def printable(text: str) -> str:
+    """``text`` as ImGui and the window system can take it (UTF-8).
+
+    A lone surrogate (from a hostile document, or a file name that is not
+    UTF-8, which Python decodes with ``surrogateescape``) cannot be encoded and
+    would make the call that draws it raise; it is shown as a ``\\udXXX`` escape.
+    """
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:
+        return text.encode("utf-8", errors="backslashreplace").decode("utf-8")
+    return text
+
+
 def _buttons(*labels: str, record=None) -> str | None:
     """A row of equal buttons right-aligned; returns the clicked label."""
     style = imgui.get_style()
@@ -56,7 +70,7 @@ class Message(Dialog):
 
     def draw(self, dialogs: Dialogs) -> bool:
         imgui.push_text_wrap_pos(imgui.get_font_size() * 36)
-        imgui.text_wrapped(self.text)
+        imgui.text_wrapped(printable(self.text))
         imgui.pop_text_wrap_pos()
         imgui.spacing()
         if imgui.is_key_pressed(imgui.Key.enter) or imgui.is_key_pressed(imgui.Key.escape):
@@ -72,7 +86,7 @@ class ConfirmDiscard(Dialog):
     def draw(self, dialogs: Dialogs) -> bool:
         state = dialogs.app.state
         name = state.path.name if state.path else "the untitled document"
-        imgui.text(f"Save the changes to {name} first?")
+        imgui.text(printable(f"Save the changes to {name} first?"))
         imgui.text_disabled("Your changes are lost if you don't save them.")
         imgui.spacing()
         choice = _buttons("Save", "Don't Save", "Cancel", record=dialogs.record)
@@ -104,17 +118,13 @@ class OfferRecovery(Dialog):
         except OSError:
             stamp = "an earlier session"
         name = state.path.name if state.path else "an untitled document"
-        imgui.text(f"Unsaved changes to {name} were autosaved at {stamp}.")
-        imgui.text_disabled(str(self.recovery))
+        imgui.text(printable(f"Unsaved changes to {name} were autosaved at {stamp}."))
+        imgui.text_disabled(printable(str(self.recovery)))
         imgui.text("Recover them? (Undo history is not recovered.)")
         imgui.spacing()
         choice = _buttons("Recover", "Discard", "Not Now", record=dialogs.record)
         if choice == "Recover":
-            error = dialogs.app.autosave.recover(self.recovery)
-            if error:
-                dialogs.message("Cannot recover", error)
-            else:
-                state.notify(f"Recovered from {self.recovery.name}")
+            dialogs.app.recover(self.recovery)  # a bad file is reported in its own dialog
             return True
         if choice == "Discard":
             dialogs.app.autosave.discard(self.recovery)
@@ -133,6 +143,8 @@ class FileBrowser(Dialog):
     title: str = "Open"
     _entries: list[tuple[str, bool]] | None = None
     _focus_name: bool = True
+    # Shown name -> real name, for files whose names are not UTF-8 (shown escaped).
+    _real_names: dict[str, str] = field(default_factory=dict)
 
     def _list(self) -> list[tuple[str, bool]]:
         if self._entries is None:
@@ -156,19 +168,21 @@ class FileBrowser(Dialog):
         if imgui.button("Up"):
             self._cd(self.directory.parent)
         imgui.same_line()
-        imgui.text(str(self.directory))
+        imgui.text(printable(str(self.directory)))
         picked: Path | None = None
         if imgui.begin_child("##files", imgui.ImVec2(em * 34, em * 18),
                              imgui.ChildFlags_.borders.value):
             for entry, is_dir in self._list():
-                label = f"[{entry}]" if is_dir else entry
-                clicked, _ = imgui.selectable(label, entry == self.name and not is_dir,
+                shown = printable(entry)
+                label = f"[{shown}]" if is_dir else shown
+                clicked, _ = imgui.selectable(label, shown == self.name and not is_dir,
                                               imgui.SelectableFlags_.allow_double_click.value)
                 if clicked:
                     if is_dir:
                         self._cd(self.directory / entry)
                         break
-                    self.name = entry
+                    self.name = shown
+                    self._real_names[shown] = entry
                     if imgui.is_mouse_double_clicked(0):
                         picked = self.directory / entry
         imgui.end_child()
@@ -188,7 +202,8 @@ class FileBrowser(Dialog):
         if choice == "Cancel":
             return True
         if (choice == ok_label or entered) and self.name.strip():
-            picked = Path(os.path.expanduser(self.name.strip()))
+            typed = self.name.strip()
+            picked = Path(os.path.expanduser(self._real_names.get(typed, typed)))
             if not picked.is_absolute():
                 picked = self.directory / picked
         if picked is None:
@@ -317,8 +332,13 @@ class Dialogs:
     def push(self, dialog: Dialog) -> None:
         self.queue.append(dialog)
 
-    def message(self, title: str, text: str) -> None:
-        self.push(Message(title, text))
+    def message(self, title: str, text: str, first: bool = False) -> None:
+        """Queue a message; ``first`` puts it before the others (only before the first
+        frame: a dialog already on screen must not be displaced)."""
+        if first:
+            self.queue.insert(0, Message(title, text))
+        else:
+            self.push(Message(title, text))
 
     def guard_discard(self, then: Callable[[], None]) -> None:
         """Run ``then`` now, or after the user agreed to lose or save unsaved work."""
@@ -371,7 +391,7 @@ class Dialogs:
             # A render is the finished picture unless overlays are asked for.
             s.overlays = {k: False for k in self.app.state.overlays}
             if self.app.state.path is not None:
-                s.directory = str(Path("out") / self.app.state.path.stem)
+                s.directory = printable(str(Path("out") / self.app.state.path.stem))
         self.show_render = True
 
     def start_render(self) -> None:
@@ -425,7 +445,12 @@ class Dialogs:
             self._shown = True
             pos, size = imgui.get_window_pos(), imgui.get_window_size()
             self.app.state.record_rect("dialog", pos.x, pos.y, pos.x + size.x, pos.y + size.y)
-            finished = dialog.draw(self)
+            result: list[bool] = []
+            # A dialog that fails would fail again every frame and, being modal, lock
+            # the editor: it is closed, and the failure reported in a dialog of its own.
+            drawn = self.app.contain(f"The {dialog.title} dialog",
+                                     lambda: result.append(dialog.draw(self)))
+            finished = not drawn or result[0]
             if finished:
                 imgui.close_current_popup()
                 if self.queue and self.queue[0] is dialog:

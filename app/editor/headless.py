@@ -62,20 +62,39 @@ class HeadlessRunner:
         return np.ascontiguousarray(img[::-1, :, :3])
 
     def screenshot(self, path: Path | str) -> Path:
-        """Write the framebuffer to a PNG."""
-        from PIL import Image
-
-        path = Path(path)
-        if path.parent and not path.parent.exists():
-            path.parent.mkdir(parents=True, exist_ok=True)
-        Image.fromarray(self.read_rgb(), "RGB").save(path, compress_level=1)
-        return path
+        """Write the framebuffer to a PNG (see :func:`write_image`)."""
+        return write_image(path, self.read_rgb())
 
     def release(self) -> None:
         self.fbo.release()
         self.color.release()
         if self.owns_context:
             self.ctx.release()
+
+
+def write_image(path: Path | str, rgb: np.ndarray) -> Path:
+    """Write an (H, W, 3) uint8 picture to ``path`` through :mod:`app.atomic`.
+
+    The format follows the suffix (PNG when it names none Pillow knows); ``-``
+    writes it to stdout. Missing folders are created. A symlink or anything but a
+    regular file at ``path`` is refused (``UnsafeDestinationError``), and a failed
+    write leaves no half-written picture behind.
+    """
+    import io
+
+    from PIL import Image
+
+    from app.atomic import STDOUT, atomic_write_bytes
+
+    path = Path(path)
+    fmt = Image.registered_extensions().get(path.suffix.lower(), "PNG")
+    if str(path) != STDOUT:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    buffer = io.BytesIO()
+    options = {"compress_level": 1} if fmt == "PNG" else {}
+    Image.fromarray(rgb, "RGB").save(buffer, format=fmt, **options)
+    atomic_write_bytes(path, buffer.getvalue())
+    return path
 
 
 # ---------------------------------------------------------------------------

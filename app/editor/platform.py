@@ -16,6 +16,13 @@ from imgui_bundle import imgui  # isort: split
 import glfw
 import moderngl
 
+from app.editor.dialogs import printable
+
+#: Failures in a row after which the window loop gives up (the editor then ends
+#: through its ``finally``, which writes the recovery file): a fault that repeats
+#: on every event would otherwise spin forever.
+MAX_FAILURES_IN_A_ROW = 100
+
 
 class WindowUnavailable(RuntimeError):
     """No window can be opened (no display, no OpenGL 3.3)."""
@@ -79,7 +86,8 @@ class GlfwWindow:
         glfw.window_hint(glfw.OPENGL_FORWARD_COMPAT, True)
         glfw.window_hint(glfw.SCALE_TO_MONITOR, True)  # Windows/X11: size in logical px
         glfw.window_hint(glfw.MAXIMIZED, bool(maximized))
-        self.window = glfw.create_window(int(size[0]), int(size[1]), title, None, None)
+        self.window = glfw.create_window(int(size[0]), int(size[1]), printable(title), None,
+                                         None)
         if not self.window:
             glfw.terminate()
             raise WindowUnavailable("cannot open an OpenGL 3.3 window")
@@ -166,7 +174,8 @@ class GlfwWindow:
     def set_title(self, title: str) -> None:
         if title != self._title:
             self._title = title
-            glfw.set_window_title(self.window, title)
+            # The title holds the file name, which may not be UTF-8 (glfw needs it to be).
+            glfw.set_window_title(self.window, printable(title))
 
     @property
     def content_scale(self) -> float:
@@ -240,14 +249,25 @@ class GlfwWindow:
 
 
 def run_window(window: GlfwWindow, frame: Callable[[float], bool],
-               idle: Callable[[], bool]) -> None:
+               idle: Callable[[], bool],
+               on_error: Callable[[Exception], bool] | None = None) -> None:
     """Main loop: ``frame(dt)`` draws one frame and returns False to stop.
 
     ``idle()`` says whether nothing is animating, so the loop may sleep until
     the next event instead of spinning (saves the CPU of a laptop).
+    ``on_error(exc)`` is given any exception of an iteration and returns True to
+    go on; after :data:`MAX_FAILURES_IN_A_ROW` the exception propagates.
     """
+    failures = 0
     while True:
-        dt = window.begin_frame(wait=idle())
-        if not frame(dt):
-            break
-        window.end_frame()
+        try:
+            dt = window.begin_frame(wait=idle())
+            if not frame(dt):
+                break
+            window.end_frame()
+        except Exception as exc:
+            failures += 1
+            if on_error is None or failures >= MAX_FAILURES_IN_A_ROW or not on_error(exc):
+                raise
+            continue
+        failures = 0

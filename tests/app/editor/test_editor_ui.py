@@ -482,7 +482,10 @@ def test_a_failing_panel_costs_a_frame_not_the_session(open_editor, scene_file, 
     ui.frames(2)
     assert "Properties: internal error (RuntimeError: panel bug)" in ui.state.messages[-1]
     assert "panel bug" in capsys.readouterr().err
+    assert ui.app.dialogs.current.title == "Internal error"    # reported once, in a modal
     monkeypatch.setattr(properties, "draw", real)
+    ui.click("button:OK")
+    assert not ui.app.dialogs.modal_open
     ui.click("outliner:object:box")
     assert "properties:key:box/rotation" in ui.state.ui_rects
 

@@ -8,6 +8,8 @@ See docs/interchange.md.
 
 from __future__ import annotations
 
+import sys
+
 from app.commands.arguments import non_negative_int, positive_number
 
 
@@ -21,7 +23,7 @@ def register(subparsers) -> None:
     )
     parser.add_argument("input", metavar="IN", help="the glTF file (.gltf or .glb)")
     parser.add_argument("-o", "--output", required=True, metavar="FILE",
-                        help="the document to write (.json)")
+                        help="the document to write (.json); - writes it to standard output")
     parser.add_argument("--fps", type=positive_number, default=None, metavar="F",
                         help="frames per second (default: the exporter's if recorded, else 24)")
     parser.add_argument("--tolerance", type=positive_number, default=None, metavar="T",
@@ -36,12 +38,27 @@ def register(subparsers) -> None:
 def run(args) -> int:
     import os
 
+    from app.atomic import STDOUT, atomic_write_bytes, check_destination
     from app.cli import error
+    from app.limits import MAX_DOCUMENT_BYTES, MAX_MAGNITUDE
 
-    if os.path.exists(args.output) and not args.force:
-        return error(f"{args.output} already exists (use --force to overwrite it)")
+    to_stdout = args.output == STDOUT
+    # Refused before the (possibly long) import: an existing file without
+    # --force, and destinations the atomic writer would refuse anyway (a
+    # symlink, a device) - the same check it makes again when writing.
+    if not to_stdout:
+        if os.path.lexists(args.output) and not args.force:
+            return error(f"{args.output} already exists (use --force to overwrite it)")
+        try:
+            check_destination(args.output)
+        except OSError as err:
+            return error(str(err))
+    if args.fps is not None and args.fps > MAX_MAGNITUDE:
+        return error(f"argument --fps: must be at most {MAX_MAGNITUDE:g}")
+    if args.tolerance is not None and args.tolerance > 1:
+        return error("argument --tolerance: a fraction of the angle range, at most 1")
 
-    from app.document import save
+    from app.document import dumps
     from app.interchange import DEFAULT_TOLERANCE
     from app.interchange.gltf_import import import_gltf
     from app.interchange.gltf_io import GltfError
@@ -51,10 +68,17 @@ def run(args) -> int:
                              tolerance=args.tolerance or DEFAULT_TOLERANCE)
     except GltfError as err:
         return error(str(err))
+    data = dumps(result.document).encode("utf-8")
+    if len(data) > MAX_DOCUMENT_BYTES:  # it could not be opened again
+        return error(f"{args.input}: the document would be {len(data):,} bytes, more than the "
+                     f"limit of {MAX_DOCUMENT_BYTES:,} for a document")
     try:
-        save(result.document, args.output)
-    except OSError as err:
-        return error(f"{args.output}: cannot write: {err.strerror or err}")
+        atomic_write_bytes(args.output, data)
+    except OSError as err:  # UnsafeDestinationError's message names the file and says why
+        return error(str(err) if err.strerror is None
+                     else f"{args.output}: cannot write: {err.strerror}")
     note = f" ({len(result.resampled)} cubic rotations resampled)" if result.resampled else ""
-    print(f"wrote {args.output}: {result.objects} objects, {result.tracks} tracks{note}")
+    # With the document on standard output, the summary goes to standard error.
+    print(f"wrote {'standard output' if to_stdout else args.output}: {result.objects} objects, "
+          f"{result.tracks} tracks{note}", file=sys.stderr if to_stdout else sys.stdout)
     return 0

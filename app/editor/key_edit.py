@@ -22,19 +22,23 @@ from typing import Any
 
 import numpy as np
 
+# The curve vocabulary (also read from here by the Graph Editor's menus).
+from spline.vocabulary import (
+    AUTO_HANDLE_TYPES,
+    CYCLE_MODES,
+    EASING_PARAMETERS,
+    EASINGS,
+    EXTRAPOLATIONS,
+    HANDLE_TYPES,
+    INTERPOLATIONS,
+    MERGE_THRESHOLD,
+    STORED_HANDLE_TYPES,
+)
+
 SIDES = ("left", "right")
-AUTO_TYPES = frozenset({"auto", "auto_clamped"})
-HANDLE_TYPES = ("free", "aligned", "vector", "auto", "auto_clamped")
-INTERPOLATIONS = (
-    "constant", "linear", "bezier", "sine", "quad", "cubic", "quart", "quint",
-    "expo", "circ", "back", "bounce", "elastic",
-)  # fmt: skip
-EASINGS = ("auto", "ease_in", "ease_out", "ease_in_out")
-EXTRAPOLATIONS = ("constant", "linear")
-CYCLE_MODES = ("none", "repeat", "repeat_offset", "mirror")
 
 # Keys closer than this are the same key (Blender's BEZT_BINARYSEARCH_THRESH).
-SAME_FRAME = 0.01
+SAME_FRAME = MERGE_THRESHOLD
 
 KeyRef = tuple[int, int]
 HandleRef = tuple[int, int, str]
@@ -309,11 +313,12 @@ class KeyDrag:
         # Automatic handles have no stored position: take the recalculated one.
         key.handle_left = (float(computed[0, 0]), float(computed[0, 1]))
         key.handle_right = (float(computed[1, 0]), float(computed[1, 1]))
-        both_auto = key.handle_left_type in AUTO_TYPES and key.handle_right_type in AUTO_TYPES
+        both_auto = (key.handle_left_type in AUTO_HANDLE_TYPES
+                     and key.handle_right_type in AUTO_HANDLE_TYPES)
         for side in SIDES:
             attr = f"handle_{side}_type"
             kind = getattr(key, attr)
-            if kind in AUTO_TYPES and (both_auto or side in sides):
+            if kind in AUTO_HANDLE_TYPES and (both_auto or side in sides):
                 setattr(key, attr, "aligned")
             elif kind == "vector" and side in sides:
                 setattr(key, attr, "free")
@@ -533,7 +538,7 @@ def set_easing(
     if easing is not None:
         _check(easing, EASINGS, "easing")
     for name in params:
-        _check(name, ("back", "amplitude", "period"), "easing parameter")
+        _check(name, EASING_PARAMETERS, "easing parameter")
     changed = set()
     for t, key in _keys(curves, keys):
         if easing is not None:
@@ -572,7 +577,7 @@ def set_handle_type(
         key = fc.keys[k]
         for side in which:
             setattr(key, f"handle_{side}_type", kind)
-            if kind in ("free", "aligned"):
+            if kind in STORED_HANDLE_TYPES:
                 h = computed[t][k, side_index(side)]
                 setattr(key, f"handle_{side}", (float(h[0]), float(h[1])))
         changed.add(t)

@@ -14,14 +14,22 @@ from imgui_bundle import imgui
 
 from app.editor import commands, key_edit
 from app.editor.state import EditorState
+from app.validation import JOINT_TYPES
+from spline.vocabulary import (
+    AUTO_HANDLE_TYPES,
+    AUTO_SMOOTHING,
+    CYCLE_MODES,
+    CYCLE_SIDES,
+    DERIVED_HANDLE_TYPES,
+    EASING_TYPES,
+    EASINGS,
+    EXTRAPOLATIONS,
+    HANDLE_TYPES,
+    INTERPOLATIONS,
+    cycle_modes,
+)
 
-INTERPOLATIONS = ("constant", "linear", "bezier", "sine", "quad", "cubic", "quart", "quint",
-                  "expo", "circ", "back", "bounce", "elastic")
-EASINGS = ("auto", "ease_in", "ease_out", "ease_in_out")
-HANDLE_TYPES = ("free", "aligned", "vector", "auto", "auto_clamped")
-EXTRAPOLATIONS = ("constant", "linear")
-CYCLE_MODES = ("none", "repeat", "repeat_offset", "mirror")
-AUTO_SMOOTHING = ("none", "cont_accel")
+# Drag speed per animatable property (app.validation.OBJECT_PROPERTIES / BONE_PROPERTIES).
 PROPERTY_SPEED = {"rotation": 0.5, "opacity": 0.005, "squash": 0.005, "path_offset": 0.002,
                   "scale.x": 0.005, "scale.y": 0.005}
 KEY_ON = imgui.ImVec4(0.98, 0.78, 0.25, 1.0)       # a key at this frame
@@ -274,7 +282,7 @@ def _key_section(state: EditorState, track_index: int, key_index: int) -> None:
     state.record_item("properties:key.interpolation")
     if picked:
         set_all(f"Interpolation {picked}", "interpolation", picked)
-    if key.interpolation not in ("constant", "linear", "bezier"):
+    if key.interpolation in EASING_TYPES:
         _row_label("Easing")
         picked = _combo("##easing", key.easing, EASINGS, state)
         if picked:
@@ -307,10 +315,10 @@ def _key_section(state: EditorState, track_index: int, key_index: int) -> None:
         def move_handle(side=side, xy=xy) -> None:
             fields = {f"handle_{side}": (float(xy[0]), float(xy[1]))}
             # As in Blender: moving an automatic handle by hand makes it aligned.
-            if getattr(key, f"handle_{side}_type") in ("auto", "auto_clamped", "vector"):
+            if getattr(key, f"handle_{side}_type") in DERIVED_HANDLE_TYPES:
                 fields[f"handle_{side}_type"] = "aligned"
                 other = "right" if side == "left" else "left"
-                if getattr(key, f"handle_{other}_type") in ("auto", "auto_clamped"):
+                if getattr(key, f"handle_{other}_type") in AUTO_HANDLE_TYPES:
                     fields[f"handle_{other}_type"] = "aligned"
                     o = handles[key_index][1 if other == "right" else 0]
                     fields[f"handle_{other}"] = (float(o[0]), float(o[1]))
@@ -349,10 +357,11 @@ def _channel_section(state: EditorState, index: int) -> None:
     picked = _combo("##extrap", fc.extrapolation, EXTRAPOLATIONS, state)
     if picked:
         set_curve(f"Extrapolation {picked}", extrapolation=picked)
-    cycles = dict(fc.cycles) if fc.cycles else {"before": "none", "after": "none"}
-    for side in ("before", "after"):
+    # a missing side shows (and is kept as) the mode the engine gives it
+    cycles = dict(zip(CYCLE_SIDES, cycle_modes(fc.cycles), strict=True))
+    for side in CYCLE_SIDES:
         _row_label(f"Cycles {side}")
-        picked = _combo(f"##cyc{side}", cycles.get(side, "none"), CYCLE_MODES, state)
+        picked = _combo(f"##cyc{side}", cycles[side], CYCLE_MODES, state)
         if picked:
             new = dict(cycles, **{side: picked})
             value = None if all(v == "none" for v in new.values()) else new
@@ -482,9 +491,6 @@ def _bone_section(state: EditorState, armature: str, bone_name: str) -> None:
         for prop in bone.props:
             _animatable_row(state, f"{armature}/{bone.name}/{prop}", _pretty(prop))
         imgui.end_table()
-
-
-JOINT_TYPES = ("corner", "aligned", "smooth")
 
 
 def _joint_of(path, index: int) -> int | None:

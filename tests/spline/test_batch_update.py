@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import spline.fcurve as fcurve_module
+import spline.fcurve_update as fcurve_update_module
 from spline.batch import TrackSet
 from spline.fcurve import CurvePack, FCurve, Key
 
@@ -138,7 +139,7 @@ def test_long_curve_merge_matches_key_by_key_path(seed, monkeypatch):
     arrays = FCurve(copy.deepcopy(keys), extrapolation=extrapolation)
     arrays_all = list(arrays.keys)
     arrays.update()
-    monkeypatch.setattr(fcurve_module, "_SMALL_CURVE", 10**9)  # force the key-by-key path
+    monkeypatch.setattr(fcurve_update_module, "_SMALL_CURVE", 10**9)  # force the key-by-key path
     by_key = FCurve(copy.deepcopy(keys), extrapolation=extrapolation)
     by_key_all = list(by_key.keys)
     by_key.update()
@@ -155,7 +156,7 @@ def test_long_curve_merging_down_to_one_key(monkeypatch):
     keys = [Key(frame=3.0 + 0.0005 * i, value=float(i), handle_left=(9.0, 1.0)) for i in range(20)]
     arrays = FCurve(copy.deepcopy(keys))
     arrays.update()
-    monkeypatch.setattr(fcurve_module, "_SMALL_CURVE", 10**9)
+    monkeypatch.setattr(fcurve_update_module, "_SMALL_CURVE", 10**9)
     by_key = FCurve(copy.deepcopy(keys))
     by_key.update()
     assert len(arrays.keys) == 1

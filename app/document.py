@@ -7,12 +7,16 @@ check it completely (:mod:`app.validation`) and build the dataclasses below;
 present, 2-space indent, short arrays on one line), so that
 ``dumps(loads(dumps(doc))) == dumps(doc)``. :func:`save` is atomic.
 
-Tracks hold a :class:`spline.fcurve.FCurve`. Loading builds them (so that
-anything the engine refuses is reported with its JSON path at once); a
-:class:`Track` made from a dict builds its curve on first use.
+Tracks hold a :class:`spline.fcurve.FCurve`. Loading builds every one (so
+that anything the engine refuses, or a handle its recalculation would push
+out of range, is reported with its JSON path at once); only a :class:`Track`
+made from a dict, or a :meth:`Document.copy`, builds its curve on first use.
 
 Handles of ``vector`` / ``auto`` / ``auto_clamped`` sides are derived data:
 the engine recomputes them, and files store ``null`` for them.
+
+Files are read through :func:`app.safe_io.read_regular_file` (regular files
+only, never blocking on a FIFO, at most :data:`app.limits.MAX_DOCUMENT_BYTES`).
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from app.atomic import atomic_write_text
+from app.limits import MAX_DOCUMENT_BYTES, MAX_MAGNITUDE
 from app.validation import (
     BONE_PROPERTIES,
     DEFAULT_BACKGROUND,
@@ -37,10 +42,12 @@ from app.validation import (
     DEFAULT_RADIUS,
     DEFAULT_SIZE,
     DEFAULT_TENSION,
+    DERIVED_HANDLE_TYPES,
     FORMAT,
     OBJECT_PROPERTIES,
     VERSION,
     DocumentError,
+    check_all,
     check_document,
     check_track,
     parse_json,
@@ -271,19 +278,34 @@ class Track:
     """An animation track: ``target`` (``"OBJECT/PROPERTY"`` or ``"OBJECT/BONE/PROPERTY"``)
     and its f-curve.
 
-    ``fcurve`` is a :class:`spline.fcurve.FCurve`, built from the checked JSON
-    on first access (so documents load without the engine); edits go through
-    it (mutate ``fcurve.keys`` then call ``fcurve.update()``).
+    ``fcurve`` is a :class:`spline.fcurve.FCurve`. :func:`load` builds it at
+    once; a track made from a checked dict (:meth:`from_dict`,
+    :meth:`Document.copy`) builds it on first access. Edits go through it
+    (mutate ``fcurve.keys`` then call ``fcurve.update()``).
     """
 
-    __slots__ = ("target", "_fcurve", "_data")
+    __slots__ = ("_target", "_fcurve", "_data")
+
+    #: Counts target changes of every track, so that :meth:`Document.track_for`'s
+    #: index notices a rename (the editor assigns ``track.target`` directly).
+    renames = 0
 
     def __init__(self, target: str, fcurve: FCurve | None = None, *, data: dict | None = None):
         if fcurve is None and data is None:
             raise TypeError("Track needs an fcurve or a checked track dict")
-        self.target = target
+        self._target = target
         self._fcurve = fcurve
         self._data = data
+
+    @property
+    def target(self) -> str:
+        return self._target
+
+    @target.setter
+    def target(self, value: str) -> None:
+        if value != self._target:
+            Track.renames += 1
+        self._target = value
 
     @classmethod
     def from_dict(cls, d: dict) -> Track:
@@ -294,9 +316,10 @@ class Track:
     @property
     def fcurve(self) -> FCurve:
         if self._fcurve is None:
-            from spline.fcurve import FCurve
-
-            self._fcurve = FCurve.from_dict(self._data)
+            self._fcurve = _curve_from_checked(self._data, "track")
+            # Rounding drift is settled as on loading; a handle really out of
+            # range (only made by a program, never loaded) is refused on saving.
+            _settle_stored_handles(self._data["keys"], self._fcurve.keys)
             self._data = None  # the FCurve is now the one source of truth
         return self._fcurve
 
@@ -310,9 +333,19 @@ class Track:
         return len(self._fcurve.keys) if self._fcurve is not None else len(self._data["keys"])
 
     def to_dict(self) -> dict:
-        """The track JSON dict (plain values; :func:`dumps` checks and canonicalises it)."""
+        """The track JSON dict (plain values; :func:`dumps` checks and canonicalises it).
+
+        Derived handles (``vector`` / ``auto`` / ``auto_clamped`` sides) are left
+        out: the file stores ``null`` for them, so what the engine computed for
+        them (however far out extreme keys put it) is never written or re-checked.
+        """
         if self._fcurve is not None:
             d = _plain(self._fcurve.to_dict())
+            for key in d["keys"]:
+                if key.get("handle_left_type") in DERIVED_HANDLE_TYPES:
+                    key.pop("handle_left", None)
+                if key.get("handle_right_type") in DERIVED_HANDLE_TYPES:
+                    key.pop("handle_right", None)
         else:
             d = copy.deepcopy(self._data)
         d["target"] = self.target
@@ -327,6 +360,39 @@ class Track:
 
     def __repr__(self) -> str:
         return f"Track({self.target!r}, {self.key_count} keys)"
+
+
+class _TrackList(list):
+    """``Document.tracks``: a plain list that counts its own changes.
+
+    The editor edits ``doc.tracks`` in place (append, ``del``, assignment), so
+    :meth:`Document.track_for` keeps its target index valid by comparing this
+    count (and :attr:`Track.renames`) with the ones it was built at: O(1) per
+    look-up instead of a scan of every track.
+    """
+
+    changes = 0
+
+    def _changed(self) -> None:
+        self.changes += 1
+
+
+def _counting(name: str):
+    method = getattr(list, name)
+
+    def counted(self, *args, **kwargs):
+        self._changed()
+        return method(self, *args, **kwargs)
+
+    counted.__name__ = name
+    counted.__doc__ = method.__doc__
+    return counted
+
+
+for _name in ("append", "extend", "insert", "pop", "remove", "clear", "sort", "reverse",
+              "__setitem__", "__delitem__", "__iadd__", "__imul__"):
+    setattr(_TrackList, _name, _counting(_name))
+del _name
 
 
 @dataclass
@@ -358,12 +424,25 @@ class Document:
                 return path
         raise KeyError(f"no path {name!r}")
 
+    def __setattr__(self, name: str, value: Any) -> None:
+        # Whatever list is assigned, the document keeps a counting copy of it (see
+        # _TrackList): edit ``doc.tracks`` afterwards, not the list that was given.
+        if name == "tracks" and type(value) is not _TrackList:
+            value = _TrackList(value)
+        object.__setattr__(self, name, value)
+
     def track_for(self, target: str) -> Track | None:
-        """The track animating ``target``, or None."""
-        for track in self.tracks:
-            if track.target == target:
-                return track
-        return None
+        """The track animating ``target``, or None (the first one, should there be two)."""
+        tracks = self.tracks
+        index = self.__dict__.get("_track_index")
+        if index is None or index[0] is not tracks or index[1] != (tracks.changes,
+                                                                    Track.renames):
+            by_target: dict[str, Track] = {}
+            for track in tracks:
+                by_target.setdefault(track.target, track)
+            index = (tracks, (tracks.changes, Track.renames), by_target)
+            object.__setattr__(self, "_track_index", index)
+        return index[2].get(target)
 
     def animatable_targets(self) -> list[str]:
         """Every valid track target, objects in list order, bones after their armature's own."""
@@ -457,36 +536,118 @@ def validate_file(path: str | os.PathLike) -> list[DocumentError]:
         data = parse_json(_decode(_read(source), source), source)
     except DocumentError as err:
         return [err]
-    errors = validate_all(data, source)
+    checked, errors = check_all(data, source)
     if errors:
         return errors
-    return list(_engine_problems(Document._from_checked(check_document(data, source)), source))
+    return list(_engine_problems(Document._from_checked(checked), source))
 
 
 def _engine_problems(doc: Document, source: str):
-    """DocumentErrors for tracks and paths the engine cannot build (normally none).
+    """DocumentErrors for what the engine refuses or computes out of range (normally none).
 
     The checker in :mod:`app.validation` mirrors the engine's rules; this is
-    the safety net that keeps a disagreement from surfacing as a traceback.
+    the safety net that keeps a disagreement from surfacing as a traceback,
+    and the one place that sees the handles the recalculation produces: a
+    free or aligned handle is saved as the engine leaves it, so it must stay
+    within the range the checker will demand of it when the file is saved
+    and read again.
     """
-    from spline.path import PathError
-
     for i, track in enumerate(doc.tracks):
         if track._fcurve is not None:
             continue
-        from spline.fcurve import FCurve
-
+        data = track._data
         try:
-            track.fcurve = FCurve.from_dict(track._data, where=f"tracks[{i}]")
+            track.fcurve = _curve_from_checked(data, f"tracks[{i}]")
         except ValueError as err:
             path, _, reason = str(err).partition(": ")
             yield DocumentError(source, path, reason)
+            continue
+        except ArithmeticError as err:  # an engine bug on extreme keys: still one line
+            yield DocumentError(source, f"tracks[{i}].keys",
+                                f"the engine cannot compute this curve ({err!r})")
+            continue
+        problem = _settle_stored_handles(data["keys"], track.fcurve.keys)
+        if problem:
+            yield DocumentError(source, f"tracks[{i}].{problem[0]}", problem[1])
     for i, motion_path in enumerate(doc.paths):
         try:
             motion_path.to_path2d()
-        except PathError as err:
+        except ValueError as err:  # PathError, or a refusal of the numpy underneath
             field_name, _, reason = str(err).partition(": ")
             yield DocumentError(source, f"paths[{i}].{field_name}", reason)
+        except ArithmeticError as err:
+            yield DocumentError(source, f"paths[{i}]",
+                                f"the engine cannot compute this path ({err!r})")
+
+
+def _curve_from_checked(data: dict, where: str) -> FCurve:
+    """The updated f-curve of a track dict the checker returned.
+
+    As ``FCurve.from_dict(data)``, without checking every key field again
+    (the checker did, and a long track has a million keys).
+    """
+    from spline.fcurve import FCurve, Key
+
+    keys = []
+    for k in data["keys"]:
+        key = Key(**k)
+        if key.handle_left is not None:
+            key.handle_left = tuple(key.handle_left)
+        if key.handle_right is not None:
+            key.handle_right = tuple(key.handle_right)
+        keys.append(key)
+    cycles = data["cycles"]
+    curve = FCurve(keys, extrapolation=data["extrapolation"],
+                   cycles=dict(cycles) if cycles is not None else None,
+                   auto_smoothing=data["auto_smoothing"])
+    try:
+        curve.update()
+    except ValueError as err:
+        raise ValueError(f"{where}.{err}") from None
+    return curve
+
+
+#: How far (relative) the float32 recalculation may carry a stored handle past
+#: ±MAX_MAGNITUDE and still be brought back to it: an aligned handle is
+#: re-rounded on every load, a few float32 ulps (6e-8 each) at a time.
+_HANDLE_DRIFT = 1e-6
+
+
+def _settle_stored_handles(given: list[dict], keys: list) -> tuple[str, str] | None:
+    """Keep every free / aligned handle of ``keys`` (after ``update()``) within
+    ±MAX_MAGNITUDE, as the file that saves them must be; returns (JSON path under
+    the track, reason) for the first one the recalculation sends out of range,
+    else None.
+
+    An aligned handle is turned to oppose its neighbour, keeping its length, so
+    keys near the range's edge can push it out: that is refused. Rounding
+    drift past the edge is clamped back instead, so that a document that
+    loads always saves, and what it saves always loads again. Derived handles
+    are not saved and need neither.
+    """
+    derived = DERIVED_HANDLE_TYPES
+    limit = MAX_MAGNITUDE
+    with_stored = [key for key in keys  # most keys have none: one cheap pass
+                   if key.handle_left_type not in derived or key.handle_right_type not in derived]
+    for key in with_stored:
+        for side in ("left", "right"):
+            handle = getattr(key, f"handle_{side}")
+            if getattr(key, f"handle_{side}_type") in derived or handle is None:
+                continue
+            x, y = handle
+            if abs(x) <= limit and abs(y) <= limit:
+                continue
+            if abs(x) <= limit * (1 + _HANDLE_DRIFT) and abs(y) <= limit * (1 + _HANDLE_DRIFT):
+                setattr(key, f"handle_{side}", (max(-limit, min(limit, x)),
+                                                max(-limit, min(limit, y))))
+                continue
+            # (NaN ends here too) update() sorts the keys: name the key by its place in the file
+            index = next((n for n, k in enumerate(given) if k["frame"] == key.frame), None)
+            where = "keys" if index is None else f"keys[{index}]"
+            return (f"{where}.handle_{side}",
+                    f"must be a finite number within ±{limit:g} once the handles "
+                    f"are recalculated (they would put it at [{x:g}, {y:g}])")
+    return None
 
 
 def dumps(doc: Document) -> str:
@@ -536,8 +697,12 @@ def find_texture(name: str, base_dir: Path | None) -> Path | None:
 
 
 def _read(source: str) -> bytes:
+    from app.safe_io import UnsafePathError, read_regular_file
+
     try:
-        return Path(source).read_bytes()
+        return read_regular_file(source, MAX_DOCUMENT_BYTES, "file")
+    except UnsafePathError as err:  # a FIFO, a device, a folder, or too large
+        raise DocumentError(source, "", str(err)) from None
     except OSError as err:
         raise DocumentError(source, "", f"cannot read: {err.strerror or err}") from None
 

@@ -19,6 +19,9 @@ __all__ = [
     "MAX_GLTF_BYTES",
     "MAX_GLTF_ELEMENTS",
     "MAX_GLTF_ELEMENTS_PER_BYTE",
+    "MAX_IMPORTED_ITEMS",
+    "MAX_FRAME_FILE_BYTES",
+    "MAX_POLYGON_POINTS",
     "MAX_IMAGE_SIDE",
     "MAX_INT_DIGITS",
     "MAX_JSON_DEPTH",
@@ -57,6 +60,18 @@ MAX_IMAGE_SIDE = 16384
 
 #: Largest texture file read (bytes).
 MAX_TEXTURE_BYTES = 256 * 1024 * 1024
+
+#: Most points in one polygon: the renderer's ear clipping is quadratic (a
+#: 4,096-point comb already takes seconds) and so is the worst case of the
+#: self-crossing check.
+MAX_POLYGON_POINTS = 4096
+
+#: Most keys, objects and mesh vertices one glTF import may write: beyond this
+#: the document would exceed MAX_DOCUMENT_BYTES and could not be opened again.
+MAX_IMPORTED_ITEMS = 250_000
+
+#: Largest ``sample --at-file`` list (bytes): a million frames is about 10 MB.
+MAX_FRAME_FILE_BYTES = 64 * 1024 * 1024
 
 #: Most bones in one armature: the skinning shader holds the bone matrices in
 #: one uniform block, and OpenGL guarantees only 16 KiB for it (32 bytes a bone).

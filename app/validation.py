@@ -1,11 +1,17 @@
 """Checking an Inbetween document: JSON values in, canonical checked values out.
 
-This is the one boundary where user data is distrusted. :func:`check_document`
-walks the parsed JSON once, converts every number to a finite float (or an int
-where the format wants an index), fills in defaults, and returns a *canonical*
-plain dict (fixed key order, every optional field present). Everything behind
-it (the dataclasses in :mod:`app.document`, the engine, the renderer) trusts
-its input.
+:func:`parse_json` refuses what Python's parser would choke on or take long
+over (integer literals longer than :data:`app.limits.MAX_INT_DIGITS`, nesting
+deeper than :data:`app.limits.MAX_JSON_DEPTH`). :func:`check_document` walks
+the parsed JSON once, converts every number to a float of magnitude at most
+:data:`app.limits.MAX_MAGNITUDE` (or an int where the format wants an
+index), refuses strings that cannot be written back as UTF-8, fills in
+defaults, and returns a *canonical* plain dict (fixed key order, every
+optional field present). The dataclasses in :mod:`app.document` take that dict
+as it is; the engine (:mod:`spline`) is also used without a document, so it
+keeps its own checks, and :mod:`app.document` reports anything it still
+refuses (a path whose length overflows, a handle the recalculation pushes out
+of range) with the JSON path too.
 
 Errors name the file, the JSON path and the reason, in one line::
 
@@ -21,8 +27,17 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from collections.abc import Callable
 from typing import Any
+
+from app.limits import (
+    MAX_BONES,
+    MAX_INT_DIGITS,
+    MAX_JSON_DEPTH,
+    MAX_MAGNITUDE,
+    MAX_POLYGON_POINTS,
+)
 
 FORMAT = "inbetween"
 VERSION = 1
@@ -191,16 +206,46 @@ def _join(path: str, key: str | int) -> str:
 # ---------------------------------------------------------------------------
 
 
+#: Every number of a document lies within ±MAX_MAGNITUDE (see app/limits.py).
+_IN_RANGE = f"must be a finite number within ±{MAX_MAGNITUDE:g}"
+
+
+class _LongInteger(float):
+    """An integer literal longer than MAX_INT_DIGITS, as :func:`parse_json` reads it.
+
+    No number of a document needs that many digits, converting one costs time
+    quadratic in its length, and Python refuses past 4,300 digits (with a
+    traceback); so the parser keeps only the length. As an infinite float it
+    fails every number check, which reports it at its JSON path.
+    """
+
+    def __new__(cls, literal: str) -> _LongInteger:
+        self = super().__new__(cls, "-inf" if literal.startswith("-") else "inf")
+        self.digits = len(literal.lstrip("-"))
+        return self
+
+
 def _number(value: Any, path: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise _Bad(path, f"must be a finite number (got {_json_type(value)})")
+    if isinstance(value, _LongInteger):
+        raise _Bad(path, f"{_IN_RANGE} (got an integer of {value.digits} digits)")
     try:
         result = float(value)
-    except OverflowError:  # a huge JSON integer
-        raise _Bad(path, "must be a finite number") from None
+    except OverflowError:  # a huge integer handed to validate_all directly
+        raise _Bad(path, f"{_IN_RANGE} (got an integer of {_digits(value)} digits)") from None
     if not math.isfinite(result):
         raise _Bad(path, "must be a finite number")
+    if abs(result) > MAX_MAGNITUDE:
+        raise _Bad(path, f"{_IN_RANGE} (got {result:g})")
     return result
+
+
+def _digits(number: int) -> int:
+    """Decimal digits of ``number``, without str() (which refuses over 4,300 digits)."""
+    number = abs(number)
+    digits = max(1, int(number.bit_length() * math.log10(2)))
+    return digits + 1 if number >= 10**digits else digits
 
 
 def _positive(value: Any, path: str) -> float:
@@ -242,10 +287,26 @@ def _boolean(value: Any, path: str) -> bool:
     return value
 
 
+# JSON's \uXXXX escapes can spell half of a surrogate pair on its own; such a
+# string is not Unicode text and cannot be saved as UTF-8 (a valid pair is
+# joined into one character by the parser, so every match here is lone).
+_SURROGATE = re.compile("[\ud800-\udfff]")
+
+
 def _string(value: Any, path: str) -> str:
     if not isinstance(value, str):
         raise _Bad(path, f"must be a string (got {_json_type(value)})")
+    if not value.isascii():
+        lone = _SURROGATE.search(value)
+        if lone:
+            raise _Bad(path, f"contains a lone surrogate (U+{ord(lone.group()):04X}), which "
+                             "is not text and could not be saved as UTF-8")
     return value
+
+
+def _printable(key: Any) -> str:
+    """A field name as it can be shown in a message (lone surrogates escaped)."""
+    return str(key).encode("utf-8", "backslashreplace").decode("utf-8")
 
 
 def _name(value: Any, path: str) -> str:
@@ -299,12 +360,84 @@ _vec2 = _fixed(_number, 2, "[x, y]")
 _color = _fixed(_unit, 3, "[r, g, b]")
 
 
-def _list_of(convert: Callable[[Any, str], Any], min_items: int = 0):
+def _list_of(convert: Callable[[Any, str], Any], min_items: int = 0,
+             plain: Callable[[list], list | None] | None = None):
+    """Check every item with ``convert``; ``plain`` (see :func:`_plain_rows`) may give
+    the same result for the whole list at once, or None to have each item checked."""
     def convert_list(value: Any, path: str) -> list:
         items = _array(value, path, min_items)
+        if plain is not None:
+            rows = plain(items)
+            if rows is not None:
+                return rows
         return [convert(item, _join(path, i)) for i, item in enumerate(items)]
 
     return convert_list
+
+
+def _plain_rows(size: int, low: float, high: float | None, integer: bool = False):
+    """A whole-list check for rows of ``size`` numbers (vertices, triangles, weights).
+
+    Returns what checking each row with ``_fixed(_number / _unit / _index, size)``
+    returns when every row is a plain list of ints or floats within
+    [low, high] (ints only, if ``integer``), else None: then the rows are
+    checked one by one, which finds and words the problem. A mesh has one row
+    per vertex, and this costs a few C-speed passes instead of a dozen calls
+    a row.
+    """
+    allowed = {int} if integer else {int, float}
+
+    def rows(items: list) -> list | None:
+        import numpy as np
+
+        for row in items:
+            if type(row) is not list or len(row) != size:
+                return None
+        flat = [number for row in items for number in row]
+        if not set(map(type, flat)) <= allowed:
+            return None  # (a bool, a string, a _LongInteger, ...)
+        try:
+            numbers = np.array(flat, dtype=np.int64 if integer else np.float64)
+        except OverflowError:
+            return None
+        in_range = numbers >= low
+        if high is not None:
+            in_range &= numbers <= high  # NaN fails both
+        if not in_range.all():
+            return None
+        return numbers.reshape(-1, size).tolist()
+
+    return rows
+
+
+_VEC2_ROWS = _plain_rows(2, -MAX_MAGNITUDE, MAX_MAGNITUDE)
+_TRIANGLE_ROWS = _plain_rows(3, 0, None, integer=True)
+_JOINT_ROWS = _plain_rows(INFLUENCES, 0, None, integer=True)
+_WEIGHT_ROWS = _plain_rows(INFLUENCES, 0.0, 1.0)
+
+
+def _indices_at_least(rows: list[list[int]], limit: int) -> list[tuple[int, int]]:
+    """(row, column) of every checked index in ``rows`` that is ``limit`` or more, in order."""
+    import numpy as np
+
+    if not rows:
+        return []
+    try:
+        table = np.array(rows, dtype=np.int64)
+    except OverflowError:  # an index beyond 2**63: look row by row
+        return [(i, j) for i, row in enumerate(rows) for j, v in enumerate(row) if v >= limit]
+    return [(int(i), int(j)) for i, j in np.argwhere(table >= limit)]
+
+
+def _rows_off_one(rows: list[list[float]]) -> list[int]:
+    """Rows of skin weights whose exact sum (math.fsum) is off 1 by more than the tolerance."""
+    import numpy as np
+
+    if not rows:
+        return []
+    sums = np.array(rows).sum(axis=1)  # a float sum of 4 numbers in 0..1 is off by < 1e-15
+    maybe = np.flatnonzero(np.abs(sums - 1.0) > WEIGHT_SUM_TOLERANCE - 1e-12)
+    return [int(i) for i in maybe if abs(math.fsum(rows[i]) - 1.0) > WEIGHT_SUM_TOLERANCE]
 
 
 # ---------------------------------------------------------------------------
@@ -353,7 +486,7 @@ class _Checker:
             raise _SkipItem
         for key in value:
             if key not in allowed:
-                self.report(_join(path, key), f"unknown field of {what} "
+                self.report(_join(path, _printable(key)), f"unknown field of {what} "
                                               f"(allowed: {', '.join(allowed)})")
         return value
 
@@ -480,23 +613,25 @@ class _Checker:
         out["height"] = self.field(value, "height", path, _positive, DEFAULT_SIZE)
 
     def kind_polygon(self, value: dict, path: str, out: dict) -> None:
-        points = self.field(value, "points", path, _list_of(_vec2, 3))
+        points = self.field(value, "points", path, _list_of(_vec2, 3, _VEC2_ROWS))
         where = _join(path, "points")
-        problem = _polygon_problem(points)
-        if problem:
-            self.report(where, problem)
+        if len(points) > MAX_POLYGON_POINTS:
+            self.report(where, f"has {len(points):,} points, more than the limit of "
+                               f"{MAX_POLYGON_POINTS:,} for a polygon")
+        else:
+            problem = _polygon_problem(points)
+            if problem:
+                self.report(where, problem)
         out["points"] = points
 
     def kind_mesh(self, value: dict, path: str, out: dict) -> None:
-        vertices = self.field(value, "vertices", path, _list_of(_vec2, 3))
-        triangles = self.field(value, "triangles", path, _list_of(_triangle, 1))
+        vertices = self.field(value, "vertices", path, _list_of(_vec2, 3, _VEC2_ROWS))
+        triangles = self.field(value, "triangles", path, _list_of(_triangle, 1, _TRIANGLE_ROWS))
         n = len(vertices)
-        for i, tri in enumerate(triangles):
-            for j, vertex in enumerate(tri):
-                if vertex >= n:
-                    self.report(f"{path}.triangles[{i}][{j}]",
-                                f"vertex index {vertex} out of range (the mesh has {n} vertices)")
-        uvs = self.field(value, "uvs", path, _optional(_list_of(_vec2)), None)
+        for i, j in _indices_at_least(triangles, n):
+            self.report(f"{path}.triangles[{i}][{j}]",
+                        f"vertex index {triangles[i][j]} out of range (the mesh has {n} vertices)")
+        uvs = self.field(value, "uvs", path, _optional(_list_of(_vec2, 0, _VEC2_ROWS)), None)
         if uvs is not None and len(uvs) != n:
             self.report(f"{path}.uvs", f"must have one [u, v] per vertex ({n}), got {len(uvs)}")
         out["vertices"], out["triangles"], out["uvs"] = vertices, triangles, uvs
@@ -511,10 +646,10 @@ class _Checker:
                 self.mapping(value, path, ("armature", "joints", "weights"), "a skin")
                 out = {
                     "armature": self.field(value, "armature", path, _name),
-                    "joints": self.field(value, "joints", path,
-                                         _list_of(_fixed(_index, INFLUENCES, "[b0, b1, b2, b3]"))),
-                    "weights": self.field(value, "weights", path,
-                                          _list_of(_fixed(_unit, INFLUENCES, "[w0, w1, w2, w3]"))),
+                    "joints": self.field(value, "joints", path, _list_of(
+                        _fixed(_index, INFLUENCES, "[b0, b1, b2, b3]"), 0, _JOINT_ROWS)),
+                    "weights": self.field(value, "weights", path, _list_of(
+                        _fixed(_unit, INFLUENCES, "[w0, w1, w2, w3]"), 0, _WEIGHT_ROWS)),
                 }
             except _SkipItem:
                 return None
@@ -522,17 +657,20 @@ class _Checker:
                 if len(out[key]) != n_vertices:
                     self.report(f"{path}.{key}", f"must have one row per vertex ({n_vertices}), "
                                                  f"got {len(out[key])}")
-            for i, row in enumerate(out["weights"]):
-                total = math.fsum(row)
-                if abs(total - 1.0) > WEIGHT_SUM_TOLERANCE:
-                    self.report(f"{path}.weights[{i}]", f"must sum to 1 (got {total!r})")
+            for i in _rows_off_one(out["weights"]):
+                total = math.fsum(out["weights"][i])
+                self.report(f"{path}.weights[{i}]", f"must sum to 1 (got {total!r})")
             return out
 
         return convert
 
     def kind_armature(self, value: dict, path: str, out: dict) -> None:
-        bones = self.items(value, "bones", path, self.bone)
         where = _join(path, "bones")
+        given = value.get("bones")
+        if isinstance(given, list) and len(given) > MAX_BONES:
+            self.report(where, f"has {len(given):,} bones, more than the limit of "
+                               f"{MAX_BONES} per armature (the skinning shader's)")
+        bones = self.items(value, "bones", path, self.bone)
         seen: set[str] = set()
         for i, bone in enumerate(bones):
             if bone["name"] in seen:
@@ -573,7 +711,7 @@ class _Checker:
         kind = self.field(value, "kind", path, _enum(PATH_KINDS)) if "kind" in value else "bezier"
         self.mapping(value, path, _PATH_KEYS[kind], f"a {kind} path")
         out: dict[str, Any] = {"name": name, "kind": kind}
-        points = self.field(value, "points", path, _list_of(_vec2, 2))
+        points = self.field(value, "points", path, _list_of(_vec2, 2, _VEC2_ROWS))
         closed = self.field(value, "closed", path, _boolean, False)
         out["points"] = points
         if kind == "bezier":
@@ -595,7 +733,7 @@ class _Checker:
                 joints = ["smooth"] * n_joints
             out["joints"] = joints
         elif kind == "hermite":
-            tangents = self.field(value, "tangents", path, _list_of(_vec2))
+            tangents = self.field(value, "tangents", path, _list_of(_vec2, 0, _VEC2_ROWS))
             if len(tangents) != len(points):
                 self.report(f"{path}.tangents", f"must have one tangent per point "
                                                 f"({len(points)}), got {len(tangents)}")
@@ -627,7 +765,15 @@ class _Checker:
         if not isinstance(value["keys"], list) or not value["keys"]:
             self.report(where, "must be an array of at least 1 key")
             raise _SkipItem
-        keys = self.items(value, "keys", path, self.key)
+        keys = []
+        for i, item in enumerate(value["keys"]):
+            checked = _plain_key(item)
+            if checked is None:  # something to report: the full check says what
+                try:
+                    checked = self.key(item, f"{where}[{i}]")
+                except _SkipItem:
+                    continue
+            keys.append(checked)
         if not keys:
             raise _SkipItem
         out["keys"] = keys
@@ -666,7 +812,8 @@ class _Checker:
         for side in ("left", "right"):
             handle = self.field(value, f"handle_{side}", path, _optional(_vec2), None)
             kind = out[f"handle_{side}_type"]
-            if handle is None and kind not in DERIVED_HANDLE_TYPES:
+            given = value.get(f"handle_{side}") is not None  # (if bad, reported just now)
+            if handle is None and kind not in DERIVED_HANDLE_TYPES and not given:
                 self.report(_join(path, f"handle_{side}"),
                             f"is required when handle_{side}_type is {kind!r} "
                             "(an absolute [frame, value] point)")
@@ -727,28 +874,89 @@ class _Checker:
             self.report(f"{where}.armature", f"{what} ({skin['armature']!r})")
             return
         n_bones = len(armature["bones"])
-        for i, row in enumerate(skin["joints"]):
-            for j, bone in enumerate(row):
-                if bone >= n_bones:
-                    self.report(f"{where}.joints[{i}][{j}]",
-                                f"bone index {bone} out of range (armature "
-                                f"{armature['name']!r} has {n_bones} bones)")
+        for i, j in _indices_at_least(skin["joints"], n_bones):
+            self.report(f"{where}.joints[{i}][{j}]",
+                        f"bone index {skin['joints'][i][j]} out of range (armature "
+                        f"{armature['name']!r} has {n_bones} bones)")
 
     def check_parent_cycles(self, objects: list[dict], by_name: dict[str, dict]) -> None:
-        reported: set[str] = set()
+        # Each object is walked up from once: a walk ends at an object an earlier
+        # walk settled, so a chain of n objects costs O(n), not O(n²) walks of
+        # O(n) look-ups. The first walk into a cycle reports it, from the first
+        # cycle member it reached.
+        settled: set[str] = set()
         for obj in objects:
-            chain = [obj["name"]]
-            current = obj
-            while current["parent"] in by_name:
-                current = by_name[current["parent"]]
-                if current["name"] in chain:
-                    cycle = chain[chain.index(current["name"]):] + [current["name"]]
-                    if not reported.intersection(cycle):
-                        where = f"{self.where[id(by_name[cycle[0]])]}.parent"
-                        self.report(where, "parent cycle: " + " -> ".join(cycle))
-                        reported.update(cycle)
+            walk: dict[str, None] = {}  # names on this walk, in order
+            name, again = obj["name"], None
+            while name not in settled:
+                if name in walk:
+                    again = name
                     break
-                chain.append(current["name"])
+                walk[name] = None
+                parent = by_name[name]["parent"] if name in by_name else None
+                if parent is None or parent not in by_name:
+                    break
+                name = parent
+            if again is not None:
+                names = list(walk)
+                cycle = names[names.index(again):] + [again]
+                where = f"{self.where[id(by_name[cycle[0]])]}.parent"
+                self.report(where, "parent cycle: " + " -> ".join(cycle))
+            settled.update(walk)
+
+
+_KEY_TEMPLATE: dict[str, Any] = {"frame": None, "value": None, **KEY_DEFAULTS}
+_KEY_FIELDS = frozenset(_KEY_KEYS)
+_KEY_NUMBERS = ("frame", "value", "back", "amplitude", "period")
+_KEY_CHOICES = (("interpolation", frozenset(INTERPOLATIONS)), ("easing", frozenset(EASINGS)),
+                ("handle_left_type", frozenset(HANDLE_TYPES)),
+                ("handle_right_type", frozenset(HANDLE_TYPES)))
+_DERIVED = frozenset(DERIVED_HANDLE_TYPES)
+
+
+def _plain_number(value: Any) -> bool:
+    kind = type(value)  # exact: a bool or a _LongInteger is not plain
+    return (kind is float or kind is int) and -MAX_MAGNITUDE <= value <= MAX_MAGNITUDE
+
+
+def _plain_key(value: Any) -> dict | None:
+    """What :meth:`_Checker.key` returns for ``value``, when the key has nothing to
+    report; None otherwise (the full check then finds and words the problem).
+
+    Keys are most of a document (a long track has a million), and the full
+    check costs a dozen calls per key; this one is a few dict operations.
+    """
+    if type(value) is not dict or not _KEY_FIELDS.issuperset(value):
+        return None
+    out = _KEY_TEMPLATE.copy()
+    out.update(value)  # the template's order is the canonical order
+    for name in _KEY_NUMBERS:  # (_plain_number, inlined: five per key)
+        number = out[name]
+        kind = type(number)
+        if kind is float:
+            if not -MAX_MAGNITUDE <= number <= MAX_MAGNITUDE:  # NaN fails this too
+                return None
+        elif kind is int and -MAX_MAGNITUDE <= number <= MAX_MAGNITUDE:
+            out[name] = float(number)
+        else:
+            return None
+    for name, allowed in _KEY_CHOICES:
+        choice = out[name]
+        if type(choice) is not str or choice not in allowed:
+            return None
+    for side in ("handle_left", "handle_right"):
+        handle = out[side]
+        if handle is not None:
+            if (type(handle) is not list or len(handle) != 2
+                    or not _plain_number(handle[0]) or not _plain_number(handle[1])):
+                return None
+            handle = [float(handle[0]), float(handle[1])]
+        if out[side + "_type"] in _DERIVED:
+            handle = None  # derived data is not kept (see _Checker.key)
+        elif handle is None:
+            return None  # a free or aligned side needs its handle
+        out[side] = handle
+    return out
 
 
 def _triangle(value: Any, path: str) -> list[int]:
@@ -784,30 +992,83 @@ def _known(names: list[str], limit: int = 8) -> str:
 
 def _polygon_problem(points: list[list[float]]) -> str | None:
     """Why ``points`` is not a simple polygon with area, or None."""
-    n = len(points)
-    area = 0.5 * math.fsum(points[i][0] * points[(i + 1) % n][1] -
-                           points[(i + 1) % n][0] * points[i][1] for i in range(n))
+    import numpy as np
+
+    a = np.asarray(points, dtype=np.float64)
+    b = np.roll(a, -1, axis=0)  # edge i runs from a[i] to b[i] = a[i + 1]
+    area = 0.5 * math.fsum((a[:, 0] * b[:, 1] - b[:, 0] * a[:, 1]).tolist())
     if abs(area) < 1e-12:
         return "the polygon has no area (points are collinear or coincide)"
-    if n <= 256:  # the O(n^2) edge test is cheap for hand-made polygons only
-        for i in range(n):
-            a, b = points[i], points[(i + 1) % n]
-            for j in range(i + 2, n):
-                if i == 0 and j == n - 1:
-                    continue  # adjacent through the closing edge
-                c, d = points[j], points[(j + 1) % n]
-                if _segments_cross(a, b, c, d):
-                    return f"the polygon crosses itself (edges {i} and {j})"
+    crossing = _first_crossing(a, b)
+    if crossing is not None:
+        return f"the polygon crosses itself (edges {crossing[0]} and {crossing[1]})"
     return None
 
 
-def _segments_cross(a, b, c, d) -> bool:
-    def orient(p, q, r) -> float:
-        return (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
+#: Edge pairs tested per numpy pass in :func:`_first_crossing` (bounds its
+#: temporaries to a few tens of MB, whatever the polygon).
+_PAIR_CHUNK = 1 << 18
 
-    d1, d2 = orient(c, d, a), orient(c, d, b)
-    d3, d4 = orient(a, b, c), orient(a, b, d)
-    return ((d1 > 0) != (d2 > 0) and d1 * d2 != 0) and ((d3 > 0) != (d4 > 0) and d3 * d4 != 0)
+
+def _first_crossing(a, b) -> tuple[int, int] | None:
+    """The first pair (i, j), i < j, of non-adjacent polygon edges a[i]–b[i] and
+    a[j]–b[j] that cross (strictly: touching or overlapping does not count).
+
+    Only pairs whose bounding boxes overlap can cross: edges are sorted by
+    where they start along x (or y), edge s can only meet the edges that start
+    before it ends, and those are tested in chunks with vectorized orientation
+    tests. An ordinary outline has a handful of such pairs per edge; the worst
+    case (boxes overlapping along both axes, as in a many-pointed star) is all
+    n²/2 pairs, which :data:`MAX_POLYGON_POINTS` bounds.
+    """
+    import numpy as np
+
+    n = len(a)
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+
+    def sweep(axis: int):
+        order = np.argsort(lo[:, axis], kind="stable")
+        reach = np.searchsorted(lo[order, axis], hi[order, axis], side="right")
+        # edges after s (in this order) that start before s ends
+        return order, reach - np.arange(n) - 1
+
+    # Sweep along the axis that leaves fewer candidates (a comb of long
+    # horizontal teeth overlaps everywhere in x, hardly at all in y).
+    order, counts = min(sweep(0), sweep(1), key=lambda swept: int(swept[1].sum()))
+    first = np.concatenate([[0], np.cumsum(counts)])  # pair number of s's first candidate
+    best: tuple[int, int] | None = None
+    s0 = 0
+    while s0 < n and first[s0] < first[-1]:
+        s1 = max(s0 + 1, int(np.searchsorted(first, first[s0] + _PAIR_CHUNK, "right")) - 1)
+        s1 = min(s1, n)
+        s = np.repeat(np.arange(s0, s1), counts[s0:s1])
+        t = s + 1 + np.arange(len(s)) - (first[s] - first[s0])
+        i, j = order[s], order[t]
+        gap = (j - i) % n
+        keep = ((lo[i, 1] <= hi[j, 1]) & (lo[j, 1] <= hi[i, 1])
+                & (gap != 1) & (gap != n - 1))  # neighbours share a vertex
+        i, j = i[keep], j[keep]
+        hit = _cross(a[i], b[i], a[j], b[j])
+        if hit.any():
+            lo_ij = np.minimum(i[hit], j[hit])
+            hi_ij = np.maximum(i[hit], j[hit])
+            k = np.lexsort((hi_ij, lo_ij))[0]
+            pair = (int(lo_ij[k]), int(hi_ij[k]))
+            best = pair if best is None else min(best, pair)
+        s0 = s1
+    return best
+
+
+def _cross(a, b, c, d):
+    """Whether segments a–b and c–d cross at a point inside both (arrays of (k, 2) points)."""
+    import numpy as np
+
+    def side(p, q, r):
+        # sign of the orientation of r relative to the line p → q
+        return np.sign((q[:, 0] - p[:, 0]) * (r[:, 1] - p[:, 1])
+                       - (q[:, 1] - p[:, 1]) * (r[:, 0] - p[:, 0]))
+
+    return ((side(c, d, a) * side(c, d, b) < 0) & (side(a, b, c) * side(a, b, d) < 0))
 
 
 # ---------------------------------------------------------------------------
@@ -868,28 +1129,85 @@ def bezier_joint_count(n_points: int, closed: bool) -> int:
 
 
 def parse_json(text: str, source: str) -> Any:
-    """Parse JSON text strictly: no NaN/Infinity literals, no duplicate keys."""
+    """Parse JSON text strictly: no NaN/Infinity literals, no duplicate keys, no
+    nesting deeper than :data:`MAX_JSON_DEPTH`; integer literals longer than
+    :data:`MAX_INT_DIGITS` are kept as :class:`_LongInteger` (refused, with their
+    JSON path, by the number checks)."""
 
     def no_constants(name: str) -> Any:
         raise _Bad("", f"{name} is not allowed (numbers must be finite)")
 
     def no_duplicates(pairs: list[tuple[str, Any]]) -> dict:
-        result: dict[str, Any] = {}
-        for key, value in pairs:
-            if key in result:
-                raise _Bad("", f"duplicate key {key!r} in a JSON object")
-            result[key] = value
+        result = dict(pairs)
+        if len(result) != len(pairs):  # rare: find the first repeated key to name it
+            seen: set[str] = set()
+            for key, _ in pairs:
+                if key in seen:
+                    raise _Bad("", f"duplicate key {key!r} in a JSON object")
+                seen.add(key)
         return result
 
+    def integer(literal: str) -> Any:
+        return _LongInteger(literal) if len(literal) > MAX_INT_DIGITS else int(literal)
+
+    data = text.encode("utf-8", "surrogatepass")
+    depth = _nesting_depth(data)
+    if depth > MAX_JSON_DEPTH:
+        raise DocumentError(source, "", f"invalid JSON: nested {depth} levels deep, more than "
+                                        f"the limit of {MAX_JSON_DEPTH}")
+    # The integer hook costs a Python call per integer: only pay for it when the
+    # text has a run of digits long enough to need it.
+    hooks = {"parse_int": integer} if _has_digit_run(data, MAX_INT_DIGITS + 1) else {}
     try:
-        return json.loads(text, parse_constant=no_constants, object_pairs_hook=no_duplicates)
+        return json.loads(text, parse_constant=no_constants, object_pairs_hook=no_duplicates,
+                          **hooks)
     except json.JSONDecodeError as err:
         raise DocumentError(source, "", f"invalid JSON at line {err.lineno}, column {err.colno}: "
                                         f"{err.msg}") from None
     except _Bad as bad:
         raise DocumentError(source, "", f"invalid JSON: {bad.reason}") from None
-    except RecursionError:
+    except RecursionError:  # pragma: no cover - the depth check comes first
         raise DocumentError(source, "", "invalid JSON: nested too deeply") from None
+
+
+#: Bytes scanned per numpy pass by :func:`_nesting_depth`.
+_SCAN_CHUNK = 1 << 24
+_DIGITS_AS_ZERO = bytes.maketrans(b"123456789", b"000000000")
+#: Every byte but ``"[]{}``: what :func:`_nesting_depth` deletes before counting.
+_NOT_STRUCTURE = bytes(b for b in range(256) if b not in b'"[]{}')
+
+
+def _nesting_depth(data: bytes) -> int:
+    """The deepest nesting of ``[``/``{`` outside strings in JSON text ``data`` (UTF-8).
+
+    Linear and vectorized, so that it costs little next to the parse itself:
+    escaped backslashes and quotes are removed first, after which every ``"``
+    opens or closes a string, and a bracket counts only where an even number of
+    quotes precede it. Invalid JSON may give any number (the parser refuses it).
+    """
+    import numpy as np
+
+    if b"\\" in data:  # left to right, as the parser pairs them
+        data = data.replace(b"\\\\", b"").replace(b"\\\"", b"")
+    data = data.translate(None, _NOT_STRUCTURE)  # keep only quotes and brackets
+    deepest = depth = 0
+    in_string = False  # whether the chunk starts inside a string
+    for start in range(0, len(data), _SCAN_CHUNK):
+        chunk = np.frombuffer(data, np.uint8, min(_SCAN_CHUNK, len(data) - start), start)
+        inside = np.logical_xor.accumulate(chunk == ord('"')) ^ in_string
+        in_string = bool(inside[-1])
+        opening = (chunk == ord("[")) | (chunk == ord("{"))
+        where = np.flatnonzero((chunk != ord('"')) & ~inside)
+        if len(where):
+            levels = depth + np.cumsum(np.where(opening[where], 1, -1))
+            deepest = max(deepest, int(levels.max()))
+            depth = int(levels[-1])
+    return deepest
+
+
+def _has_digit_run(data: bytes, length: int) -> bool:
+    """Whether ``data`` holds ``length`` ASCII digits in a row (two C passes)."""
+    return b"0" * length in data.translate(_DIGITS_AS_ZERO)
 
 
 def check_document(data: Any, source: str = "<document>") -> dict:
@@ -902,12 +1220,21 @@ def check_document(data: Any, source: str = "<document>") -> dict:
 
 def validate_all(data: Any, source: str = "<document>") -> list[DocumentError]:
     """Every problem found in a parsed document (empty when it is valid)."""
+    return check_all(data, source)[1]
+
+
+def check_all(data: Any, source: str = "<document>") -> tuple[dict | None, list[DocumentError]]:
+    """``(canonical dict, [])`` for a valid document, ``(None, every problem)`` otherwise.
+
+    One pass does both: what ``inbetween validate`` needs to go on to the
+    engine's checks without walking the document a second time.
+    """
     checker = _Checker(source, collect=True)
     try:
-        checker.document(data)
+        checked = checker.document(data)
     except _SkipItem:
-        pass
-    return checker.errors
+        checked = None
+    return (None, checker.errors) if checker.errors else (checked, [])
 
 
 def check_track(data: Any, source: str = "<track>") -> dict:

@@ -489,12 +489,19 @@ def _tridiagonal(a, b, c, d):
     n = len(b)
     c1 = [0.0] * n
     d1 = [0.0] * n
-    c_prev = c1[0] = float(c[0]) / float(b[0])
-    d_prev = d1[0] = float(d[0]) / float(b[0])
-    for i in range(1, n):
-        den = float(b[i]) - float(a[i]) * c_prev
-        c_prev = c1[i] = float(c[i]) / den
-        d_prev = d1[i] = (float(d[i]) - float(a[i]) * d_prev) / den
+    try:
+        c_prev = c1[0] = float(c[0]) / float(b[0])
+        d_prev = d1[0] = float(d[0]) / float(b[0])
+        for i in range(1, n):
+            den = float(b[i]) - float(a[i]) * c_prev
+            c_prev = c1[i] = float(c[i]) / den
+            d_prev = d1[i] = (float(d[i]) - float(a[i]) * d_prev) / den
+    except ZeroDivisionError:
+        # C divides by zero to inf / NaN, and the caller gives up on a result
+        # that is not finite (Blender then leaves the handles unsmoothed); the
+        # same, without Python's exception (keys at extreme, float32-rounded
+        # frames can make a pivot exactly zero).
+        return [_F32(np.nan)] * n
     x = [_ZERO] * n
     x_prev = d_prev
     x[n - 1] = _F32(x_prev)

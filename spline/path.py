@@ -30,10 +30,15 @@ import numpy as np
 
 from . import bases
 
-__all__ = ["PATH_KINDS", "JOINT_KINDS", "PathError", "Path2D"]
+__all__ = ["PATH_KINDS", "JOINT_KINDS", "MAX_COORDINATE", "PathError", "Path2D"]
 
 PATH_KINDS = ("bezier", "hermite", "catmull_rom")
 JOINT_KINDS = ("corner", "aligned", "smooth")
+#: Largest magnitude of a point or tangent coordinate: lengths, distances and
+#: picking square coordinate differences, which stay finite below 1e154 (the
+#: Bézier control points may reach 4× this: a hermite knot plus a third of
+#: its tangent, a catmull_rom knot plus its tension's share).
+MAX_COORDINATE = 1e150
 
 
 class PathError(ValueError):
@@ -71,18 +76,27 @@ def _point_array(value, field: str) -> np.ndarray:
         value = value.astype(float).tolist()
     if not isinstance(value, Sequence) or isinstance(value, str):
         raise PathError(f"{field}: must be a list of [x, y] points")
-    out = np.empty((len(value), 2))
+    rows = []
     for i, p in enumerate(value):
-        ok = isinstance(p, Sequence) and not isinstance(p, str) and len(p) == 2
+        ok = (isinstance(p, Sequence) and not isinstance(p, str) and len(p) == 2
+              and not isinstance(p[0], bool) and not isinstance(p[1], bool))
         if ok:
             try:
-                out[i] = [float(p[0]), float(p[1])]
+                rows.append((float(p[0]), float(p[1])))
             except (TypeError, ValueError):
                 ok = False
-        if not ok or isinstance(p[0], bool) or isinstance(p[1], bool):
+        if not ok:
             raise PathError(f"{field}[{i}]: must be [x, y] with two numbers, got {p!r}")
-        if not np.all(np.isfinite(out[i])):
-            raise PathError(f"{field}[{i}]: must be finite numbers, got {p!r}")
+    out = np.array(rows, dtype=float).reshape(-1, 2)
+    not_finite = np.flatnonzero(~np.isfinite(out).all(axis=1))
+    if len(not_finite):
+        i = int(not_finite[0])
+        raise PathError(f"{field}[{i}]: must be finite numbers, got {value[i]!r}")
+    too_far = np.flatnonzero(np.abs(out).max(axis=1, initial=0.0) > MAX_COORDINATE)
+    if len(too_far):
+        i = int(too_far[0])
+        raise PathError(f"{field}[{i}]: must be within ±{MAX_COORDINATE:g} (squared distances "
+                        f"would overflow), got {value[i]!r}")
     return out
 
 
@@ -108,6 +122,12 @@ def _segment_count(kind: str, n_points: int, closed: bool) -> int:
 def _unit(v: np.ndarray) -> tuple[np.ndarray, float]:
     n = float(np.hypot(v[0], v[1]))
     return (v / n if n > 0 else v), n
+
+
+def _units(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_unit` of every row of ``v`` (k, 2): unit rows (zero rows kept) and lengths."""
+    n = np.hypot(v[:, 0], v[:, 1])
+    return np.divide(v, n[:, None], out=v.copy(), where=n[:, None] > 0), n
 
 
 # ---------------------------------------------------------------------------
@@ -202,9 +222,9 @@ class Path2D:
                 )
             else:
                 self._joints = list(joints)
-        if kind == "bezier":
-            for j in range(len(self._joints)):
-                self._enforce_joint(j)
+        if kind == "bezier" and self._joints:
+            self._enforce_joints(range(len(self._joints)),
+                                 max(1.0, float(np.abs(self._points).max())))
         self._rebuild()
 
     # -- document form --------------------------------------------------
@@ -338,6 +358,12 @@ class Path2D:
         else:
             windows = bases.segment_windows(p, closed=self.closed)
             self._bez = bases.cardinal_to_bezier(windows, self._tension)
+        self._scale = max(1.0, float(np.abs(self._bez).max()))
+        if not self._scale <= 4.0 * MAX_COORDINATE:  # NaN fails too
+            # points are checked on the way in, so tangents or tension did it
+            cause = {"bezier": "points", "hermite": "tangents", "catmull_rom": "tension"}
+            raise PathError(f"{cause[self.kind]}: too large: the curve's control points "
+                            f"would reach {self._scale:g}")
         self._coef = bases.power_coefficients(bases.BEZIER, self._bez)
         self._build_length_table()
         t = np.linspace(0.0, 1.0, _PICK_SAMPLES + 1)
@@ -351,32 +377,46 @@ class Path2D:
 
     def _enforce_joint(self, j: int) -> None:
         """Make the handle pair at joint j obey its type, treating both sides alike."""
-        kind = self._joints[j]
-        if kind == "corner":
-            return
-        i_in, a, i_out = self._joint_anchor(j)
+        self._enforce_joints([j], max(1.0, float(np.abs(self._points).max())))
+
+    def _enforce_joints(self, joints, scale: float) -> None:
+        """:meth:`_enforce_joint` for several joints at once (vectorized).
+
+        Every handle belongs to one joint, so the joints do not interact.
+        ``scale`` (the largest coordinate, or 1) sets the tolerance under which
+        a smooth pair counts as mirrored already.
+        """
         p = self._points
-        anchor = p[a]
-        scale = max(1.0, float(np.abs(p).max()))
-        if kind == "smooth":
-            if np.abs(p[i_in] + p[i_out] - 2.0 * anchor).max() <= 1e-12 * scale:
-                return
-            half = 0.5 * (p[i_out] - p[i_in])
-            p[i_in] = anchor - half
-            p[i_out] = anchor + half
-            return
-        u_in, l_in = _unit(anchor - p[i_in])
-        u_out, l_out = _unit(p[i_out] - anchor)
-        if l_in == 0.0 or l_out == 0.0:
-            return  # a zero-length handle has no direction to align
-        cross = u_in[0] * u_out[1] - u_in[1] * u_out[0]
-        if abs(cross) <= 1e-12 and float(u_in @ u_out) > 0.0:
-            return
-        direction, norm = _unit(u_in + u_out)
-        if norm <= 1e-12:  # handles folded onto each other: keep the outgoing direction
-            direction = u_out
-        p[i_in] = anchor - l_in * direction
-        p[i_out] = anchor + l_out * direction
+        js = np.asarray(joints, dtype=np.intp)
+        kinds = np.array([self._joints[j] for j in js.tolist()], dtype=object)
+        a = (3 * (js + 1)) % len(p)
+        i_in, i_out = (a - 1) % len(p), (a + 1) % len(p)
+
+        smooth = kinds == "smooth"
+        if smooth.any():
+            s_in, s_a, s_out = i_in[smooth], a[smooth], i_out[smooth]
+            anchor = p[s_a]
+            off = np.abs(p[s_in] + p[s_out] - 2.0 * anchor).max(axis=1) > 1e-12 * scale
+            s_in, s_out, anchor = s_in[off], s_out[off], anchor[off]
+            half = 0.5 * (p[s_out] - p[s_in])
+            p[s_in] = anchor - half
+            p[s_out] = anchor + half
+
+        aligned = kinds == "aligned"
+        if aligned.any():
+            al_in, al_a, al_out = i_in[aligned], a[aligned], i_out[aligned]
+            anchor = p[al_a]
+            u_in, l_in = _units(anchor - p[al_in])
+            u_out, l_out = _units(p[al_out] - anchor)
+            cross = u_in[:, 0] * u_out[:, 1] - u_in[:, 1] * u_out[:, 0]
+            dot = u_in[:, 0] * u_out[:, 0] + u_in[:, 1] * u_out[:, 1]
+            # a zero-length handle has no direction to align; a straight pair is done
+            turn = (l_in != 0.0) & (l_out != 0.0) & ~((np.abs(cross) <= 1e-12) & (dot > 0.0))
+            direction, norm = _units(u_in + u_out)
+            # handles folded onto each other: keep the outgoing direction
+            direction = np.where((norm <= 1e-12)[:, None], u_out, direction)
+            p[al_in[turn]] = (anchor - l_in[:, None] * direction)[turn]
+            p[al_out[turn]] = (anchor + l_out[:, None] * direction)[turn]
 
     def set_joint(self, j: int, kind: str) -> None:
         """Change the type of joint j (bezier) and make its handles obey it."""
@@ -489,26 +529,22 @@ class Path2D:
         |p'(t)| has a kink where p'(t) = 0 (a cusp, or a line that turns back),
         which quadrature converges on only slowly; such points are minima of
         the speed, i.e. roots of p'·p'' (a cubic), so cutting there leaves every
-        kink at an interval end.
+        kink at an interval end. Vectorized over segments.
         """
+        n = self._n_seg
         uniform = np.arange(1, _LENGTH_START_INTERVALS) / _LENGTH_START_INTERVALS
-        segs, starts, ends = [], [], []
-        for i, c in enumerate(self._coef):
-            a, b, cc = c[0], c[1], c[2]
-            # p'·p'' = 18|a|² t³ + 18 a·b t² + (4|b|² + 6 a·c) t + 2 b·c
-            poly = np.array([18 * a @ a, 18 * a @ b, 4 * b @ b + 6 * a @ cc, 2 * b @ cc])
-            cuts = uniform
-            if np.any(poly != 0.0):
-                lead = np.flatnonzero(np.abs(poly) > 1e-14 * np.abs(poly).max())[0]
-                roots = np.roots(poly[lead:])
-                roots = roots[np.abs(roots.imag) <= 1e-12].real
-                roots = roots[(roots > 1e-9) & (roots < 1 - 1e-9)]
-                cuts = np.concatenate([uniform, roots])
-            edges = np.unique(np.concatenate([[0.0], cuts, [1.0]]))
-            segs.append(np.full(len(edges) - 1, i))
-            starts.append(edges[:-1])
-            ends.append(edges[1:])
-        return np.concatenate(segs), np.concatenate(starts), np.concatenate(ends)
+        roots = _speed_extrema(self._coef)  # (n, 3), NaN where there is none
+        cuts = np.concatenate(
+            [np.zeros((n, 1)), np.broadcast_to(uniform, (n, len(uniform))), roots,
+             np.ones((n, 1))], axis=1)
+        cuts.sort(axis=1)  # NaN sorts last
+        # keep each distinct cut once (as np.unique would), in order
+        keep = ~np.isnan(cuts)
+        keep[:, 1:] &= cuts[:, 1:] != cuts[:, :-1]
+        seg = np.repeat(np.arange(n), keep.sum(axis=1))
+        edges = cuts[keep]
+        inner = np.flatnonzero(seg[1:] == seg[:-1])  # consecutive edges of one segment
+        return seg[inner], edges[inner], edges[inner + 1]
 
     def arc_length(self, u) -> np.ndarray:
         """Arc length from u = 0 to u (clamped to [0, n_seg]).
@@ -593,8 +629,7 @@ class Path2D:
         seg, t = self._locate(u)
         d = self._eval(seg, t, 1)
         norm = np.hypot(d[..., 0], d[..., 1])
-        scale = max(1.0, float(np.abs(self._bez).max()))
-        flat = norm <= 1e-12 * scale
+        flat = norm <= 1e-12 * self._scale
         if np.any(flat):
             h = 1e-6
             chord = self._eval(seg, np.minimum(t + h, 1.0)) - self._eval(
@@ -833,6 +868,8 @@ class Path2D:
         xy = np.asarray(xy, dtype=float)
         if xy.shape != (2,) or not np.all(np.isfinite(xy)):
             raise PathError(f"move_point: position must be two finite numbers, got {xy!r}")
+        if np.abs(xy).max() > MAX_COORDINATE:
+            raise PathError(f"move_point: position must be within ±{MAX_COORDINATE:g}, got {xy!r}")
         p = self._points
         n = len(p)
         if self.kind == "hermite":
@@ -911,6 +948,49 @@ class Path2D:
     def __repr__(self) -> str:
         closed = ", closed" if self.closed else ""
         return f"<Path2D {self.kind}, {self._n_seg} segment(s){closed}, length {self.length:.6g}>"
+
+
+def _speed_extrema(coef: np.ndarray) -> np.ndarray:
+    """Roots in (0, 1) of p'·p'' for each segment, shape (n_seg, 3), NaN-padded.
+
+    p'·p'' = 18|a|² t³ + 18 a·b t² + (4|b|² + 6 a·c) t + 2 b·c for the power
+    coefficients a, b, c (rows t³, t², t). Each segment is first scaled by a
+    power of two (exact), so that the products cannot overflow for large
+    coordinates; the roots are the eigenvalues of the same companion matrices
+    ``np.roots`` would build, batched by degree.
+    """
+    n = len(coef)
+    out = np.full((n, 3), np.nan)
+    size = np.abs(coef[:, :3]).max(axis=(1, 2))
+    exponent = np.frexp(np.where(size > 0, size, 1.0))[1]
+    c = np.ldexp(coef[:, :3], -exponent[:, None, None])
+    a, b, cc = c[:, 0], c[:, 1], c[:, 2]
+
+    def dot(u, v):
+        return u[:, 0] * v[:, 0] + u[:, 1] * v[:, 1]
+
+    poly = np.stack([18 * dot(a, a), 18 * dot(a, b), 4 * dot(b, b) + 6 * dot(a, cc),
+                     2 * dot(b, cc)], axis=1)
+    big = np.abs(poly) > 1e-14 * np.abs(poly).max(axis=1, keepdims=True)
+    nonzero = poly != 0.0
+    lead = np.argmax(big, axis=1)  # first coefficient that counts
+    last = 3 - np.argmax(nonzero[:, ::-1], axis=1)  # trailing zeros give roots at 0
+    for first in range(3):
+        for final in range(first + 1, 4):
+            rows = np.flatnonzero(big.any(axis=1) & (lead == first) & (last == final))
+            if not len(rows):
+                continue
+            p = poly[rows, first:final + 1]
+            degree = final - first
+            companion = np.zeros((len(rows), degree, degree))
+            companion[:, 0, :] = -p[:, 1:] / p[:, :1]
+            if degree > 1:
+                companion[:, np.arange(1, degree), np.arange(degree - 1)] = 1.0
+            roots = np.linalg.eigvals(companion)
+            real = roots.real
+            ok = (np.abs(roots.imag) <= 1e-12) & (real > 1e-9) & (real < 1 - 1e-9)
+            out[rows[:, None], np.arange(degree)] = np.where(ok, real, np.nan)
+    return out
 
 
 def _distance_to_chord(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:

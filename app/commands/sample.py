@@ -27,14 +27,10 @@ import sys
 from argparse import ArgumentTypeError
 
 from app.commands.arguments import frame_number, quoted
-from app.limits import MAX_FRAMES_PER_COMMAND, LimitError, frame_count
+from app.limits import MAX_FRAME_FILE_BYTES, MAX_FRAMES_PER_COMMAND, LimitError, frame_count
 
 _NEGATIVE_FRAMES = re.compile(r"^-[\d.]+(?:[eE][-+]?\d+)?(?:[:,\s][-+\d.eE,:\s]*)?$")
 _TOKEN = re.compile(r"[^\s,]+")
-
-#: Largest --at-file (or standard input) read, in bytes: the limit's worth of
-#: frames at full precision with separators takes about 25 MB.
-MAX_FRAME_FILE_BYTES = 64 * 1024 * 1024
 
 
 def register(subparsers) -> None:

@@ -39,7 +39,7 @@ from app.interchange.gltf_io import (
     shown,
 )
 from app.interchange.resample import fit_keys, hermite
-from app.limits import MAX_FRAMES_PER_COMMAND, MAX_MAGNITUDE, LimitError
+from app.limits import MAX_FRAMES_PER_COMMAND, MAX_IMPORTED_ITEMS, MAX_MAGNITUDE, LimitError
 
 # A rotation quaternion whose x or y part exceeds this (relative to its norm)
 # turns about some axis other than z: a 3-D rotation a 2-D document cannot hold.
@@ -65,14 +65,6 @@ ROTATION_FIT_CHECKS = 8
 # its temporaries stay near 30 MB however many keys the rotation has.
 UNWRAP_CHUNK = 1 << 18
 
-#: Most keys, objects and mesh vertices one import writes, all together. The
-#: document holds each as Python objects and checks each on load and save
-#: (about 0.1 ms a key or object, 0.02 ms a vertex): at this size an import
-#: takes well under a minute and its document stays far below
-#: MAX_DOCUMENT_BYTES; the dense reference of a cubic rotation (UNWRAP_SAMPLES
-#: per key) then stays within MAX_GLTF_ELEMENTS. (Belongs with the documented
-#: limits in app/limits.py.)
-MAX_IMPORTED_ITEMS = 250_000
 
 
 @dataclass

@@ -56,7 +56,7 @@ def test_round_trip_keeps_every_value_exactly():
     ball = next(o for o in data["objects"] if o["name"] == "ball")
     ball["location.x"] = 0.1 + 0.2          # 0.30000000000000004: needs all 17 digits
     ball["rotation"] = -0.0
-    ball["z"] = 1e20
+    ball["z"] = 123456789.12345679
     ball["scale.y"] = 5e-324
     ball["name"] = "bäll ✓"
     for track in data["tracks"]:
@@ -66,7 +66,7 @@ def test_round_trip_keeps_every_value_exactly():
     obj = again.object("bäll ✓")
     assert obj.props["location.x"] == 0.1 + 0.2
     assert str(obj.props["rotation"]) == "-0.0"
-    assert obj.z == 1e20 and obj.props["scale.y"] == 5e-324
+    assert obj.z == 123456789.12345679 and obj.props["scale.y"] == 5e-324
     assert again.to_dict() == doc.to_dict()
 
 
@@ -307,10 +307,10 @@ def test_saving_after_engine_edits_is_a_fixed_point():
 def test_engine_refusals_become_document_errors(monkeypatch):
     import spline.fcurve
 
-    def refuse(d, where="track"):
-        raise ValueError(f"{where}.keys[0].frame: the engine says no")
+    def refuse(self):
+        raise ValueError("keys[0].frame: the engine says no")
 
-    monkeypatch.setattr(spline.fcurve.FCurve, "from_dict", staticmethod(refuse))
+    monkeypatch.setattr(spline.fcurve.FCurve, "update", refuse)
     with pytest.raises(DocumentError) as info:
         loads(example_text(), "e.json")
     assert str(info.value) == "e.json: tracks[0].keys[0].frame: the engine says no"

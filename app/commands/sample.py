@@ -183,19 +183,36 @@ class _UserError(Exception):
     """A --track that names nothing animatable."""
 
 
+#: Values evaluated at once when sampling many tracks (bounds the batch's memory).
+_BATCH_VALUES = 4_000_000
+
+
 def _sample(doc, targets: list[str], frames, with_handles: bool) -> dict[str, dict]:
+    """Values (and handles) of ``targets`` at ``frames``; animated tracks are evaluated
+    together in :class:`spline.batch.TrackSet` batches (one curve at a time costs
+    about a millisecond of numpy overhead each: 20k tracks took seconds)."""
     import numpy as np
 
+    from spline.batch import TrackSet
+
     out: dict[str, dict] = {}
+    animated = []
     for target in targets:
         track = doc.track_for(target)
         if track is None:
-            values = np.full(frames.shape, doc.static_value(target), dtype=float)
-            handles = np.zeros((0, 2, 2))
+            out[target] = {"values": np.full(frames.shape, doc.static_value(target), dtype=float),
+                           "handles": np.zeros((0, 2, 2))}
         else:
-            values = np.asarray(track.fcurve.evaluate(frames), dtype=float)
-            handles = np.asarray(track.fcurve.handles(), dtype=float) if with_handles else None
-        out[target] = {"values": values, "handles": handles}
+            out[target] = {"values": None, "handles": None}
+            animated.append((target, track.fcurve))
+    chunk = max(1, _BATCH_VALUES // max(1, frames.shape[0]))
+    for start in range(0, len(animated), chunk):
+        part = animated[start:start + chunk]
+        values = TrackSet([curve for _, curve in part]).bake(frames)
+        for (target, curve), row in zip(part, values, strict=True):
+            out[target]["values"] = row
+            if with_handles:
+                out[target]["handles"] = np.asarray(curve.handles(), dtype=float)
     return out
 
 

@@ -7,14 +7,14 @@ Each subcommand lives in ``app/commands/<module>.py`` and provides
 commands never load GL.
 
 Errors are one line on stderr, ``inbetween: error: <message>``, exit status 2,
-argparse's usage errors included. A command may return 2 after printing its own
-message, or raise :class:`CommandError` (or let a
-:class:`app.validation.DocumentError` escape) and let :func:`main` print it.
-The refusals of the safety policy (:class:`app.limits.LimitError`,
-:class:`app.safe_io.UnsafePathError`, :class:`app.atomic.UnsafeDestinationError`)
-and the ways Python itself gives up on hostile input (too deep, too large, too
-many digits, out of memory) are printed the same way. Any other exception is a
-bug and keeps its traceback, for whoever fixes it.
+argparse's usage errors included. A command returns 2 after printing its
+message with :func:`error`, or lets a :class:`app.validation.DocumentError`
+escape for :func:`main` to print. The refusals of the safety policy
+(:class:`app.limits.LimitError`, :class:`app.safe_io.UnsafePathError`,
+:class:`app.atomic.UnsafeDestinationError`) and the ways Python itself gives up
+on hostile input (too deep, too large, too many digits, out of memory) are
+printed the same way. Any other exception is a bug and keeps its traceback,
+for whoever fixes it.
 """
 
 from __future__ import annotations
@@ -40,10 +40,6 @@ COMMAND_MODULES: dict[str, str] = {
 
 #: Exit status for bad input or a failed command.
 EXIT_USAGE = 2
-
-
-class CommandError(Exception):
-    """A user-facing failure of a command; :func:`main` prints it and exits with status 2."""
 
 
 def error(message: str) -> int:
@@ -114,13 +110,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help(sys.stderr)
         return EXIT_USAGE
 
-    from app.atomic import UnsafeDestinationError
-    from app.limits import LimitError
-    from app.safe_io import UnsafePathError
-    from app.validation import DocumentError
+    # Loaded before the command runs: the refusals are worded even where the failure
+    # leaves no room to import anything (out of memory, out of stack).
+    from app import atomic, limits, safe_io, validation  # noqa: F401
 
     source = getattr(args, "file", None)
-    where = f"{source}: " if isinstance(source, str) else ""
     try:
         with warnings.catch_warnings():
             # numpy reports overflow and invalid values as RuntimeWarnings of two
@@ -128,20 +122,6 @@ def main(argv: Sequence[str] | None = None) -> int:
             # made, so the warnings would only break the one-line rule.
             warnings.simplefilter("ignore", RuntimeWarning)
             return int(func(args) or 0)
-    except (CommandError, DocumentError, LimitError, UnsafeDestinationError) as err:
-        return error(str(err))
-    except UnsafePathError as err:  # its message is the reason alone
-        return error(f"{where}{err}")
-    except RecursionError:
-        return error(f"{where}nested too deeply to process")
-    except MemoryError:
-        return error(f"{where}out of memory: the input is too large for this machine")
-    except OverflowError as err:
-        return error(f"{where}a number is too large: {err}")
-    except ValueError as err:
-        if "integer string conversion" not in str(err):
-            raise  # a bug: keep the traceback
-        return error(f"{where}an integer has more than {sys.get_int_max_str_digits():,} digits")
     except KeyboardInterrupt:
         print("inbetween: interrupted", file=sys.stderr)
         return 130
@@ -151,6 +131,34 @@ def main(argv: Sequence[str] | None = None) -> int:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 1
+    except Exception as err:
+        message = _refusal(err, f"{source}: " if isinstance(source, str) else "")
+        if message is None:
+            raise  # a bug: keep the traceback
+        return error(message)
+
+
+def _refusal(err: Exception, where: str) -> str | None:
+    """The one-line message for an exception a command let escape, ``where`` naming
+    its input (``FILE: `` or nothing); None for a bug."""
+    from app.atomic import UnsafeDestinationError
+    from app.limits import LimitError
+    from app.safe_io import UnsafePathError
+    from app.validation import DocumentError
+
+    if isinstance(err, DocumentError | LimitError | UnsafeDestinationError):
+        return str(err)
+    if isinstance(err, UnsafePathError):  # its message is the reason alone
+        return f"{where}{err}"
+    if isinstance(err, RecursionError):
+        return f"{where}nested too deeply to process"
+    if isinstance(err, MemoryError):
+        return f"{where}out of memory: the input is too large for this machine"
+    if isinstance(err, OverflowError):
+        return f"{where}a number is too large: {err}"
+    if isinstance(err, ValueError) and "integer string conversion" in str(err):
+        return f"{where}an integer has more than {sys.get_int_max_str_digits():,} digits"
+    return None
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -21,9 +21,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from app.commands.render import render_frames  # noqa: E402
 from app.document import Document, load  # noqa: E402
 from app.gl.context import create_headless_context  # noqa: E402
+from app.render.frames import render_frames  # noqa: E402
 from app.render.renderer import Renderer  # noqa: E402
 
 SIZE = (1280, 720)

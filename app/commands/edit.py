@@ -5,6 +5,10 @@
     inbetween edit assets/ball.json
     inbetween edit assets/ball.json --headless --size 1280x720 --screenshot ui.png --frame 12
     inbetween edit shot.json --headless --python edits.py     # scripted session
+
+This module is the command line's side: the options, their checks and the
+one-line errors. Running the editor is :mod:`app.editor.launch`'s, loaded only
+when the checks pass (it brings ImGui and OpenGL).
 """
 
 from __future__ import annotations
@@ -76,17 +80,53 @@ def register(subparsers) -> None:
 def run(args) -> int:
     from app.cli import error
 
-    if args.frames is not None and not 1 <= args.frames <= MAX_FRAMES_PER_COMMAND:
-        return error(f"--frames must be 1..{MAX_FRAMES_PER_COMMAND:,}")
-    if args.headless and not (args.screenshot or args.python):
-        return error("--headless needs --screenshot OUT.png and/or --python SCRIPT")
-    if args.screenshot:
-        problem = screenshot_problem(args.screenshot)
-        if problem is not None:
-            return error(problem)
-    from app.editor.app import launch
+    problem = argument_problem(args)
+    if problem is not None:
+        return error(problem)
+    from app.editor.launch import LaunchError
+    from app.gl.context import GLUnavailable
 
-    return launch(args)
+    try:
+        _launch(args)
+    except (LaunchError, GLUnavailable) as exc:
+        return error(str(exc))
+    return 0
+
+
+def argument_problem(args) -> str | None:
+    """Why the options cannot work together, known before the editor starts."""
+    if args.frames is not None and not 1 <= args.frames <= MAX_FRAMES_PER_COMMAND:
+        return f"--frames must be 1..{MAX_FRAMES_PER_COMMAND:,}"
+    if args.headless and not (args.screenshot or args.python):
+        return "--headless needs --screenshot OUT.png and/or --python SCRIPT"
+    if args.screenshot:
+        return screenshot_problem(args.screenshot)
+    return None
+
+
+def _launch(args) -> None:
+    """Open FILE in the editor as the options say (see :mod:`app.editor.launch`)."""
+    from app.editor import launch
+
+    state, problem = launch.initial_state(args.file)
+    if args.frame is not None:
+        state.set_frame(args.frame)
+    if args.play:
+        state.playing = True
+    if args.python and not Path(args.python).is_file():
+        raise launch.LaunchError(f"{args.python}: no such script")
+    options = launch.LaunchOptions(size=args.size, scale=args.scale, frames=args.frames,
+                                   script=args.python, screenshot=args.screenshot,
+                                   autosave=args.autosave, remember=not args.no_config)
+    if args.headless:
+        launch.launch_headless(state, problem, options)
+        return
+    from app.editor.platform import WindowUnavailable
+
+    try:
+        launch.launch_window(state, problem, options)
+    except WindowUnavailable as exc:
+        raise launch.LaunchError(f"{exc}; try --headless --screenshot OUT.png") from exc
 
 
 def screenshot_problem(out: str) -> str | None:

@@ -4,6 +4,9 @@ Modal dialogs wait in a queue and show one at a time, so a message raised
 while another dialog is open (a bad file picked in the Open dialog) appears
 right after it. The Render window is not modal: rendering runs in a
 background thread with its own headless GL context while the user works on.
+
+Dialogs reach the editor through :class:`~app.editor.actions.Actions` (save,
+open, recover), never by importing the application that draws them.
 """
 
 from __future__ import annotations
@@ -14,28 +17,14 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 from imgui_bundle import imgui
 
-if TYPE_CHECKING:
-    from app.editor.app import EditorApp
+from app.editor.actions import Actions
+from app.editor.wording import printable
+from app.render.frames import RenderFailed, render_frames
 
 BUTTON_WIDTH = 110.0
-
-
-def printable(text: str) -> str:
-    """``text`` as ImGui and the window system can take it (UTF-8).
-
-    A lone surrogate (from a hostile document, or a file name that is not
-    UTF-8, which Python decodes with ``surrogateescape``) cannot be encoded and
-    would make the call that draws it raise; it is shown as a ``\\udXXX`` escape.
-    """
-    try:
-        text.encode("utf-8")
-    except UnicodeEncodeError:
-        return text.encode("utf-8", errors="backslashreplace").decode("utf-8")
-    return text
 
 
 def _buttons(*labels: str, record=None) -> str | None:
@@ -84,7 +73,7 @@ class ConfirmDiscard(Dialog):
     title: str = "Unsaved changes"
 
     def draw(self, dialogs: Dialogs) -> bool:
-        state = dialogs.app.state
+        state = dialogs.actions.state
         name = state.path.name if state.path else "the untitled document"
         imgui.text(printable(f"Save the changes to {name} first?"))
         imgui.text_disabled("Your changes are lost if you don't save them.")
@@ -95,11 +84,11 @@ class ConfirmDiscard(Dialog):
         if choice == "Save":
             if state.path is None:
                 dialogs.save_file_as(after=self.then)
-            elif dialogs.app.save():
+            elif dialogs.actions.save():
                 self.then()
             return True
         if choice == "Don't Save":
-            dialogs.app.autosave.discard()
+            dialogs.actions.discard_recovery()
             self.then()
             return True
         return choice == "Cancel"
@@ -111,7 +100,7 @@ class OfferRecovery(Dialog):
     title: str = "Recover unsaved work"
 
     def draw(self, dialogs: Dialogs) -> bool:
-        state = dialogs.app.state
+        state = dialogs.actions.state
         try:
             stamp = time.strftime("%Y-%m-%d %H:%M:%S",
                                   time.localtime(self.recovery.stat().st_mtime))
@@ -124,10 +113,10 @@ class OfferRecovery(Dialog):
         imgui.spacing()
         choice = _buttons("Recover", "Discard", "Not Now", record=dialogs.record)
         if choice == "Recover":
-            dialogs.app.recover(self.recovery)  # a bad file is reported in its own dialog
+            dialogs.actions.recover(self.recovery)  # a bad file is reported in its own dialog
             return True
         if choice == "Discard":
-            dialogs.app.autosave.discard(self.recovery)
+            dialogs.actions.discard_recovery(self.recovery)
             return True
         return choice == "Not Now"
 
@@ -169,23 +158,7 @@ class FileBrowser(Dialog):
             self._cd(self.directory.parent)
         imgui.same_line()
         imgui.text(printable(str(self.directory)))
-        picked: Path | None = None
-        if imgui.begin_child("##files", imgui.ImVec2(em * 34, em * 18),
-                             imgui.ChildFlags_.borders.value):
-            for entry, is_dir in self._list():
-                shown = printable(entry)
-                label = f"[{shown}]" if is_dir else shown
-                clicked, _ = imgui.selectable(label, shown == self.name and not is_dir,
-                                              imgui.SelectableFlags_.allow_double_click.value)
-                if clicked:
-                    if is_dir:
-                        self._cd(self.directory / entry)
-                        break
-                    self.name = shown
-                    self._real_names[shown] = entry
-                    if imgui.is_mouse_double_clicked(0):
-                        picked = self.directory / entry
-        imgui.end_child()
+        picked = self._draw_entries(em)
         imgui.set_next_item_width(em * 34)
         if self._focus_name:
             imgui.set_keyboard_focus_here()
@@ -197,17 +170,43 @@ class FileBrowser(Dialog):
         imgui.spacing()
         ok_label = {"open": "Open", "save": "Save", "export": "Export"}[self.mode]
         choice = _buttons(ok_label, "Cancel", record=dialogs.record)
-        if imgui.is_key_pressed(imgui.Key.escape):
-            return True
-        if choice == "Cancel":
+        if imgui.is_key_pressed(imgui.Key.escape) or choice == "Cancel":
             return True
         if (choice == ok_label or entered) and self.name.strip():
-            typed = self.name.strip()
-            picked = Path(os.path.expanduser(self._real_names.get(typed, typed)))
-            if not picked.is_absolute():
-                picked = self.directory / picked
-        if picked is None:
-            return False
+            picked = self._typed_path()
+        return picked is not None and self._pick(picked)
+
+    def _draw_entries(self, em: float) -> Path | None:
+        """The folder's list: a click picks a name (or enters a folder), a double click
+        a file; returns the file double-clicked."""
+        picked = None
+        if imgui.begin_child("##files", imgui.ImVec2(em * 34, em * 18),
+                             imgui.ChildFlags_.borders.value):
+            for entry, is_dir in self._list():
+                shown = printable(entry)
+                label = f"[{shown}]" if is_dir else shown
+                clicked, _ = imgui.selectable(label, shown == self.name and not is_dir,
+                                              imgui.SelectableFlags_.allow_double_click.value)
+                if not clicked:
+                    continue
+                if is_dir:
+                    self._cd(self.directory / entry)
+                    break
+                self.name = shown
+                self._real_names[shown] = entry
+                if imgui.is_mouse_double_clicked(0):
+                    picked = self.directory / entry
+        imgui.end_child()
+        return picked
+
+    def _typed_path(self) -> Path:
+        """The typed name or path (a name shown escaped stands for its real name)."""
+        typed = self.name.strip()
+        path = Path(os.path.expanduser(self._real_names.get(typed, typed)))
+        return path if path.is_absolute() else self.directory / path
+
+    def _pick(self, picked: Path) -> bool:
+        """Use ``picked``; True when the dialog is done (a folder is entered instead)."""
         if picked.is_dir():
             self._cd(picked)
             self.name = ""
@@ -241,10 +240,12 @@ class RenderJob:
     read by the UI each frame; ``cancel()`` stops after the current frame.
     """
 
-    def __init__(self, doc, settings: RenderSettings, base_dir: Path | None) -> None:
+    def __init__(self, doc, settings: RenderSettings, base_dir: Path | None,
+                 source: str | None = None) -> None:
         self.doc = doc.copy()  # the user may keep editing while this renders
         self.settings = settings
         self.base_dir = base_dir
+        self.source = source  # the document's name in messages about its content
         self.total = max(settings.last - settings.first + 1, 0)
         self.done = 0
         self.error: str | None = None
@@ -269,6 +270,8 @@ class RenderJob:
     def _run(self) -> None:
         try:
             self._render()
+        except RenderFailed as exc:  # the same one line `inbetween render` prints
+            self.error = str(exc)
         except Exception as exc:  # shown in the Render window, never a crash
             self.error = f"{type(exc).__name__}: {exc}"
         finally:
@@ -277,7 +280,6 @@ class RenderJob:
     def _render(self) -> None:
         import io
 
-        from app.commands.render import render_frames
         from app.gl.context import create_headless_context
 
         s = self.settings
@@ -295,7 +297,8 @@ class RenderJob:
             render_frames(ctx, self.doc, self.base_dir, frames, (int(s.width), int(s.height)),
                           {k for k, v in s.overlays.items() if v}, out=out,
                           gif=out / "animation.gif" if s.gif else None,
-                          progress_stream=io.StringIO(), keep_going=keep_going)
+                          progress_stream=io.StringIO(), keep_going=keep_going,
+                          source=self.source)
         finally:
             ctx.release()
 
@@ -305,8 +308,8 @@ class RenderJob:
 # ---------------------------------------------------------------------------
 
 class Dialogs:
-    def __init__(self, app: EditorApp) -> None:
-        self.app = app
+    def __init__(self, actions: Actions) -> None:
+        self.actions = actions
         self.queue: list[Dialog] = []
         self._opened: Dialog | None = None
         self._shown = False
@@ -326,7 +329,7 @@ class Dialogs:
         return self.queue[0] if self.queue else None
 
     def record(self, name: str) -> None:
-        self.app.state.record_item(name)
+        self.actions.state.record_item(name)
 
     # -- requests -------------------------------------------------------------
     def push(self, dialog: Dialog) -> None:
@@ -342,63 +345,66 @@ class Dialogs:
 
     def guard_discard(self, then: Callable[[], None]) -> None:
         """Run ``then`` now, or after the user agreed to lose or save unsaved work."""
-        if self.app.state.dirty:
+        if self.actions.state.dirty:
             self.push(ConfirmDiscard(then))
         else:
             then()
 
     def _start_dir(self) -> Path:
-        path = self.app.state.path
+        path = self.actions.state.path
         return path.resolve().parent if path is not None else Path.cwd()
 
     def open_file(self) -> None:
-        self.push(FileBrowser("open", self.app.open_document, self._start_dir(),
+        self.push(FileBrowser("open", self.actions.open_document, self._start_dir(),
                               title="Open Document"))
 
     def save_file_as(self, after: Callable[[], None] | None = None) -> None:
         def pick(path: Path) -> None:
-            if self.app.save(path) and after is not None:
+            if self.actions.save(path) and after is not None:
                 after()
 
-        path = self.app.state.path
+        path = self.actions.state.path
         self.push(FileBrowser("save", pick, self._start_dir(),
                               name=path.name if path else "untitled.json",
                               title="Save Document As"))
 
     def export_keyframes(self) -> None:
-        stem = self.app.state.path.stem if self.app.state.path else "untitled"
+        stem = self.actions.state.path.stem if self.actions.state.path else "untitled"
         self.push(FileBrowser("export", self._export, self._start_dir(),
                               name=f"{stem}.baked.json", title="Export Keyframe JSON"))
 
     def _export(self, path: Path) -> None:
-        doc = self.app.state.doc
+        from app.interchange.baked import write_baked
+
         try:
-            how = export_baked(doc, path)
+            write_baked(self.actions.state.doc, path)
         except Exception as exc:  # any failure becomes a message, the editor goes on
             self.message("Export failed", f"{path}: {exc}")
             return
-        self.app.state.notify(f"Exported {how} to {path.name}")
+        self.actions.state.notify(f"Exported baked keyframes to {path.name}")
 
     def offer_recovery(self, recovery: Path) -> None:
         if not any(isinstance(d, OfferRecovery) for d in self.queue):
             self.push(OfferRecovery(recovery))
 
     def open_render(self) -> None:
-        doc = self.app.state.doc
+        doc = self.actions.state.doc
         s = self.render_settings
         if self.render_job is None:
             s.first, s.last = int(doc.frame_start), int(doc.frame_end)
             # A render is the finished picture unless overlays are asked for.
-            s.overlays = {k: False for k in self.app.state.overlays}
-            if self.app.state.path is not None:
-                s.directory = printable(str(Path("out") / self.app.state.path.stem))
+            s.overlays = {k: False for k in self.actions.state.overlays}
+            if self.actions.state.path is not None:
+                s.directory = printable(str(Path("out") / self.actions.state.path.stem))
         self.show_render = True
 
     def start_render(self) -> None:
         if self.render_job is not None and not self.render_job.finished:
             return
-        base = self.app.state.path.resolve().parent if self.app.state.path else None
-        self.render_job = RenderJob(self.app.state.doc, self.render_settings, base)
+        path = self.actions.state.path
+        base = path.resolve().parent if path is not None else None
+        self.render_job = RenderJob(self.actions.state.doc, self.render_settings, base,
+                                    source=str(path) if path is not None else None)
         self.render_job.start()
 
     def poll_background(self) -> None:
@@ -410,9 +416,9 @@ class Dialogs:
         if job.error:
             self.message("Render failed", job.error)
         elif job.cancelled:
-            self.app.state.notify(f"Render cancelled after {job.done} frame(s)")
+            self.actions.state.notify(f"Render cancelled after {job.done} frame(s)")
         else:
-            self.app.state.notify(f"Rendered {job.done} frame(s) to {job.settings.directory}")
+            self.actions.state.notify(f"Rendered {job.done} frame(s) to {job.settings.directory}")
 
     def cancel_background(self) -> None:
         if self.render_job is not None:
@@ -444,11 +450,11 @@ class Dialogs:
         if imgui.begin_popup_modal(popup, None, flags)[0]:
             self._shown = True
             pos, size = imgui.get_window_pos(), imgui.get_window_size()
-            self.app.state.record_rect("dialog", pos.x, pos.y, pos.x + size.x, pos.y + size.y)
+            self.actions.state.record_rect("dialog", pos.x, pos.y, pos.x + size.x, pos.y + size.y)
             result: list[bool] = []
             # A dialog that fails would fail again every frame and, being modal, lock
             # the editor: it is closed, and the failure reported in a dialog of its own.
-            drawn = self.app.contain(f"The {dialog.title} dialog",
+            drawn = self.actions.contain(f"The {dialog.title} dialog",
                                      lambda: result.append(dialog.draw(self)))
             finished = not drawn or result[0]
             if finished:
@@ -492,53 +498,37 @@ class Dialogs:
             imgui.end_disabled()
             imgui.separator()
             if job is not None:
-                fraction = job.done / job.total if job.total else 1.0
-                label = f"{job.done} / {job.total} frames"
-                if job.finished:
-                    label += " (cancelled)" if job.cancelled else \
-                        (" (failed)" if job.error else " done")
-                imgui.progress_bar(fraction, imgui.ImVec2(-1, 0), label)
-                if job.finished and job.done and not job.error:
-                    imgui.text_disabled(f"Written to {Path(s.directory).resolve()}")
-            if busy:
-                if _buttons("Cancel", record=self.record) == "Cancel":
-                    job.cancel()
-            else:
-                choice = _buttons("Render", "Close", record=self.record)
-                if choice == "Render":
-                    if s.last < s.first:
-                        self.message("Nothing to render", "The last frame is before the first.")
-                    else:
-                        self.start_render()
-                elif choice == "Close":
-                    self.show_render = False
+                self._draw_progress(job)
+            self._draw_render_buttons(job, busy)
         imgui.end()
+
+    def _draw_progress(self, job: RenderJob) -> None:
+        fraction = job.done / job.total if job.total else 1.0
+        label = f"{job.done} / {job.total} frames"
+        if job.finished:
+            label += " (cancelled)" if job.cancelled else \
+                (" (failed)" if job.error else " done")
+        imgui.progress_bar(fraction, imgui.ImVec2(-1, 0), label)
+        if job.finished and job.done and not job.error:
+            imgui.text_disabled(f"Written to {Path(self.render_settings.directory).resolve()}")
+
+    def _draw_render_buttons(self, job: RenderJob | None, busy: bool) -> None:
+        if busy:
+            if _buttons("Cancel", record=self.record) == "Cancel":
+                job.cancel()
+            return
+        choice = _buttons("Render", "Close", record=self.record)
+        if choice == "Render":
+            s = self.render_settings
+            if s.last < s.first:
+                self.message("Nothing to render", "The last frame is before the first.")
+            else:
+                self.start_render()
+        elif choice == "Close":
+            self.show_render = False
 
 
 def _pair(result):
     changed, values = result
     return changed, (int(values[0]), int(values[1]))
 
-
-def export_baked(doc, path: Path) -> str:
-    """Write baked keyframe JSON through ``app.interchange`` where it provides it.
-
-    Returns what was written ("baked keyframes" or "the document").
-    """
-    import importlib
-
-    for module_name, func_name in (("app.interchange.baked", "export_baked"),
-                                   ("app.interchange.baked", "write_baked"),
-                                   ("app.interchange", "export_baked")):
-        try:
-            module = importlib.import_module(module_name)
-        except ModuleNotFoundError:
-            continue
-        func = getattr(module, func_name, None)
-        if func is not None:
-            func(doc, path)
-            return "baked keyframes"
-    from app.document import save
-
-    save(doc, path)
-    return "the document"

@@ -1,16 +1,18 @@
-"""The main menu bar and the visible undo history list."""
+"""The main menu bar and the visible undo history list.
+
+Menu items run the editor's commands by name through :class:`~app.editor.actions.Actions`
+(the names, and the keys shown beside them, come from the shortcut table).
+"""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from pathlib import Path
 
 from imgui_bundle import imgui
 
+from app.editor.actions import Actions
 from app.editor.shortcuts import keys_for
 from app.editor.state import OVERLAY_NAMES, EditorState
-
-if TYPE_CHECKING:
-    from app.editor.app import EditorApp
 
 OVERLAY_LABELS = {
     "paths": "Motion paths",
@@ -24,11 +26,11 @@ OVERLAY_LABELS = {
 _current_menu: list[str] = []
 
 
-def _begin_menu(app: EditorApp, label: str, enabled: bool = True) -> bool:
+def _begin_menu(actions: Actions, label: str, enabled: bool = True) -> bool:
     """begin_menu that records the menu's rectangle as ``menu:LABEL``."""
     opened = imgui.begin_menu(label, enabled)
     name = "/".join([*_current_menu, label])
-    app.state.record_item(f"menu:{name}")
+    actions.state.record_item(f"menu:{name}")
     if opened:
         _current_menu.append(label)
     return opened
@@ -39,93 +41,92 @@ def _end_menu() -> None:
     imgui.end_menu()
 
 
-def _menu_item(app: EditorApp, label: str, shortcut: str = "", selected: bool = False,
+def _menu_item(actions: Actions, label: str, shortcut: str = "", selected: bool = False,
                enabled: bool = True) -> tuple[bool, bool]:
     """menu_item that records its rectangle as ``menu:MENU/LABEL``."""
     result = imgui.menu_item(label, shortcut, selected, enabled)
-    app.state.record_item("menu:" + "/".join([*_current_menu, label]))
+    actions.state.record_item("menu:" + "/".join([*_current_menu, label]))
     return result
 
 
-def _item(app: EditorApp, label: str, action: str, enabled: bool = True) -> None:
-    if _menu_item(app, label, keys_for(action), False, enabled)[0]:
-        app.run_action(action)
+def _item(actions: Actions, label: str, command: str, enabled: bool = True,
+          selected: bool = False, keys: str | None = None) -> None:
+    """A menu item that runs ``command``, showing its key from the shortcut table
+    (``keys``: another entry's, for a command whose key belongs to a panel)."""
+    shown = keys_for(command) if keys is None else keys
+    if _menu_item(actions, label, shown, selected, enabled)[0]:
+        actions.run(command)
 
 
-def draw_main_menu(app: EditorApp) -> None:
-    state = app.state
+def draw_main_menu(actions: Actions) -> None:
     _current_menu.clear()  # never inherit a half-walked menu path from a failed frame
     if not imgui.begin_main_menu_bar():
         return
     pos, size = imgui.get_window_pos(), imgui.get_window_size()
-    state.record_rect("menubar", pos.x, pos.y, pos.x + size.x, pos.y + size.y)
-    if _begin_menu(app, "File"):
-        _item(app, "New", "new")
-        _item(app, "Open...", "open")
-        if _begin_menu(app, "Open Recent", bool(app.config.recent)):
-            for path in app.config.recent:
-                if _menu_item(app, path, "", False)[0]:
-                    app.dialogs.guard_discard(lambda p=path: app.open_document(_as_path(p)))
+    actions.state.record_rect("menubar", pos.x, pos.y, pos.x + size.x, pos.y + size.y)
+    for label, draw in (("File", _file_menu), ("Edit", _edit_menu), ("View", _view_menu),
+                        ("Help", _help_menu)):
+        if _begin_menu(actions, label):
+            draw(actions)
             _end_menu()
-        imgui.separator()
-        _item(app, "Save", "save")
-        _item(app, "Save As...", "save_as")
-        imgui.separator()
-        _item(app, "Export Keyframe JSON...", "export")
-        _item(app, "Render...", "render")
-        imgui.separator()
-        _item(app, "Quit", "quit")
-        _end_menu()
-    if _begin_menu(app, "Edit"):
-        undo = state.history.undo_label
-        redo = state.history.redo_label
-        if _menu_item(app, f"Undo {undo}" if undo else "Undo", keys_for("undo"), False,
-                           state.history.can_undo)[0]:
-            app.run_action("undo")
-        if _menu_item(app, f"Redo {redo}" if redo else "Redo", keys_for("redo"), False,
-                           state.history.can_redo)[0]:
-            app.run_action("redo")
-        _item(app, "Undo History", "history")
-        imgui.separator()
-        changed, state.auto_key = _menu_item(app, "Auto-Key", "Shift+Alt+K", state.auto_key)
-        _end_menu()
-    if _begin_menu(app, "View"):
-        imgui.separator_text("Overlays")
-        for name in OVERLAY_NAMES:
-            clicked, value = _menu_item(app, OVERLAY_LABELS[name], "", state.overlays[name])
-            if clicked:
-                state.overlays[name] = value
-        imgui.separator_text("Panels")
-        for name in app.show:
-            clicked, value = _menu_item(app, name, "", app.show[name])
-            if clicked:
-                app.show[name] = value
-        imgui.separator()
-        if _menu_item(app, "Frame All", "Home", False)[0]:
-            app.viewport.frame_all_next = True
-        if _menu_item(app, "Reset Layout", "", False)[0]:
-            app.reset_layout()
-            for name in app.show:
-                app.show[name] = True
-        clicked, app.show_metrics = _menu_item(app, "UI Metrics", "", app.show_metrics)
-        _end_menu()
-    if _begin_menu(app, "Help"):
-        if _menu_item(app, "Keyboard Shortcuts", keys_for("help"), app.show_help)[0]:
-            app.show_help = not app.show_help
-        _end_menu()
-    _draw_transport(app)
+    _draw_transport(actions.state)
     imgui.end_main_menu_bar()
 
 
-def _as_path(text: str):
-    from pathlib import Path
+def _file_menu(actions: Actions) -> None:
+    _item(actions, "New", "new")
+    _item(actions, "Open...", "open")
+    recent = actions.recent()
+    if _begin_menu(actions, "Open Recent", bool(recent)):
+        for path in recent:
+            if _menu_item(actions, path, "", False)[0]:
+                actions.open_recent(Path(path))
+        _end_menu()
+    imgui.separator()
+    _item(actions, "Save", "save")
+    _item(actions, "Save As...", "save_as")
+    imgui.separator()
+    _item(actions, "Export Keyframe JSON...", "export")
+    _item(actions, "Render...", "render")
+    imgui.separator()
+    _item(actions, "Quit", "quit")
 
-    return Path(text)
+
+def _edit_menu(actions: Actions) -> None:
+    state = actions.state
+    undo = state.history.undo_label
+    redo = state.history.redo_label
+    _item(actions, f"Undo {undo}" if undo else "Undo", "undo", state.history.can_undo)
+    _item(actions, f"Redo {redo}" if redo else "Redo", "redo", state.history.can_redo)
+    _item(actions, "Undo History", "history")
+    imgui.separator()
+    _, state.auto_key = _menu_item(actions, "Auto-Key", keys_for("v_autokey"), state.auto_key)
 
 
-def _draw_transport(app: EditorApp) -> None:
+def _view_menu(actions: Actions) -> None:
+    state, view = actions.state, actions.view
+    imgui.separator_text("Overlays")
+    for name in OVERLAY_NAMES:
+        clicked, value = _menu_item(actions, OVERLAY_LABELS[name], "", state.overlays[name])
+        if clicked:
+            state.overlays[name] = value
+    imgui.separator_text("Panels")
+    for name in view.panels:
+        clicked, value = _menu_item(actions, name, "", view.panels[name])
+        if clicked:
+            view.panels[name] = value
+    imgui.separator()
+    _item(actions, "Frame All", "frame_all", keys=keys_for("v_home"))
+    _item(actions, "Reset Layout", "reset_layout")
+    _, view.metrics = _menu_item(actions, "UI Metrics", "", view.metrics)
+
+
+def _help_menu(actions: Actions) -> None:
+    _item(actions, "Keyboard Shortcuts", "help", selected=actions.view.help)
+
+
+def _draw_transport(state: EditorState) -> None:
     """Document name and frame at the right end of the menu bar."""
-    state = app.state
     name = state.title.removesuffix(" - Inbetween")
     text = f"{name}    frame {state.frame:g}"
     width = imgui.calc_text_size(text).x + imgui.get_style().item_spacing.x * 2

@@ -2,14 +2,14 @@
 
 Click selects, double-click (or F2) renames in place, dragging an object onto
 another parents it (onto the "Scene" row: unparents), the context menu and
-Delete remove things. Everything goes through :mod:`app.editor.commands`.
+Delete remove things. Everything goes through :mod:`app.editor.edits`.
 """
 
 from __future__ import annotations
 
 from imgui_bundle import imgui
 
-from app.editor import commands
+from app.editor import edits
 from app.editor.state import EditorState
 
 _PAYLOAD = "INBETWEEN_OBJECT"
@@ -50,12 +50,12 @@ def _rename_field(state: EditorState, ref: tuple) -> bool:
         try:
             kind = ref[0]
             if kind == "object":
-                commands.rename_object(state, ref[1], _ui.rename_text)
+                edits.rename_object(state, ref[1], _ui.rename_text)
             elif kind == "bone":
-                commands.rename_bone(state, ref[1], ref[2], _ui.rename_text)
+                edits.rename_bone(state, ref[1], ref[2], _ui.rename_text)
             elif kind == "path":
-                commands.rename_path(state, ref[1], _ui.rename_text)
-        except commands.EditRefused as exc:
+                edits.rename_path(state, ref[1], _ui.rename_text)
+        except edits.EditRefused as exc:
             _refuse(state, exc)
         _ui.renaming = None
     elif imgui.is_item_deactivated() or imgui.is_key_pressed(imgui.Key.escape):
@@ -105,7 +105,7 @@ def draw(state: EditorState) -> None:
                 if imgui.menu_item("Rename", "F2", False)[0]:
                     _start_rename(ref, path.name)
                 if imgui.menu_item("Delete", "X", False)[0]:
-                    commands.delete_path(state, path.name)
+                    edits.delete_path(state, path.name)
                 imgui.end_popup()
         imgui.tree_pop()
 
@@ -126,7 +126,7 @@ def draw(state: EditorState) -> None:
                     doomed = i
                 imgui.end_popup()
         if doomed is not None:
-            commands.delete_tracks(state, [doomed])
+            edits.delete_tracks(state, [doomed])
         imgui.tree_pop()
 
     # Keyboard: F2 renames, X / Delete deletes the active object when this panel has focus.
@@ -136,7 +136,7 @@ def draw(state: EditorState) -> None:
             _start_rename(("object", active), active)
         elif active is not None and (imgui.is_key_pressed(imgui.Key.delete)
                                      or imgui.is_key_pressed(imgui.Key.x)):
-            commands.delete_object(state, active)
+            edits.delete_object(state, active)
 
 
 def _object_row(state: EditorState, obj, children: dict, base: int) -> None:
@@ -232,8 +232,8 @@ def _drop_target(state: EditorState, parent: str | None) -> None:
             child = _payload_names.get(payload.data_id)
             if child is not None and child != parent:
                 try:
-                    commands.set_parent(state, child, parent)
-                except commands.EditRefused as exc:
+                    edits.set_parent(state, child, parent)
+                except edits.EditRefused as exc:
                     _refuse(state, exc)
         imgui.end_drag_drop_target()
 
@@ -245,18 +245,18 @@ def _object_context(state: EditorState, obj) -> None:
         _start_rename(("object", obj.name), obj.name)
     if imgui.begin_menu("Parent to"):
         if imgui.menu_item("(none)", "", obj.parent is None)[0]:
-            commands.set_parent(state, obj.name, None)
+            edits.set_parent(state, obj.name, None)
         blocked = set()
         for other in state.doc.objects:
-            if obj.name in commands.ancestors(state.doc, other.name):
+            if obj.name in edits.ancestors(state.doc, other.name):
                 blocked.add(other.name)
         for other in state.doc.objects:
             if other.name in blocked:
                 continue
             if imgui.menu_item(other.name, "", obj.parent == other.name)[0]:
-                commands.set_parent(state, obj.name, other.name)
+                edits.set_parent(state, obj.name, other.name)
         imgui.end_menu()
     imgui.separator()
     if imgui.menu_item("Delete", "X", False)[0]:
-        commands.delete_object(state, obj.name)
+        edits.delete_object(state, obj.name)
     imgui.end_popup()

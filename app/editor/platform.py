@@ -16,7 +16,7 @@ from imgui_bundle import imgui  # isort: split
 import glfw
 import moderngl
 
-from app.editor.dialogs import printable
+from app.editor.wording import printable
 
 #: Failures in a row after which the window loop gives up (the editor then ends
 #: through its ``finally``, which writes the recovery file): a fault that repeats

@@ -12,7 +12,8 @@ from collections.abc import Callable
 
 from imgui_bundle import imgui
 
-from app.editor import commands, key_edit
+from app.editor import edits as commands
+from app.editor import key_edit
 from app.editor.state import EditorState
 from app.validation import JOINT_TYPES
 from spline.vocabulary import (

@@ -1,8 +1,11 @@
-"""Keyboard shortcuts: one table for dispatch, the Help window and README.
+"""Keyboard shortcuts: one table for dispatch, the menus, the Help window and README.
 
 The keys follow Blender wherever Blender has one. Each entry names the area
 where it applies; global entries are dispatched by the application, panel
-entries by the panel under the mouse.
+entries by the panel under the mouse. The global entries' actions, with the
+few commands only a menu runs, are the application's commands
+(:data:`COMMANDS`, run through :class:`app.editor.actions.Actions`): a menu
+item shows the same keys its command has here.
 """
 
 from __future__ import annotations
@@ -122,6 +125,16 @@ AREAS = ("Global", "Viewport", "Properties", "Graph Editor", "Timeline")
 
 def global_shortcuts() -> list[Shortcut]:
     return [s for s in SHORTCUTS if s.area == "Global" and s.chord]
+
+
+#: Commands a menu runs that no global key does (a panel may have a key of its own
+#: for the same thing, e.g. Home frames all in the Viewport).
+MENU_ONLY_COMMANDS = ("export", "frame_all", "reset_layout")
+
+#: Every command the application runs by name (see :class:`app.editor.actions.Actions`):
+#: the global shortcuts' actions, then the menu-only ones.
+COMMANDS: tuple[str, ...] = tuple(dict.fromkeys(
+    [s.action for s in global_shortcuts()] + list(MENU_ONLY_COMMANDS)))
 
 
 def keys_for(action: str) -> str:

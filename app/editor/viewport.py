@@ -22,7 +22,7 @@ import moderngl
 import numpy as np
 from imgui_bundle import imgui
 
-from app.editor import commands
+from app.editor import edits as commands
 from app.editor.state import OVERLAY_NAMES, EditorState
 from app.render import geometry
 from app.render.overlays import SELECTION_COLOR, draw_selection, outline_loops

@@ -169,3 +169,48 @@ def test_mp4_gets_every_frame_top_row_first(doc_file, tmp_path, monkeypatch):
     for frame, data in zip((2, 3, 4), sent, strict=True):
         with Image.open(tmp_path / "f" / f"frame_{frame:04d}.png") as png:
             assert data == png.tobytes()  # same pixels, same (top-down) row order
+
+
+def test_render_frames_raises_what_the_command_prints(doc_file, tmp_path, gl_ctx, capsys):
+    """app.render.frames is shared by `inbetween render` and the editor's Render window:
+    it raises RenderFailed (one line), the command prints it as its error."""
+    import io
+
+    from app.document import load
+    from app.render.frames import RenderFailed, render_frames
+
+    out = tmp_path / "frames"
+    out.mkdir()
+    (out / "frame_0002.png").symlink_to(tmp_path / "victim.png")
+    with pytest.raises(RenderFailed) as failed:
+        render_frames(gl_ctx, load(doc_file), tmp_path, range(1, 4), (16, 16), (), out=out)
+    message = str(failed.value)
+    assert "frame_0002.png" in message and "symbolic link" in message
+    assert sorted(p.name for p in out.iterdir()) == ["frame_0002.png"]   # nothing drawn
+    assert not (tmp_path / "victim.png").exists()
+    make_current(gl_ctx)
+    assert run(doc_file, "--out", out, "--frames", "1-3", "--size", "16x16") == 2
+    assert capsys.readouterr().err == f"inbetween: error: {message}\n"
+    # Done, it returns nothing (no exit status to mistake for a success flag).
+    (tmp_path / "ok").mkdir()
+    done = render_frames(gl_ctx, load(doc_file), tmp_path, range(1, 3), (16, 16), (),
+                         out=tmp_path / "ok", progress_stream=io.StringIO())
+    assert done is None and sorted(p.name for p in (tmp_path / "ok").iterdir()) == [
+        "frame_0001.png", "frame_0002.png"]
+
+
+def test_a_bug_while_rendering_keeps_its_type(doc_file, tmp_path, gl_ctx, monkeypatch):
+    """Only the input's and the machine's failures become RenderFailed; a bug keeps its
+    traceback for whoever fixes it."""
+    from app.document import load
+    from app.render.frames import RenderFailed, render_frames
+    from app.render.renderer import Renderer
+
+    def broken(self, *args, **kwargs):
+        raise KeyError("a bug")
+
+    monkeypatch.setattr(Renderer, "render", broken)
+    with pytest.raises(KeyError) as raised:
+        render_frames(gl_ctx, load(doc_file), tmp_path, range(1, 2), (16, 16), (),
+                      out=tmp_path / "f")
+    assert not isinstance(raised.value, RenderFailed)

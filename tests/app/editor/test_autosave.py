@@ -9,7 +9,7 @@ import sys
 import textwrap
 from pathlib import Path
 
-from app.editor import commands
+from app.editor import edits
 from app.editor.autosave import Autosave, recovery_path
 from app.editor.state import EditorState
 
@@ -23,7 +23,7 @@ def test_autosave_writes_only_when_dirty_and_due(scene_file, scene_doc):
     state = EditorState(scene_doc, scene_file)
     auto = Autosave(state, interval=1.0)
     assert not auto.tick(5.0)                       # clean: nothing to protect
-    commands.insert_key(state, "box/rotation", frame=3, value=20.0)
+    edits.insert_key(state, "box/rotation", frame=3, value=20.0)
     assert not auto.tick(0.6)
     assert auto.tick(0.6)                           # 1.2 s of dirty time
     assert auto.path.read_text() == state.text()
@@ -36,7 +36,7 @@ def test_autosave_writes_only_when_dirty_and_due(scene_file, scene_doc):
 def test_untitled_documents_autosave_to_the_cache(tmp_path, scene_doc):
     state = EditorState(scene_doc, None)
     auto = Autosave(state, interval=0.5, cache_directory=tmp_path / "cache")
-    commands.rename_object(state, "box", "crate")
+    edits.rename_object(state, "box", "crate")
     assert auto.tick(1.0)
     assert "crate" in (tmp_path / "cache" / "untitled.recovery.json").read_text()
 
@@ -78,13 +78,13 @@ EDIT_SCRIPT = """
 import os
 import sys
 from pathlib import Path
-from app.editor import commands
+from app.editor import edits
 
-# Three edits: one through the UI, two through the same commands the panels use.
+# Three edits: one through the UI, two through the same edits the panels use.
 ui.click("outliner:object:box")
 ui.click("properties:key:box/rotation")
-commands.insert_key(state, "box/rotation", frame=10, value=90.0)
-commands.rename_object(state, "dot", "pebble")
+edits.insert_key(state, "box/rotation", frame=10, value=90.0)
+edits.rename_object(state, "dot", "pebble")
 writes = app.autosave.writes
 while app.autosave.writes == writes:
     ui.frames(1)

@@ -15,13 +15,14 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from app.editor import commands, outliner
-from app.editor.app import EditorApp, EditorConfig
+from app.editor import edits, outliner
+from app.editor.app import EditorApp
+from app.editor.settings import EditorConfig
 
 
 def _dirty(ui) -> None:
     """An unsaved edit, so there is work to lose."""
-    commands.rename_object(ui.state, "box", "crate")
+    edits.rename_object(ui.state, "box", "crate")
     assert ui.state.dirty
 
 
@@ -476,10 +477,10 @@ def test_sigterm_ends_the_window_loop_through_python():
     import signal
     import time
 
-    from app.editor.app import _signals_end_the_loop
+    from app.editor.launch import signals_end_the_loop
 
     before = signal.getsignal(signal.SIGTERM)
-    with pytest.raises(SystemExit) as ended, _signals_end_the_loop():
+    with pytest.raises(SystemExit) as ended, signals_end_the_loop():
         os.kill(os.getpid(), signal.SIGTERM)
         time.sleep(5)
     assert ended.value.code == 128 + signal.SIGTERM

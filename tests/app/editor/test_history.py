@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from app.document import dumps, loads
-from app.editor import commands
+from app.editor import edits
 from app.editor.history import History
 from app.editor.state import EditorState
 
@@ -79,12 +79,12 @@ def test_drag_is_one_entry_and_cancel_restores(state):
     original = state.text()
     state.begin_drag("Move box")
     for x in (1.0, 2.0, 3.0):
-        commands.set_value(state, "box/location.x", x)
+        edits.set_value(state, "box/location.x", x)
     state.end_drag()
     assert state.history.labels == ["Move box"]
     assert state.doc.object("box").props["location.x"] == 3.0
     state.begin_drag("Move again")
-    commands.set_value(state, "box/location.x", 7.0)
+    edits.set_value(state, "box/location.x", 7.0)
     state.cancel_drag()
     assert state.doc.object("box").props["location.x"] == 3.0
     assert state.history.labels == ["Move box"]
@@ -94,13 +94,13 @@ def test_drag_is_one_entry_and_cancel_restores(state):
 
 def test_undo_is_byte_identical_across_many_kinds_of_edit(state):
     original = state.text()
-    commands.insert_key(state, "box/rotation", frame=5, value=45.0)
-    commands.insert_key(state, "box/rotation", frame=12, value=-10.0)
-    commands.rename_object(state, "box", "crate")
-    commands.set_parent(state, "dot", "crate")
-    commands.delete_key(state, "dot/location.y", frame=24)
-    commands.delete_object(state, "arm")
-    commands.rename_path(state, "arc", "swoop")
+    edits.insert_key(state, "box/rotation", frame=5, value=45.0)
+    edits.insert_key(state, "box/rotation", frame=12, value=-10.0)
+    edits.rename_object(state, "box", "crate")
+    edits.set_parent(state, "dot", "crate")
+    edits.delete_key(state, "dot/location.y", frame=24)
+    edits.delete_object(state, "arm")
+    edits.rename_path(state, "arc", "swoop")
     texts = [state.text()]
     while state.undo():
         texts.append(state.text())
@@ -122,7 +122,7 @@ def test_touch_updates_handles_and_the_scene(state):
 
 
 def test_insert_key_replaces_a_key_on_the_same_frame(state):
-    t, k = commands.insert_key(state, "dot/location.y", frame=24, value=4.0)
+    t, k = edits.insert_key(state, "dot/location.y", frame=24, value=4.0)
     fc = state.fcurve(t)
     assert [key.frame for key in fc.keys] == [1.0, 24.0] and fc.keys[k].value == 4.0
 
@@ -133,7 +133,7 @@ def test_inserting_over_a_key_with_free_handles_moves_them_with_the_value(state)
     key.handle_left_type = key.handle_right_type = "free"
     key.handle_left, key.handle_right = (20.0, key.value), (28.0, key.value)
     state.touch([t])
-    _, k = commands.insert_key(state, "dot/location.y", frame=24, value=4.0)
+    _, k = edits.insert_key(state, "dot/location.y", frame=24, value=4.0)
     key = state.fcurve(t).keys[k]
     assert key.handle_left_type == "free"  # the key keeps its settings
     assert key.handle_left == pytest.approx((20.0, 4.0))
@@ -141,12 +141,12 @@ def test_inserting_over_a_key_with_free_handles_moves_them_with_the_value(state)
 
 
 def test_renaming_refuses_bad_names(state):
-    with pytest.raises(commands.EditRefused, match="exists"):
-        commands.rename_object(state, "box", "dot")
-    with pytest.raises(commands.EditRefused, match="/"):
-        commands.rename_object(state, "box", "a/b")
-    with pytest.raises(commands.EditRefused, match="children"):
-        commands.set_parent(state, "box", "box")
+    with pytest.raises(edits.EditRefused, match="exists"):
+        edits.rename_object(state, "box", "dot")
+    with pytest.raises(edits.EditRefused, match="/"):
+        edits.rename_object(state, "box", "a/b")
+    with pytest.raises(edits.EditRefused, match="children"):
+        edits.set_parent(state, "box", "box")
     assert state.history.labels == []
 
 

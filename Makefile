@@ -31,7 +31,14 @@ $(VALIDATOR): tests/app/interchange/package.json tests/app/interchange/package-l
 	npm --prefix tests/app/interchange ci --no-audit --no-fund
 	touch $(VALIDATOR)
 
-test: $(STAMP) $(VALIDATOR)
+# The official Spine runtime (spine-core) plays every exported skeleton in the suite.
+SPINE_RUNTIME := tests/app/interchange/spine_runtime/node_modules/@esotericsoftware/spine-core
+$(SPINE_RUNTIME): tests/app/interchange/spine_runtime/package.json \
+		tests/app/interchange/spine_runtime/package-lock.json
+	npm --prefix tests/app/interchange/spine_runtime ci --no-audit --no-fund
+	touch $(SPINE_RUNTIME)
+
+test: $(STAMP) $(VALIDATOR) $(SPINE_RUNTIME)
 	$(PY) -m pytest -n 2
 
 lint: $(STAMP)
@@ -44,4 +51,5 @@ bench: $(STAMP)
 	for b in bench/bench_*.py; do $(PY) $$b || exit 1; done
 
 clean:
-	rm -rf $(VENV) build dist *.egg-info out .pytest_cache .ruff_cache tests/app/interchange/node_modules
+	rm -rf $(VENV) build dist *.egg-info out .pytest_cache .ruff_cache tests/app/interchange/node_modules \
+		tests/app/interchange/spine_runtime/node_modules

@@ -15,9 +15,10 @@ import colorsys
 import weakref
 import zlib
 from collections.abc import Sequence
-from typing import Any
 
 import numpy as np
+
+from app.editor.state import EditorState
 
 RGB = tuple[float, float, float]
 
@@ -93,7 +94,7 @@ def palette(targets: Sequence[str]) -> list[RGB]:
 _CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
-def channel_colors(state: Any) -> list[RGB]:
+def channel_colors(state: EditorState) -> list[RGB]:
     """The palette of ``state.doc``'s tracks, recomputed only when the targets change."""
     targets = tuple(t.target for t in state.doc.tracks)
     held = _CACHE.get(state)

@@ -13,7 +13,6 @@ the current frame) and deleted (X). Every edit is undoable.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 from imgui_bundle import imgui
@@ -26,6 +25,7 @@ from app.editor.channel_colors import channel_colors
 from app.editor.graph_view import GraphView
 from app.editor.panel_common import KEY_SELECTED, editable_keys
 from app.editor.playback import RULER_HEIGHT, rgba
+from app.editor.state import EditorState
 
 NAME_WIDTH = 200.0
 ROW_HEIGHT = 20.0
@@ -69,12 +69,12 @@ class DopeSheetUI(pc.KeyPanelUI):
 ui_for = pc.PerEditor(DopeSheetUI)
 
 
-def view_for(state: Any) -> GraphView:
+def view_for(state: EditorState) -> GraphView:
     """The sheet's time mapping (only its frame axis is used)."""
     return ui_for(state).view
 
 
-def build_rows(state: Any, collapsed: set[str] = frozenset()) -> list[Row]:
+def build_rows(state: EditorState, collapsed: set[str] = frozenset()) -> list[Row]:
     """Summary, then per object its summary row and one row per track."""
     tracks = state.doc.tracks
     rows = [Row("summary", "Summary", list(range(len(tracks))))]
@@ -90,20 +90,20 @@ def build_rows(state: Any, collapsed: set[str] = frozenset()) -> list[Row]:
     return rows
 
 
-def row_center(state: Any, index: int) -> float:
+def row_center(state: EditorState, index: int) -> float:
     """Screen y of a row's centre (for tests and tools)."""
     ui = ui_for(state)
     return ui.area[1] + index * ROW_HEIGHT - ui.scroll + ROW_HEIGHT / 2
 
 
-def track_row(state: Any, track: int) -> int | None:
+def track_row(state: EditorState, track: int) -> int | None:
     for i, row in enumerate(ui_for(state).rows):
         if row.kind == "track" and row.tracks == [track]:
             return i
     return None
 
 
-def key_screen_pos(state: Any, track: int, key: int) -> tuple[float, float]:
+def key_screen_pos(state: EditorState, track: int, key: int) -> tuple[float, float]:
     """Where a track's key diamond is drawn (screen pixels)."""
     ui = ui_for(state)
     row = track_row(state, track)
@@ -114,7 +114,7 @@ def key_screen_pos(state: Any, track: int, key: int) -> tuple[float, float]:
 # ---------------------------------------------------------------------------
 # The panel
 # ---------------------------------------------------------------------------
-def draw(state: Any) -> None:
+def draw(state: EditorState) -> None:
     ui = ui_for(state)
     _toolbar(state, ui)
     avail = imgui.get_content_region_avail()
@@ -142,7 +142,7 @@ def draw(state: Any) -> None:
     _popups(state, ui)
 
 
-def frame_range(state: Any) -> None:
+def frame_range(state: EditorState) -> None:
     """Home: show the scene's frame range."""
     ui = ui_for(state)
     doc = state.doc
@@ -150,7 +150,7 @@ def frame_range(state: Any) -> None:
     ui.view.fit(float(doc.frame_start), float(doc.frame_end), 0.0, 1.0, margin_px=24.0)
 
 
-def _toolbar(state: Any, ui: DopeSheetUI) -> None:
+def _toolbar(state: EditorState, ui: DopeSheetUI) -> None:
     playback.transport(state)
     imgui.same_line()
     imgui.text_disabled("|")
@@ -179,7 +179,7 @@ def _row_at(ui: DopeSheetUI, y: float) -> int | None:
     return i if 0 <= i < len(ui.rows) and y >= ui.area[1] else None
 
 
-def _row_frames(state: Any, row: Row) -> np.ndarray:
+def _row_frames(state: EditorState, row: Row) -> np.ndarray:
     """Frames of the diamonds of a row (unique across tracks for summaries)."""
     if row.kind == "track":
         return ke.key_frames(state.fcurve(row.tracks[0]))
@@ -189,7 +189,7 @@ def _row_frames(state: Any, row: Row) -> np.ndarray:
     return np.unique(np.round(np.concatenate(parts), 6))
 
 
-def keys_at(state: Any, row: Row, frame_lo: float, frame_hi: float) -> set[tuple[int, int]]:
+def keys_at(state: EditorState, row: Row, frame_lo: float, frame_hi: float) -> set[tuple[int, int]]:
     """Keys of a row's tracks whose frame lies in [lo, hi] (with a hair of tolerance)."""
     out = set()
     for t in row.tracks:
@@ -199,7 +199,7 @@ def keys_at(state: Any, row: Row, frame_lo: float, frame_hi: float) -> set[tuple
     return out
 
 
-def pick(state: Any, x: float, y: float) -> tuple[int, float] | None:
+def pick(state: EditorState, x: float, y: float) -> tuple[int, float] | None:
     """(row index, frame) of the diamond under a pixel, or None."""
     ui = ui_for(state)
     r = _row_at(ui, y)
@@ -215,12 +215,12 @@ def pick(state: Any, x: float, y: float) -> tuple[int, float] | None:
     return r, float(frames[i])
 
 
-def _hit_keys(state: Any, hit: tuple[int, float]) -> set[tuple[int, int]]:
+def _hit_keys(state: EditorState, hit: tuple[int, float]) -> set[tuple[int, int]]:
     row = ui_for(state).rows[hit[0]]
     return keys_at(state, row, hit[1], hit[1])
 
 
-def click_select(state: Any, hit: tuple[int, float] | None, extend: bool) -> None:
+def click_select(state: EditorState, hit: tuple[int, float] | None, extend: bool) -> None:
     sel = state.selection
     if hit is None:
         pc.clear_on_miss(state, extend)
@@ -236,7 +236,7 @@ def click_select(state: Any, hit: tuple[int, float] | None, extend: bool) -> Non
         sel.active_track = row.tracks[0]
 
 
-def select_box(state: Any, x_a: float, y_a: float, x_b: float, y_b: float,
+def select_box(state: EditorState, x_a: float, y_a: float, x_b: float, y_b: float,
                mode: str = "set") -> None:
     """Keys of the rows the box touches, between the frames at its left and right edges."""
     ui = ui_for(state)
@@ -258,7 +258,7 @@ def select_box(state: Any, x_a: float, y_a: float, x_b: float, y_b: float,
         ge.pick_channels(state, {t for t, _ in keys}, mode == "extend")
 
 
-def _hit_selected(state: Any, hit: tuple[int, float]) -> bool:
+def _hit_selected(state: EditorState, hit: tuple[int, float]) -> bool:
     keys = _hit_keys(state, hit)
     return bool(keys) and keys <= state.selection.keys
 
@@ -266,7 +266,7 @@ def _hit_selected(state: Any, hit: tuple[int, float]) -> bool:
 # ---------------------------------------------------------------------------
 # Interaction
 # ---------------------------------------------------------------------------
-def _interact(state: Any, ui: DopeSheetUI, hovered: bool) -> None:
+def _interact(state: EditorState, ui: DopeSheetUI, hovered: bool) -> None:
     io = imgui.get_io()
     mx, my = io.mouse_pos.x, io.mouse_pos.y
     if ui.drag is not None and ui.grab:
@@ -289,7 +289,7 @@ def _interact(state: Any, ui: DopeSheetUI, hovered: bool) -> None:
         _shortcuts(state, ui, mx, my, io)
 
 
-def _start_press(state: Any, ui: DopeSheetUI, mx: float, my: float, io) -> None:
+def _start_press(state: EditorState, ui: DopeSheetUI, mx: float, my: float, io) -> None:
     in_names = mx < ui.area[0]
     if imgui.is_mouse_clicked(imgui.MouseButton_.middle):
         ui.press = pc.Press(2, mx, my, "pan", last=(mx, my))
@@ -313,7 +313,7 @@ def _start_press(state: Any, ui: DopeSheetUI, mx: float, my: float, io) -> None:
         ui.press = pc.Press(1, mx, my, "context")
 
 
-def _click_name(state: Any, ui: DopeSheetUI, my: float, extend: bool) -> None:
+def _click_name(state: EditorState, ui: DopeSheetUI, my: float, extend: bool) -> None:
     r = _row_at(ui, my)
     if r is None:
         return
@@ -328,7 +328,7 @@ def _click_name(state: Any, ui: DopeSheetUI, my: float, extend: bool) -> None:
         ge.select_channel(state, row.tracks[0], extend)
 
 
-def _continue_press(state: Any, ui: DopeSheetUI, mx: float, my: float, io) -> None:
+def _continue_press(state: EditorState, ui: DopeSheetUI, mx: float, my: float, io) -> None:
     p = ui.press
     if p.kind == "pan":
         pc.pan_step(ui, p, mx, my, lambda dx, dy: _pan(ui, dx, dy))
@@ -367,14 +367,14 @@ def _pan(ui: DopeSheetUI, dx: float, dy: float) -> None:
     _clamp_scroll(ui)
 
 
-def _select_for_menu(state: Any, mx: float, my: float) -> None:
+def _select_for_menu(state: EditorState, mx: float, my: float) -> None:
     """A right click on an unselected diamond selects it before the menu opens."""
     hit = pick(state, mx, my)
     if hit is not None and not _hit_selected(state, hit):
         click_select(state, hit, False)
 
 
-def _shortcuts(state: Any, ui: DopeSheetUI, mx: float, my: float, io) -> None:
+def _shortcuts(state: EditorState, ui: DopeSheetUI, mx: float, my: float, io) -> None:
     K, pressed = imgui.Key, pc.pressed
     if pc.shared_shortcuts(
         state, ui, io,
@@ -392,7 +392,7 @@ def _shortcuts(state: Any, ui: DopeSheetUI, mx: float, my: float, io) -> None:
         imgui.open_popup("##dope_interp")
 
 
-def select_all(state: Any) -> None:
+def select_all(state: EditorState) -> None:
     state.selection.keys = {
         (t, k) for t in range(len(state.doc.tracks)) for k in range(len(state.fcurve(t).keys))
     }
@@ -400,7 +400,7 @@ def select_all(state: Any) -> None:
 
 
 # -- moving -------------------------------------------------------------------------------
-def begin_move(state: Any, mouse: tuple[float, float]) -> bool:
+def begin_move(state: EditorState, mouse: tuple[float, float]) -> bool:
     """Start moving the selected keys in time (drag, G)."""
     ui = ui_for(state)
     keys = editable_keys(state)
@@ -411,7 +411,7 @@ def begin_move(state: Any, mouse: tuple[float, float]) -> bool:
     return True
 
 
-def move_to(state: Any, mx: float, ctrl: bool = False) -> None:
+def move_to(state: EditorState, mx: float, ctrl: bool = False) -> None:
     """Place the move in progress as if the mouse were at column ``mx``."""
     ui = ui_for(state)
     if ui.drag is None:
@@ -421,15 +421,15 @@ def move_to(state: Any, mx: float, ctrl: bool = False) -> None:
     pc.place_move(state, ui, (dframe, snap), lambda: ui.drag.apply(dframe, 0.0, snap=snap))
 
 
-def finish_move(state: Any) -> None:
+def finish_move(state: EditorState) -> None:
     pc.end_move(state, ui_for(state), cancel=False)
 
 
-def cancel_move(state: Any) -> None:
+def cancel_move(state: EditorState) -> None:
     pc.end_move(state, ui_for(state), cancel=True)
 
 
-def duplicate(state: Any, mouse: tuple[float, float]) -> bool:
+def duplicate(state: EditorState, mouse: tuple[float, float]) -> bool:
     """Shift+D: copies of the selected keys, which then follow the mouse (G)."""
     ui = ui_for(state)
     keys = editable_keys(state)
@@ -443,7 +443,7 @@ def duplicate(state: Any, mouse: tuple[float, float]) -> bool:
     return True
 
 
-def _grab_frame(state: Any, ui: DopeSheetUI, mx: float, my: float) -> None:
+def _grab_frame(state: EditorState, ui: DopeSheetUI, mx: float, my: float) -> None:
     ctrl = imgui.get_io().key_ctrl
     pc.follow_grab(lambda: move_to(state, mx, ctrl),
                    lambda: finish_move(state), lambda: cancel_move(state))
@@ -452,7 +452,7 @@ def _grab_frame(state: Any, ui: DopeSheetUI, mx: float, my: float) -> None:
 # ---------------------------------------------------------------------------
 # Menus
 # ---------------------------------------------------------------------------
-def _popups(state: Any, ui: DopeSheetUI) -> None:
+def _popups(state: EditorState, ui: DopeSheetUI) -> None:
     if imgui.begin_popup("##dope_interp"):
         ge.menu_interpolation(state)
         imgui.end_popup()
@@ -487,7 +487,7 @@ def _popups(state: Any, ui: DopeSheetUI) -> None:
 # ---------------------------------------------------------------------------
 # Drawing
 # ---------------------------------------------------------------------------
-def _draw(state: Any, ui: DopeSheetUI, x0: float, y0: float, x1: float, y1: float) -> None:
+def _draw(state: EditorState, ui: DopeSheetUI, x0: float, y0: float, x1: float, y1: float) -> None:
     dl = imgui.get_window_draw_list()
     view = ui.view
     kx0, ky0 = ui.area[0], ui.area[1]
@@ -539,7 +539,7 @@ def _draw(state: Any, ui: DopeSheetUI, x0: float, y0: float, x1: float, y1: floa
     dl.pop_clip_rect()
 
 
-def _draw_name(dl, state: Any, ui: DopeSheetUI, row: Row, x0: float, ry: float,
+def _draw_name(dl, state: EditorState, ui: DopeSheetUI, row: Row, x0: float, ry: float,
                colors: list[tuple]) -> None:
     ty = ry + (ROW_HEIGHT - imgui.get_text_line_height()) / 2
     if row.kind == "summary":
@@ -560,7 +560,7 @@ def _draw_name(dl, state: Any, ui: DopeSheetUI, row: Row, x0: float, ry: float,
     dl.add_text((x0 + 34, ty), color, label)
 
 
-def _draw_row_keys(dl, state: Any, view: GraphView, row: Row, cy: float,
+def _draw_row_keys(dl, state: EditorState, view: GraphView, row: Row, cy: float,
                    selected_by_track: dict[int, set[int]]) -> None:
     if row.kind == "track":
         t = row.tracks[0]

@@ -5,9 +5,10 @@ from __future__ import annotations
 from imgui_bundle import imgui
 
 from app.editor.shortcuts import AREAS, SHORTCUTS
+from app.editor.state import EditorState
 
 
-def draw(state, visible: bool) -> bool:
+def draw(state: EditorState, visible: bool) -> bool:
     """Draw the window; returns whether it stays open (rows recorded as ``help:ACTION``).
 
     Esc closes it while it has the focus (it takes the focus when it opens).

@@ -18,7 +18,7 @@ from __future__ import annotations
 import copy
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -34,6 +34,9 @@ from spline.vocabulary import (
     MERGE_THRESHOLD,
     STORED_HANDLE_TYPES,
 )
+
+if TYPE_CHECKING:  # annotation only: the key operations never need the editor at run time
+    from app.editor.state import EditorState
 
 SIDES = ("left", "right")
 
@@ -713,7 +716,7 @@ def bounds(
 
 
 # -- channel selection (shared by the channel lists of both panels) -----------------------
-def selected_channels(state: Any) -> set[str]:
+def selected_channels(state: EditorState) -> set[str]:
     """Targets of the channels picked in a channel list (Shift+click adds).
 
     Kept on the selection object so the Graph Editor and the Dope Sheet agree

@@ -15,7 +15,7 @@ from app.editor import key_edit as ke
 from app.editor import playback
 from app.editor.graph_view import GraphView
 from app.editor.playback import rgba
-from app.editor.state import track_fcurve
+from app.editor.state import EditorState, track_fcurve
 
 DRAG_THRESHOLD = 3.0  # pixels a press travels before it becomes a drag
 
@@ -33,7 +33,7 @@ class PerEditor(Generic[UI]):
         self._make = make
         self._by_state: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
-    def __call__(self, state: Any) -> UI:
+    def __call__(self, state: EditorState) -> UI:
         ui = self._by_state.get(state)
         if ui is None:
             ui = self._by_state[state] = self._make()
@@ -97,13 +97,13 @@ def popup_open() -> bool:
 
 
 # -- selection ------------------------------------------------------------------------
-def editable_keys(state: Any) -> set[tuple[int, int]]:
+def editable_keys(state: EditorState) -> set[tuple[int, int]]:
     """Selected keys of existing, unlocked tracks."""
     return {(t, k) for t, k in state.selection.keys
             if t < len(state.doc.tracks) and not state.is_locked(t)}
 
 
-def editable_handles(state: Any) -> set[tuple[int, int, str]]:
+def editable_handles(state: EditorState) -> set[tuple[int, int, str]]:
     return {r for r in state.selection.handles
             if r[0] < len(state.doc.tracks) and not state.is_locked(r[0])}
 
@@ -117,19 +117,19 @@ def combine(current: set, found: set, mode: str) -> set:
     return set(found)
 
 
-def clear_on_miss(state: Any, extend: bool) -> None:
+def clear_on_miss(state: EditorState, extend: bool) -> None:
     """A click on nothing deselects the keys, unless Shift extends the selection."""
     if not extend:
         state.selection.clear_keys()
 
 
-def curves_of(state: Any) -> list:
+def curves_of(state: EditorState) -> list:
     """The document's f-curves, one per track, in track order."""
     return [track_fcurve(t) for t in state.doc.tracks]
 
 
 # -- moving keys ----------------------------------------------------------------------
-def merge_selection(state: Any, drag: ke.KeyDrag) -> tuple[set, set]:
+def merge_selection(state: EditorState, drag: ke.KeyDrag) -> tuple[set, set]:
     """(keys, handles) selected: the drag's own, plus those of tracks it does not move."""
     keys, handles = drag.selection()
     others_k = {r for r in state.selection.keys if r[0] not in drag.tracks}
@@ -137,7 +137,7 @@ def merge_selection(state: Any, drag: ke.KeyDrag) -> tuple[set, set]:
     return keys | others_k, handles | others_h
 
 
-def settle_drag(state: Any, drag: ke.KeyDrag) -> set[int]:
+def settle_drag(state: EditorState, drag: ke.KeyDrag) -> set[int]:
     """Apply a new drag at zero offset, unsnapped, and update: handle types it
     converted and duplicates it holds are then part of the document from the start."""
     tracks = drag.apply(0.0, 0.0, snap=False)
@@ -146,7 +146,7 @@ def settle_drag(state: Any, drag: ke.KeyDrag) -> set[int]:
     return tracks
 
 
-def start_move(state: Any, ui: KeyPanelUI, drag: ke.KeyDrag, mouse: tuple[float, float]
+def start_move(state: EditorState, ui: KeyPanelUI, drag: ke.KeyDrag, mouse: tuple[float, float]
                ) -> set[int]:
     """Make ``drag`` the panel's move, measured from ``mouse``; the tracks it settled."""
     ui.drag = drag
@@ -155,7 +155,7 @@ def start_move(state: Any, ui: KeyPanelUI, drag: ke.KeyDrag, mouse: tuple[float,
     return settle_drag(state, drag)
 
 
-def place_move(state: Any, ui: KeyPanelUI, applied: tuple,
+def place_move(state: EditorState, ui: KeyPanelUI, applied: tuple,
                apply: Callable[[], set[int]]) -> set[int] | None:
     """Place the move for ``applied`` (its offsets and snapping) by ``apply()``, unless
     it is placed there already; the tracks it changed (None: nothing to do)."""
@@ -168,7 +168,7 @@ def place_move(state: Any, ui: KeyPanelUI, applied: tuple,
     return tracks
 
 
-def end_move(state: Any, ui: KeyPanelUI, cancel: bool) -> bool:
+def end_move(state: EditorState, ui: KeyPanelUI, cancel: bool) -> bool:
     """Keep the move in progress (one undo step) or put everything back; False if none."""
     if ui.drag is None:
         return False
@@ -220,7 +220,7 @@ def pan_step(ui: KeyPanelUI, press: Press, mx: float, my: float,
         ui.press = None
 
 
-def scrub_step(state: Any, ui: KeyPanelUI, mx: float) -> None:
+def scrub_step(state: EditorState, ui: KeyPanelUI, mx: float) -> None:
     """Left drag on the ruler: the current frame follows the mouse."""
     state.set_frame(playback.frame_under(ui.view, mx))
     if not imgui.is_mouse_down(imgui.MouseButton_.left):
@@ -241,7 +241,7 @@ def pressed(key) -> bool:
     return imgui.is_key_pressed(key, False)
 
 
-def shared_shortcuts(state: Any, ui: KeyPanelUI, io: Any, *, select_all: Callable[[], None],
+def shared_shortcuts(state: EditorState, ui: KeyPanelUI, io: Any, *, select_all: Callable[[], None],
                      move: Callable[[], bool], duplicate: Callable[[], bool],
                      delete: Callable[[], Any], copy: Callable[[], Any],
                      paste: Callable[[], Any]) -> bool:
@@ -281,7 +281,7 @@ def shared_shortcuts(state: Any, ui: KeyPanelUI, io: Any, *, select_all: Callabl
 _KEY_ARRAYS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
-def key_arrays(state: Any, track: int) -> tuple[np.ndarray, np.ndarray]:
+def key_arrays(state: EditorState, track: int) -> tuple[np.ndarray, np.ndarray]:
     """Frames and values of a track's keys, shapes (n,) and (n,), read-only arrays
     cached per curve and document revision."""
     fc = state.fcurve(track)

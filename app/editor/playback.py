@@ -15,6 +15,7 @@ import numpy as np
 from imgui_bundle import imgui
 
 from app.editor.graph_view import GraphView
+from app.editor.state import EditorState
 
 RULER_HEIGHT = 22.0
 # Frame numbers keep this many pixels clear of the current-frame badge.
@@ -55,7 +56,8 @@ def frame_badge(view: GraphView, frame: float) -> tuple[str, float, float]:
     return text, lo, lo + w
 
 
-def draw_ruler(dl: Any, view: GraphView, x0: float, y0: float, x1: float, state: Any) -> None:
+def draw_ruler(dl: Any, view: GraphView, x0: float, y0: float, x1: float,
+               state: EditorState) -> None:
     """Frame numbers, ticks and the scene's frame range over [x0, x1] at y0.
 
     A number the current-frame badge would cover is left out (the badge, drawn
@@ -97,7 +99,7 @@ def _range(view: GraphView, step: float) -> list[float]:
 
 
 def draw_out_of_range(dl: Any, view: GraphView, x0: float, y0: float, x1: float, y1: float,
-                      state: Any) -> None:
+                      state: EditorState) -> None:
     """Darken the time outside the scene's frame range."""
     xs = float(view.frame_to_x(state.doc.frame_start))
     xe = float(view.frame_to_x(state.doc.frame_end))
@@ -107,7 +109,7 @@ def draw_out_of_range(dl: Any, view: GraphView, x0: float, y0: float, x1: float,
         dl.add_rect_filled((max(xe, x0), y0), (x1, y1), OUT_OF_RANGE)
 
 
-def draw_frame_indicator(dl: Any, view: GraphView, ruler_y: float, y1: float, state: Any,
+def draw_frame_indicator(dl: Any, view: GraphView, ruler_y: float, y1: float, state: EditorState,
                          x0: float, x1: float) -> None:
     """The current-frame line with its number in a box on the ruler."""
     x = float(view.frame_to_x(state.frame))
@@ -121,7 +123,7 @@ def draw_frame_indicator(dl: Any, view: GraphView, ruler_y: float, y1: float, st
     dl.add_text((x - size.x / 2, ruler_y + (RULER_HEIGHT - size.y) / 2), FRAME_LABEL_TEXT, text)
 
 
-def jump_to_key(state: Any, forward: bool) -> bool:
+def jump_to_key(state: EditorState, forward: bool) -> bool:
     """Up / Down arrow: the next / previous frame that has a key (Blender)."""
     parts = [np.fromiter((k.frame for k in getattr(t, "fcurve", t).keys), dtype=float)
              for t in state.doc.tracks]
@@ -141,7 +143,7 @@ def jump_to_key(state: Any, forward: bool) -> bool:
     return False
 
 
-def transport(state: Any) -> None:
+def transport(state: EditorState) -> None:
     """Jump / step / play buttons and the loop toggle, on one line."""
     doc = state.doc
     if _button("|<", "Jump to start (Shift+Left)"):
@@ -171,7 +173,7 @@ def _button(label: str, tip: str, width: float = 0.0) -> bool:
     return clicked
 
 
-def frame_fields(state: Any) -> None:
+def frame_fields(state: EditorState) -> None:
     """Current frame, start / end and fps as drag fields (each change undoable)."""
     doc = state.doc
     imgui.set_next_item_width(62)
@@ -188,7 +190,8 @@ def frame_fields(state: Any) -> None:
     _document_int(state, "FPS", "fps", 0.1, lambda v: 1 <= v <= 240, "timeline:fps")
 
 
-def _document_int(state: Any, label: str, attr: str, speed: float, valid, rect_name: str) -> None:
+def _document_int(state: EditorState, label: str, attr: str, speed: float, valid,
+                  rect_name: str) -> None:
     """A drag field on a document number: one undo entry per drag or typed value."""
     imgui.align_text_to_frame_padding()
     imgui.text_disabled(label)

@@ -7,14 +7,13 @@ to the picked channels, where pasted and inserted keys go).
 
 from __future__ import annotations
 
-from typing import Any
-
 from imgui_bundle import imgui
 
 from app.editor import key_edit as ke
 from app.editor.channel_colors import channel_colors
 from app.editor.graph_editor.widgets import draw_eye, draw_lock, icon_toggle, tip
 from app.editor.playback import rgba
+from app.editor.state import EditorState
 
 CHANNEL_WIDTH = 200.0
 
@@ -23,7 +22,7 @@ def object_of(target: str) -> str:
     return target.split("/", 1)[0]
 
 
-def shown_tracks(state: Any) -> list[int]:
+def shown_tracks(state: EditorState) -> list[int]:
     """Tracks of the selected objects (selected bones narrow an armature), else all."""
     sel = state.selection
     tracks = state.doc.tracks
@@ -43,7 +42,7 @@ def shown_tracks(state: Any) -> list[int]:
     return out
 
 
-def drawn_tracks(state: Any) -> list[int]:
+def drawn_tracks(state: EditorState) -> list[int]:
     """The shown tracks whose curves are not hidden: what the canvas draws and picks."""
     return [t for t in shown_tracks(state) if state.is_visible(t)]
 
@@ -53,7 +52,7 @@ def channel_label(target: str) -> str:
     return " / ".join(parts[1:]) if len(parts) > 1 else target
 
 
-def select_channel(state: Any, t: int, extend: bool = False) -> None:
+def select_channel(state: EditorState, t: int, extend: bool = False) -> None:
     """Make a channel active (Shift: add it to the channel selection)."""
     chosen = ke.selected_channels(state)
     target = state.doc.tracks[t].target
@@ -68,7 +67,7 @@ def select_channel(state: Any, t: int, extend: bool = False) -> None:
     state.selection.active_track = t
 
 
-def pick_channels(state: Any, tracks, extend: bool = False) -> None:
+def pick_channels(state: EditorState, tracks, extend: bool = False) -> None:
     """Channels of the keys just selected become the picked channels (as in Blender)."""
     chosen = ke.selected_channels(state)
     if not extend:
@@ -76,7 +75,7 @@ def pick_channels(state: Any, tracks, extend: bool = False) -> None:
     chosen.update(state.doc.tracks[t].target for t in tracks if 0 <= t < len(state.doc.tracks))
 
 
-def channel_list(state: Any, shown: list[int], height: float) -> None:
+def channel_list(state: EditorState, shown: list[int], height: float) -> None:
     imgui.begin_child("##graph_channels", (CHANNEL_WIDTH, height), imgui.ChildFlags_.borders)
     lo = imgui.get_window_pos()
     state.record_rect("graph:channels", lo.x, lo.y, lo.x + CHANNEL_WIDTH, lo.y + height)
@@ -101,7 +100,7 @@ def channel_list(state: Any, shown: list[int], height: float) -> None:
     imgui.end_child()
 
 
-def _channel_row(state: Any, t: int, target: str, color: tuple, selected: bool) -> None:
+def _channel_row(state: EditorState, t: int, target: str, color: tuple, selected: bool) -> None:
     dl = imgui.get_window_draw_list()
     visible = state.channel_visible.get(target, True)
     locked = state.channel_locked.get(target, False)

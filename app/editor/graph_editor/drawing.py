@@ -7,8 +7,6 @@ pixel are drawn once, and a dense curve gets small dots instead of diamonds.
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 from imgui_bundle import imgui
 
@@ -22,6 +20,7 @@ from app.editor.graph_editor.picking import handles_drawn
 from app.editor.graph_view import GraphView, format_tick
 from app.editor.panel_common import KEY_SELECTED
 from app.editor.playback import rgba
+from app.editor.state import EditorState
 
 KEY_RADIUS = 4.5
 HANDLE_RADIUS = 3.2
@@ -49,7 +48,7 @@ HANDLE_COLORS = {
 _PALETTE = [HANDLE_COLORS[name] for name in HANDLE_TYPE_ORDER]
 
 
-def draw_canvas(state: Any, ui: GraphEditorUI, drawn: list[int], x0, y0, x1, y1) -> None:
+def draw_canvas(state: EditorState, ui: GraphEditorUI, drawn: list[int], x0, y0, x1, y1) -> None:
     dl = imgui.get_window_draw_list()
     view = ui.view
     gy0 = view.y0
@@ -101,7 +100,7 @@ def _draw_value_labels(dl, view: GraphView, x0, y0, y1) -> None:
         dl.add_text((x0 + 5, y - 15), AXIS_TEXT, format_tick(v, vstep))
 
 
-def _draw_curve(dl, state: Any, ui: GraphEditorUI, t: int, color: tuple, active: bool
+def _draw_curve(dl, state: EditorState, ui: GraphEditorUI, t: int, color: tuple, active: bool
                 ) -> None:
     locked = state.is_locked(t)
     strong = 1.0 if active else 0.8
@@ -111,7 +110,7 @@ def _draw_curve(dl, state: Any, ui: GraphEditorUI, t: int, color: tuple, active:
         dl.add_polyline(points, rgba(*color, alpha), width, 0)
 
 
-def _selected_keys_of(state: Any, t: int, n: int) -> np.ndarray:
+def _selected_keys_of(state: EditorState, t: int, n: int) -> np.ndarray:
     """(n,) bool: which keys of track ``t`` are selected."""
     selected = np.zeros(n, dtype=bool)
     for tt, k in state.selection.keys:
@@ -120,7 +119,7 @@ def _selected_keys_of(state: Any, t: int, n: int) -> np.ndarray:
     return selected
 
 
-def _selected_handles_of(state: Any, t: int, n: int) -> np.ndarray:
+def _selected_handles_of(state: EditorState, t: int, n: int) -> np.ndarray:
     """(n, 2) bool: which handles of track ``t`` are selected."""
     selected = np.zeros((n, 2), dtype=bool)
     for tt, k, side in state.selection.handles:
@@ -129,7 +128,7 @@ def _selected_handles_of(state: Any, t: int, n: int) -> np.ndarray:
     return selected
 
 
-def _draw_keys(dl, state: Any, ui: GraphEditorUI, t: int) -> None:
+def _draw_keys(dl, state: EditorState, ui: GraphEditorUI, t: int) -> None:
     xs, ys = key_pixels(state, ui, t)
     if not len(xs):
         return
@@ -154,7 +153,7 @@ def _draw_keys(dl, state: Any, ui: GraphEditorUI, t: int) -> None:
             pc.draw_diamonds(dl, pts.tolist(), r, fill, outline, rim=1.2)
 
 
-def _draw_handles(dl, state: Any, ui: GraphEditorUI, t: int, mask: np.ndarray) -> None:
+def _draw_handles(dl, state: EditorState, ui: GraphEditorUI, t: int, mask: np.ndarray) -> None:
     if not mask.any():
         return
     d = track_data(ui, state, t)

@@ -6,8 +6,6 @@ units (the scaled values, or the range of d value / d frame between the keys).
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
 from app.editor import key_edit as ke
@@ -18,9 +16,10 @@ from app.editor.graph_editor.model import (
     update_mappings,
 )
 from app.editor.panel_common import curves_of
+from app.editor.state import EditorState
 
 
-def frame(state: Any, ui: GraphEditorUI, tracks: list[int], selected: bool) -> None:
+def frame(state: EditorState, ui: GraphEditorUI, tracks: list[int], selected: bool) -> None:
     """Fit all keys (or the selected ones) with their handles."""
     keys = None
     ui.user_view = selected
@@ -39,7 +38,7 @@ def frame(state: Any, ui: GraphEditorUI, tracks: list[int], selected: bool) -> N
     ui.view.fit(*b, margin_px=36.0)
 
 
-def display_bounds(state: Any, ui: GraphEditorUI, tracks: list[int], keys) -> tuple | None:
+def display_bounds(state: EditorState, ui: GraphEditorUI, tracks: list[int], keys) -> tuple | None:
     """Bounds in display units: normalized values or the speed graph's range."""
     update_mappings(ui, state, tracks)
     lo_f, hi_f, lo_v, hi_v = np.inf, -np.inf, np.inf, -np.inf

@@ -7,8 +7,6 @@ for the current view, so a drag re-samples only the dragged tracks.
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
 from app.editor import key_edit as ke
@@ -20,23 +18,24 @@ from app.editor.graph_editor.model import (
     ui_for,
 )
 from app.editor.graph_view import GraphView
+from app.editor.state import EditorState
 
 SAMPLE_PX = 2.0  # one curve sample every 2 pixels
 
 
-def key_pixels(state: Any, ui: GraphEditorUI, t: int) -> tuple[np.ndarray, np.ndarray]:
+def key_pixels(state: EditorState, ui: GraphEditorUI, t: int) -> tuple[np.ndarray, np.ndarray]:
     d = track_data(ui, state, t)
     vals = display_values(ui, d.fc, d.frames, d.values)
     return ui.view.to_screen(d.frames, display_mapping(state, t).to_display(vals))
 
 
-def handle_pixels(state: Any, ui: GraphEditorUI, t: int) -> tuple[np.ndarray, np.ndarray]:
+def handle_pixels(state: EditorState, ui: GraphEditorUI, t: int) -> tuple[np.ndarray, np.ndarray]:
     d = track_data(ui, state, t)
     m = display_mapping(state, t)
     return ui.view.to_screen(d.handles[..., 0], m.to_display(d.handles[..., 1]))
 
 
-def key_screen_pos(state: Any, track: int, key: int) -> tuple[float, float]:
+def key_screen_pos(state: EditorState, track: int, key: int) -> tuple[float, float]:
     """Where a key is drawn, in screen pixels (for tests and tools)."""
     ui = ui_for(state)
     fc = state.fcurve(track)
@@ -46,7 +45,7 @@ def key_screen_pos(state: Any, track: int, key: int) -> tuple[float, float]:
     return ui.view.point(k.frame, value)
 
 
-def handle_screen_pos(state: Any, track: int, key: int, side: str) -> tuple[float, float]:
+def handle_screen_pos(state: EditorState, track: int, key: int, side: str) -> tuple[float, float]:
     ui = ui_for(state)
     h = np.asarray(state.fcurve(track).handles(), dtype=float)[key, ke.side_index(side)]
     value = float(display_mapping(state, track).to_display(h[1]))
@@ -58,12 +57,12 @@ def visible(view: GraphView, xs: np.ndarray, ys: np.ndarray, pad: float = 8.0) -
             & (ys >= view.y0 - pad) & (ys <= view.y0 + view.height + pad))
 
 
-def curve_polylines(state: Any, track: int) -> list[tuple[list, bool]]:
+def curve_polylines(state: EditorState, track: int) -> list[tuple[list, bool]]:
     """The polylines drawn for a track in the current view: [(points, extrapolated)]."""
     return samples(state, ui_for(state), track)
 
 
-def samples(state: Any, ui: GraphEditorUI, t: int) -> list[tuple[list, bool]]:
+def samples(state: EditorState, ui: GraphEditorUI, t: int) -> list[tuple[list, bool]]:
     """Polylines of a curve over the visible range: [(points, extrapolated)]."""
     d = track_data(ui, state, t)
     view = ui.view

@@ -42,9 +42,10 @@ from app.editor.graph_editor.picking import (
     select_curve,
 )
 from app.editor.panel_common import popup_open
+from app.editor.state import EditorState
 
 
-def interact(state: Any, ui: GraphEditorUI, drawn: list[int], hovered: bool) -> None:
+def interact(state: EditorState, ui: GraphEditorUI, drawn: list[int], hovered: bool) -> None:
     io = imgui.get_io()
     mx, my = io.mouse_pos.x, io.mouse_pos.y
     if ui.drag is not None and ui.grab:
@@ -70,7 +71,7 @@ def _zoom(ui: GraphEditorUI, io: Any, mx: float, my: float) -> None:
         ui.view.zoom(factor, 1.0, mx, my)
 
 
-def _start_press(state, ui: GraphEditorUI, drawn, mx, my, io) -> None:
+def _start_press(state: EditorState, ui: GraphEditorUI, drawn, mx, my, io) -> None:
     view = ui.view
     if imgui.is_mouse_clicked(imgui.MouseButton_.middle):
         ui.press = pc.Press(2, mx, my, "pan", last=(mx, my))
@@ -87,7 +88,7 @@ def _start_press(state, ui: GraphEditorUI, drawn, mx, my, io) -> None:
             ui.press = pc.Press(1, mx, my, "context")
 
 
-def _start_left_press(state, ui: GraphEditorUI, drawn, mx, my, io) -> None:
+def _start_left_press(state: EditorState, ui: GraphEditorUI, drawn, mx, my, io) -> None:
     """A left press on the curves: on a key or handle (select, maybe move) or a box."""
     hit = None if ui.box_armed else pick(state, mx, my, drawn)
     kind = "box" if ui.box_armed or hit is None else "select"
@@ -98,7 +99,7 @@ def _start_left_press(state, ui: GraphEditorUI, drawn, mx, my, io) -> None:
         click_select(state, hit, io.key_shift)
 
 
-def _continue_press(state, ui: GraphEditorUI, drawn, mx, my, io) -> None:
+def _continue_press(state: EditorState, ui: GraphEditorUI, drawn, mx, my, io) -> None:
     p = ui.press
     if p.kind == "pan":
         pc.pan_step(ui, p, mx, my, ui.view.pan_pixels)
@@ -123,14 +124,14 @@ def _continue_press(state, ui: GraphEditorUI, drawn, mx, my, io) -> None:
         _release(state, ui, drawn, mx, my)
 
 
-def _select_for_menu(state, mx, my, drawn) -> None:
+def _select_for_menu(state: EditorState, mx, my, drawn) -> None:
     """A right click on something unselected selects it before the menu opens."""
     hit = pick(state, mx, my, drawn)
     if hit is not None and not hit_selected(state, hit):
         click_select(state, hit, False)
 
 
-def _release(state, ui: GraphEditorUI, drawn, mx, my) -> None:
+def _release(state: EditorState, ui: GraphEditorUI, drawn, mx, my) -> None:
     p = ui.press
     ui.press = None
     if ui.drag is not None:
@@ -141,7 +142,7 @@ def _release(state, ui: GraphEditorUI, drawn, mx, my) -> None:
         click_select(state, p.hit, False)
 
 
-def _release_box(state, p: pc.Press, drawn, mx, my) -> None:
+def _release_box(state: EditorState, p: pc.Press, drawn, mx, my) -> None:
     """A left press on empty space ends: a box, a Ctrl+click key, a curve click or a miss."""
     if p.moved:
         select_box(state, p.x, p.y, mx, my, p.box_mode(), drawn)
@@ -155,7 +156,7 @@ def _release_box(state, p: pc.Press, drawn, mx, my) -> None:
             select_curve(state, t, p.extend)
 
 
-def _shortcuts(state, ui: GraphEditorUI, drawn, mx, my, io) -> None:
+def _shortcuts(state: EditorState, ui: GraphEditorUI, drawn, mx, my, io) -> None:
     K, pressed = imgui.Key, pc.pressed
     ctrl, shift = io.key_ctrl, io.key_shift
     if pc.shared_shortcuts(

@@ -29,6 +29,7 @@ from app.editor.graph_editor.operations import (
     set_interpolation,
 )
 from app.editor.panel_common import curves_of, editable_handles, editable_keys
+from app.editor.state import EditorState
 
 # ImGui ids of the pop-ups (opened by interaction, drawn by popups()).
 CONTEXT_POPUP = "##graph_context"
@@ -71,7 +72,7 @@ def preset_items(on_pick) -> None:
             imgui.set_tooltip(p.description)
 
 
-def _first_selected_key(state: Any):
+def _first_selected_key(state: EditorState):
     refs = sorted(editable_keys(state) | {r[:2] for r in editable_handles(state)})
     for t, k in refs:
         if k < len(state.fcurve(t).keys):
@@ -79,7 +80,7 @@ def _first_selected_key(state: Any):
     return None
 
 
-def menu_interpolation(state: Any) -> None:
+def menu_interpolation(state: EditorState) -> None:
     current = _first_selected_key(state)
     now = current.interpolation if current is not None else None
     imgui.text_disabled("Interpolation")
@@ -91,7 +92,7 @@ def menu_interpolation(state: Any) -> None:
         state.record_item(f"graph:menu:interp:{mode}")
 
 
-def menu_easing(state: Any) -> None:
+def menu_easing(state: EditorState) -> None:
     current = _first_selected_key(state)
     now = current.easing if current is not None else None
     for mode in ke.EASINGS:
@@ -105,7 +106,7 @@ def menu_easing(state: Any) -> None:
         _easing_parameter(state, current, name, lo, hi)
 
 
-def _easing_parameter(state: Any, current: Any, name: str, lo: float, hi: float) -> None:
+def _easing_parameter(state: EditorState, current: Any, name: str, lo: float, hi: float) -> None:
     """A drag field on one easing parameter of the selected keys (one undo per drag)."""
     imgui.set_next_item_width(140)
     value = float(getattr(current, name))
@@ -121,14 +122,14 @@ def _easing_parameter(state: Any, current: Any, name: str, lo: float, hi: float)
         state.end_drag()
 
 
-def menu_handles(state: Any) -> None:
+def menu_handles(state: EditorState) -> None:
     for kind in ke.HANDLE_TYPES:
         if imgui.menu_item(_HANDLE_LABELS[kind], "", False)[0]:
             set_handle_type(state, kind)
         state.record_item(f"graph:menu:handle:{kind}")
 
 
-def menu_extrapolation(state: Any, drawn: list[int]) -> None:
+def menu_extrapolation(state: EditorState, drawn: list[int]) -> None:
     tracks = selected_tracks(state, drawn)
     fc = state.fcurve(tracks[0]) if tracks else None
     for mode, label in (("constant", "Constant Extrapolation"),
@@ -147,7 +148,7 @@ def menu_extrapolation(state: Any, drawn: list[int]) -> None:
     _cycle_menus(state, drawn, cyc)
 
 
-def _cycle_menus(state: Any, drawn: list[int], cyc: dict | None) -> None:
+def _cycle_menus(state: EditorState, drawn: list[int], cyc: dict | None) -> None:
     """"Cycles before" / "Cycles after": the mode of one side, the other side kept."""
     before = cyc.get("before", "none") if cyc else "none"
     after = cyc.get("after", "none") if cyc else "none"
@@ -164,16 +165,16 @@ def _cycle_menus(state: Any, drawn: list[int], cyc: dict | None) -> None:
         imgui.end_menu()
 
 
-def menu_presets(state: Any) -> None:
+def menu_presets(state: EditorState) -> None:
     preset_items(lambda name: apply_preset(state, name))
 
 
-def _menu_handles_titled(state: Any) -> None:
+def _menu_handles_titled(state: EditorState) -> None:
     imgui.text_disabled("Set Keyframe Handle Type")
     menu_handles(state)
 
 
-def popups(state: Any, ui: GraphEditorUI, drawn: list[int]) -> None:
+def popups(state: EditorState, ui: GraphEditorUI, drawn: list[int]) -> None:
     """Draw whichever of the panel's pop-ups is open."""
     for popup, body in ((INTERPOLATION_POPUP, lambda: menu_interpolation(state)),
                         (EASING_POPUP, lambda: menu_easing(state)),
@@ -185,7 +186,7 @@ def popups(state: Any, ui: GraphEditorUI, drawn: list[int]) -> None:
             imgui.end_popup()
 
 
-def _context_menu(state: Any, ui: GraphEditorUI, drawn: list[int]) -> None:
+def _context_menu(state: EditorState, ui: GraphEditorUI, drawn: list[int]) -> None:
     has_keys = bool(editable_keys(state) or editable_handles(state))
     _key_submenus(state, has_keys)
     if imgui.begin_menu("Extrapolation Mode"):
@@ -197,7 +198,7 @@ def _context_menu(state: Any, ui: GraphEditorUI, drawn: list[int]) -> None:
     _view_items(state, ui, drawn, has_keys)
 
 
-def _key_submenus(state: Any, has_keys: bool) -> None:
+def _key_submenus(state: EditorState, has_keys: bool) -> None:
     for label, fn in (("Interpolation Mode", menu_interpolation),
                       ("Easing Mode", menu_easing),
                       ("Handle Type", menu_handles),
@@ -209,7 +210,7 @@ def _key_submenus(state: Any, has_keys: bool) -> None:
             imgui.end_menu()
 
 
-def _edit_items(state: Any, drawn: list[int], has_keys: bool) -> None:
+def _edit_items(state: EditorState, drawn: list[int], has_keys: bool) -> None:
     if imgui.menu_item("Insert Key at Current Frame", "I", False)[0]:
         insert_keys_at_frame(state, drawn)
     if imgui.menu_item("Delete Keys", "X", False, has_keys)[0]:
@@ -220,7 +221,7 @@ def _edit_items(state: Any, drawn: list[int], has_keys: bool) -> None:
         paste(state)
 
 
-def _view_items(state: Any, ui: GraphEditorUI, drawn: list[int], has_keys: bool) -> None:
+def _view_items(state: EditorState, ui: GraphEditorUI, drawn: list[int], has_keys: bool) -> None:
     if imgui.menu_item("Frame All", "Home", False)[0]:
         frame(state, ui, drawn, selected=False)
     if imgui.menu_item("Frame Selected", "F", False, has_keys)[0]:

@@ -18,6 +18,7 @@ import numpy as np
 from app.editor import key_edit as ke
 from app.editor import panel_common as pc
 from app.editor.graph_view import GraphView, ValueMapping
+from app.editor.state import EditorState
 
 # Index of each handle type in the drawing palette (and in TrackData.types).
 HANDLE_TYPE_ORDER = ke.HANDLE_TYPES
@@ -52,12 +53,12 @@ class GraphEditorUI(pc.KeyPanelUI):
 ui_for = pc.PerEditor(GraphEditorUI)
 
 
-def view_for(state: Any) -> GraphView:
+def view_for(state: EditorState) -> GraphView:
     """The Graph Editor's view transform (tests map keys to pixels with it)."""
     return ui_for(state).view
 
 
-def display_mapping(state: Any, track: int) -> ValueMapping:
+def display_mapping(state: EditorState, track: int) -> ValueMapping:
     """How a track's values are shown (normalized view, speed graph)."""
     ui = ui_for(state)
     if not ui.normalized:
@@ -72,7 +73,7 @@ def display_values(ui: GraphEditorUI, fc: Any, frames: np.ndarray, values: np.nd
     return values
 
 
-def track_data(ui: GraphEditorUI, state: Any, t: int) -> TrackData:
+def track_data(ui: GraphEditorUI, state: EditorState, t: int) -> TrackData:
     fc = state.fcurve(t)
     d = ui.data.get(t)
     if d is not None and d.fc is fc and d.revision == state.revision:
@@ -92,14 +93,14 @@ def track_data(ui: GraphEditorUI, state: Any, t: int) -> TrackData:
     return d
 
 
-def touched(ui: GraphEditorUI, state: Any, tracks: set[int]) -> None:
+def touched(ui: GraphEditorUI, state: EditorState, tracks: set[int]) -> None:
     """After our own ``state.touch(tracks)``: other tracks' caches are still right."""
     for t, d in ui.data.items():
         if t not in tracks and d.revision == state.revision - 1:
             d.revision = state.revision
 
 
-def update_mappings(ui: GraphEditorUI, state: Any, tracks: list[int]) -> None:
+def update_mappings(ui: GraphEditorUI, state: EditorState, tracks: list[int]) -> None:
     """Normalization factors, frozen while dragging so the view does not swim."""
     if ui.frozen_mappings:
         return

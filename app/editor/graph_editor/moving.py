@@ -7,8 +7,6 @@ frames of keys that stay put, unless Ctrl inverts the Snap toggle.
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 from imgui_bundle import imgui
 
@@ -16,11 +14,12 @@ from app.editor import key_edit as ke
 from app.editor import panel_common as pc
 from app.editor.graph_editor.model import GraphEditorUI, display_mapping, touched, ui_for
 from app.editor.panel_common import curves_of, editable_handles, editable_keys
+from app.editor.state import EditorState
 
 SNAP_REACH_PX = 6.0
 
 
-def begin_move(state: Any, drawn: list[int], mouse: tuple[float, float]) -> bool:
+def begin_move(state: EditorState, drawn: list[int], mouse: tuple[float, float]) -> bool:
     """Start moving the selected keys/handles from a mouse position (drag or G)."""
     ui = ui_for(state)
     keys, handles = editable_keys(state), editable_handles(state)
@@ -41,14 +40,14 @@ def _snap_targets(curves: list, drawn: list[int], moving: set[tuple[int, int]]) 
                        if (t, i) not in moving], float)
 
 
-def _start_move(state: Any, ui: GraphEditorUI, drag: ke.KeyDrag, mouse: tuple[float, float]
+def _start_move(state: EditorState, ui: GraphEditorUI, drag: ke.KeyDrag, mouse: tuple[float, float]
                 ) -> None:
     # Normalization factors hold still while the keys move, so the view does not swim.
     ui.frozen_mappings = True
     touched(ui, state, pc.start_move(state, ui, drag, mouse))
 
 
-def apply_move(state: Any, ui: GraphEditorUI, mx: float, my: float, ctrl: bool) -> None:
+def apply_move(state: EditorState, ui: GraphEditorUI, mx: float, my: float, ctrl: bool) -> None:
     view = ui.view
     ox, oy = ui.drag_origin
     dframe = (mx - ox) / view.px_per_frame
@@ -62,34 +61,34 @@ def apply_move(state: Any, ui: GraphEditorUI, mx: float, my: float, ctrl: bool) 
         touched(ui, state, tracks)
 
 
-def move_to(state: Any, mx: float, my: float, ctrl: bool = False) -> None:
+def move_to(state: EditorState, mx: float, my: float, ctrl: bool = False) -> None:
     """Place the move in progress as if the mouse were at (mx, my)."""
     ui = ui_for(state)
     if ui.drag is not None:
         apply_move(state, ui, mx, my, ctrl)
 
 
-def finish_move(state: Any) -> None:
+def finish_move(state: EditorState) -> None:
     ui = ui_for(state)
     if pc.end_move(state, ui, cancel=False):
         ui.frozen_mappings = False
 
 
-def cancel_move(state: Any) -> None:
+def cancel_move(state: EditorState) -> None:
     """Esc / right click: everything goes back (types of converted handles too)."""
     ui = ui_for(state)
     if pc.end_move(state, ui, cancel=True):
         ui.frozen_mappings = False
 
 
-def grab_frame(state: Any, ui: GraphEditorUI, mx: float, my: float) -> None:
+def grab_frame(state: EditorState, ui: GraphEditorUI, mx: float, my: float) -> None:
     """One UI frame of a G move: follow the mouse, confirm or cancel."""
     ctrl = imgui.get_io().key_ctrl
     pc.follow_grab(lambda: apply_move(state, ui, mx, my, ctrl),
                    lambda: finish_move(state), lambda: cancel_move(state))
 
 
-def duplicate_selected(state: Any, drawn: list[int]) -> bool:
+def duplicate_selected(state: EditorState, drawn: list[int]) -> bool:
     """Shift+D: copies of the selected keys, then move them (G)."""
     keys = editable_keys(state)
     if not keys:

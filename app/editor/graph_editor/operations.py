@@ -12,9 +12,10 @@ from typing import Any
 from app.editor import key_edit as ke
 from app.editor.graph_editor.model import display_mapping, ui_for
 from app.editor.panel_common import curves_of, editable_handles, editable_keys
+from app.editor.state import EditorState
 
 
-def _edit_keys(state: Any, label: str, fn) -> bool:
+def _edit_keys(state: EditorState, label: str, fn) -> bool:
     """Run ``fn(curves, keys, handles) -> tracks`` as one undoable edit."""
     keys, handles = editable_keys(state), editable_handles(state)
     if not keys and not handles:
@@ -29,23 +30,23 @@ def _edit_keys(state: Any, label: str, fn) -> bool:
     return True
 
 
-def set_interpolation(state: Any, mode: str) -> bool:
+def set_interpolation(state: EditorState, mode: str) -> bool:
     return _edit_keys(state, f"Interpolation {mode}",
                       lambda c, k, h: ke.set_interpolation(c, k | {r[:2] for r in h}, mode))
 
 
-def set_easing(state: Any, easing: str | None = None, **params: float) -> bool:
+def set_easing(state: EditorState, easing: str | None = None, **params: float) -> bool:
     label = f"Easing {easing}" if easing else "Easing parameters"
     return _edit_keys(state, label,
                       lambda c, k, h: ke.set_easing(c, k | {r[:2] for r in h}, easing, **params))
 
 
-def set_handle_type(state: Any, kind: str) -> bool:
+def set_handle_type(state: EditorState, kind: str) -> bool:
     return _edit_keys(state, f"Handle type {kind}",
                       lambda c, k, h: ke.set_handle_type(c, k, h, kind))
 
 
-def selected_tracks(state: Any, drawn: list[int]) -> list[int]:
+def selected_tracks(state: EditorState, drawn: list[int]) -> list[int]:
     """Tracks a curve-wide setting applies to: those with selected keys, else the active
     channel, else every drawn unlocked one."""
     tracks = ke.tracks_of(editable_keys(state), editable_handles(state))
@@ -56,14 +57,14 @@ def selected_tracks(state: Any, drawn: list[int]) -> list[int]:
     return sorted(tracks)
 
 
-def set_extrapolation(state: Any, drawn: list[int], mode: str) -> None:
+def set_extrapolation(state: EditorState, drawn: list[int], mode: str) -> None:
     tracks = selected_tracks(state, drawn)
     if tracks:
         with state.edit(f"Extrapolation {mode}"):
             state.touch(ke.set_extrapolation(curves_of(state), tracks, mode))
 
 
-def set_cycles(state: Any, drawn: list[int], before: str, after: str) -> None:
+def set_cycles(state: EditorState, drawn: list[int], before: str, after: str) -> None:
     tracks = selected_tracks(state, drawn)
     if tracks:
         label = "Clear cycles" if before == after == "none" else "Cycles"
@@ -80,7 +81,7 @@ def presets() -> tuple[list[Any], Any]:
     return list(library.list_presets()), library.apply_preset
 
 
-def apply_preset(state: Any, name: str) -> int:
+def apply_preset(state: EditorState, name: str) -> int:
     """Apply an easing preset to each selected key's outgoing segment; returns how many."""
     _, apply = presets()
     if apply is None:
@@ -100,7 +101,7 @@ def apply_preset(state: Any, name: str) -> int:
     return len(segments)
 
 
-def delete_selected(state: Any) -> int:
+def delete_selected(state: EditorState) -> int:
     """Delete the selected keys; a track left without keys is removed."""
     keys = editable_keys(state)
     if not keys:
@@ -117,7 +118,7 @@ def delete_selected(state: Any) -> int:
     return len(keys)
 
 
-def _active_channels(state: Any, drawn: list[int]) -> list[int]:
+def _active_channels(state: EditorState, drawn: list[int]) -> list[int]:
     """Where new keys go: the active channel, else the selected ones, else all drawn."""
     active = state.selection.active_track
     if active is not None and active in drawn:
@@ -127,7 +128,7 @@ def _active_channels(state: Any, drawn: list[int]) -> list[int]:
     return picked or list(drawn)
 
 
-def insert_key_at_mouse(state: Any, mx: float, my: float, drawn: list[int]) -> bool:
+def insert_key_at_mouse(state: EditorState, mx: float, my: float, drawn: list[int]) -> bool:
     """Ctrl+click: a key on the active channel at the mouse (frame snapped)."""
     ui = ui_for(state)
     channels = [t for t in _active_channels(state, drawn) if not state.is_locked(t)]
@@ -148,7 +149,7 @@ def insert_key_at_mouse(state: Any, mx: float, my: float, drawn: list[int]) -> b
     return True
 
 
-def insert_keys_at_frame(state: Any, drawn: list[int]) -> bool:
+def insert_keys_at_frame(state: EditorState, drawn: list[int]) -> bool:
     """I: key the active channel (else the selected / all shown) at the current frame."""
     channels = [t for t in _active_channels(state, drawn) if not state.is_locked(t)]
     if not channels:
@@ -161,14 +162,14 @@ def insert_keys_at_frame(state: Any, drawn: list[int]) -> bool:
     return True
 
 
-def copy_selected(state: Any) -> int:
+def copy_selected(state: EditorState) -> int:
     n = state.copy_keys()
     if n:
         state.notify(f"Copied {n} key{'s' if n != 1 else ''}")
     return n
 
 
-def _paste_destination(state: Any, targets: list[str]) -> list[int]:
+def _paste_destination(state: EditorState, targets: list[str]) -> list[int]:
     """Tracks the clipboard goes onto: the picked channels, else the active one; none
     (each key back to its own channel) when several channels were copied and only one
     of them is picked."""
@@ -182,7 +183,7 @@ def _paste_destination(state: Any, targets: list[str]) -> list[int]:
     return [t for t in dest if not state.is_locked(t)]
 
 
-def paste(state: Any) -> int:
+def paste(state: EditorState) -> int:
     """Ctrl+V: the clipboard at the current frame, onto the selected channels if any."""
     if not state.clipboard:
         state.notify("Nothing to paste")

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 from imgui_bundle import imgui
 
 from app.editor import panel_common as pc
@@ -16,9 +14,10 @@ from app.editor.graph_editor.model import GraphEditorUI, ui_for, update_mappings
 from app.editor.graph_editor.operations import apply_preset, presets
 from app.editor.graph_editor.widgets import tip
 from app.editor.playback import RULER_HEIGHT
+from app.editor.state import EditorState
 
 
-def draw(state: Any) -> None:
+def draw(state: EditorState) -> None:
     """The Graph Editor, inside a window the application has begun."""
     ui = ui_for(state)
     shown = shown_tracks(state)
@@ -31,7 +30,7 @@ def draw(state: Any) -> None:
     _canvas(state, ui, drawn, max(imgui.get_content_region_avail().x, 60.0), height)
 
 
-def _toolbar(state: Any, ui: GraphEditorUI, shown: list[int]) -> None:
+def _toolbar(state: EditorState, ui: GraphEditorUI, shown: list[int]) -> None:
     _, ui.normalized = imgui.checkbox("Normalize", ui.normalized)
     state.record_item("graph:normalize")
     tip("Scale every curve into -1..1")
@@ -56,7 +55,7 @@ def _toolbar(state: Any, ui: GraphEditorUI, shown: list[int]) -> None:
         frame(state, ui, shown, selected=True)
 
 
-def _preset_picker(state: Any) -> None:
+def _preset_picker(state: EditorState) -> None:
     items, _ = presets()
     imgui.set_next_item_width(150)
     enabled = bool(items) and bool(state.selection.keys)
@@ -69,7 +68,7 @@ def _preset_picker(state: Any) -> None:
     tip("Apply a named easing to the segments that start at the selected keys")
 
 
-def _canvas(state: Any, ui: GraphEditorUI, drawn: list[int], width: float, height: float
+def _canvas(state: EditorState, ui: GraphEditorUI, drawn: list[int], width: float, height: float
             ) -> None:
     origin = imgui.get_cursor_screen_pos()
     hovered = pc.canvas_button("##graph_canvas", width, height)

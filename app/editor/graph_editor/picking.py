@@ -7,8 +7,6 @@ as in Blender, and the channels of what was selected become the picked ones.
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
 from app.editor import key_edit as ke
@@ -17,6 +15,7 @@ from app.editor.graph_editor.channels import drawn_tracks, pick_channels
 from app.editor.graph_editor.geometry import handle_pixels, key_pixels, samples
 from app.editor.graph_editor.model import GraphEditorUI, TrackData, track_data, ui_for
 from app.editor.graph_view import GraphView
+from app.editor.state import EditorState
 
 PICK_RADIUS = 8.0
 # With no active channel, all handles are drawn up to this many keys in view.
@@ -29,7 +28,7 @@ def _keys_in_view(d: TrackData, view: GraphView) -> int:
     return int(((d.frames >= view.frame_min) & (d.frames <= view.frame_max)).sum())
 
 
-def handles_drawn(state: Any, ui: GraphEditorUI, drawn: list[int]) -> dict[int, np.ndarray]:
+def handles_drawn(state: EditorState, ui: GraphEditorUI, drawn: list[int]) -> dict[int, np.ndarray]:
     """Per track, which handles are drawn (and pickable): (n, 2) bool.
 
     Handles of the selected keys and of every key of the active channel; of
@@ -63,7 +62,7 @@ def handles_drawn(state: Any, ui: GraphEditorUI, drawn: list[int]) -> dict[int, 
     return out
 
 
-def pick(state: Any, x: float, y: float, drawn: list[int] | None = None) -> tuple | None:
+def pick(state: EditorState, x: float, y: float, drawn: list[int] | None = None) -> tuple | None:
     """What is under a pixel: ("key", t, k), ("handle", t, k, side) or None."""
     ui = ui_for(state)
     if drawn is None:
@@ -88,7 +87,7 @@ def pick(state: Any, x: float, y: float, drawn: list[int] | None = None) -> tupl
     return best
 
 
-def select_box(state: Any, x_a: float, y_a: float, x_b: float, y_b: float,
+def select_box(state: EditorState, x_a: float, y_a: float, x_b: float, y_b: float,
                mode: str = "set", drawn: list[int] | None = None) -> None:
     """Select keys (and drawn handles) inside a screen rectangle.
 
@@ -119,7 +118,7 @@ def select_box(state: Any, x_a: float, y_a: float, x_b: float, y_b: float,
         pick_channels(state, {t for t, _ in keys}, mode == "extend")
 
 
-def click_select(state: Any, hit: tuple | None, extend: bool) -> None:
+def click_select(state: EditorState, hit: tuple | None, extend: bool) -> None:
     """Click: select what was hit (Shift toggles); a click on nothing deselects."""
     sel = state.selection
     if hit is None:
@@ -141,7 +140,7 @@ def click_select(state: Any, hit: tuple | None, extend: bool) -> None:
     sel.active_track = hit[1]
 
 
-def hit_selected(state: Any, hit: tuple) -> bool:
+def hit_selected(state: EditorState, hit: tuple) -> bool:
     if hit[0] == "key":
         return (hit[1], hit[2]) in state.selection.keys
     return (hit[1], hit[2], hit[3]) in state.selection.handles
@@ -159,7 +158,7 @@ def _distance_to_polyline(points: list, x: float, y: float) -> float:
     return float(np.hypot(near[:, 0] - x, near[:, 1] - y).min())
 
 
-def curve_at(state: Any, x: float, y: float, drawn: list[int]) -> int | None:
+def curve_at(state: EditorState, x: float, y: float, drawn: list[int]) -> int | None:
     """The track whose drawn curve passes within a few pixels of (x, y), if any."""
     best, best_d = None, 5.0
     for t in drawn:
@@ -170,7 +169,7 @@ def curve_at(state: Any, x: float, y: float, drawn: list[int]) -> int | None:
     return best
 
 
-def select_curve(state: Any, t: int, extend: bool = False) -> None:
+def select_curve(state: EditorState, t: int, extend: bool = False) -> None:
     """A click on a curve: all its keys, and it becomes the active channel (Blender)."""
     sel = state.selection
     keys = {(t, k) for k in range(len(state.fcurve(t).keys))}
@@ -182,7 +181,7 @@ def select_curve(state: Any, t: int, extend: bool = False) -> None:
     pick_channels(state, [t], extend)
 
 
-def select_all(state: Any, drawn: list[int]) -> None:
+def select_all(state: EditorState, drawn: list[int]) -> None:
     sel = state.selection
     sel.keys = {(t, k) for t in drawn for k in range(len(state.fcurve(t).keys))}
     sel.handles = set()

@@ -17,8 +17,21 @@ Sampling, per channel (one node property, x and y tracks combined):
   is linear in the angle; segments are split below 180°).
 * **resampled** otherwise (easings, other handles, cycles or extrapolation
   past the keys, follow-path, animated squash, auto stretch, rotations that
-  are not linear): :func:`app.interchange.resample.fit_keys` places as few
-  CUBICSPLINE keys as keep every sub-frame sample within the tolerance.
+  are not linear): :func:`app.interchange.resample.fit_many` places as few
+  CUBICSPLINE keys as keep every sub-frame sample within the tolerance, for
+  all such channels of the document together.
+
+Textures are read through :mod:`app.images` (inside the document's folder or
+the bundled assets only, size-checked before decoding) and embedded as PNG
+encoded again from the decoded pixels, never as the file's own bytes.
+
+Degenerate but valid documents: a shape scaled to 0 (statically or passing
+through 0) is written as the zero scale it is; its auto stretch, which only
+depends on how its origin moves, is measured as if it were unscaled; a path
+rider's matrix is taken from the scene without inverting its parent. What
+glTF cannot hold (an auto stretch under a sheared parent scaled to 0, a
+rotation faster than 180° per check sample, an overflowing value, a range too
+long to resample) is an :class:`ExportError` naming the object and the reason.
 """
 
 from __future__ import annotations
@@ -29,7 +42,6 @@ from pathlib import Path
 
 import numpy as np
 
-from app.document import find_texture
 from app.interchange import DEFAULT_TOLERANCE, as_document, frame_range
 from app.interchange.gltf_io import (
     ARRAY_BUFFER,
@@ -41,7 +53,8 @@ from app.interchange.gltf_io import (
     GltfBuilder,
     write_gltf,
 )
-from app.interchange.resample import fit_keys
+from app.interchange.resample import FitProblem, Keys, NonFiniteError, fit_many
+from app.limits import MAX_FRAMES_PER_COMMAND, LimitError, frame_count
 
 # Handles count as "at 1/3 of the segment" within this many frames per unit of
 # frame magnitude: curves keep handles in float32 (as Blender does), which
@@ -65,7 +78,15 @@ MAX_SLERP_DEGREES = 120.0
 MIN_KEY_GAP = 1.0 / 64.0
 # Samples per frame used to measure a channel's value range.
 RANGE_SAMPLES_PER_FRAME = 8
+# Fastest rotation resampled: 180° between check samples.
+MAX_TURN_PER_FRAME = 180.0 * 32
+# Check samples per frame of the resampling (fit_keys' grid of 1/4 frame, 8 checks a step).
+RESAMPLE_SAMPLES_PER_FRAME = 32
 
+# Tracks evaluated together by one TrackSet pass (see _Exporter.prefetch).
+PREFETCH_TRACKS = 1024
+# Longest range probe evaluated ahead (the range a resampling accepts, at 8 samples a frame).
+MAX_PROBE = MAX_FRAMES_PER_COMMAND // 4
 # World matrices of this many recent sample sets are kept (see _Exporter.world_many).
 WORLD_CACHE_SIZE = 16
 
@@ -378,9 +399,25 @@ def _breakpoints(curves: list, start: float, end: float) -> np.ndarray:
     return np.unique(allp[(allp > start) & (allp < end)])
 
 
-def choose_keys(channel: Channel, start: float, end: float, tolerance: float,
-                fps: float = 24.0) -> SampledKeys | None:
-    """Exact keys where possible, else error-bounded resampled keys; None if constant."""
+@dataclass
+class Resampling:
+    """A channel that has to be resampled: the fit to run and the tolerance it holds."""
+
+    problem: FitProblem
+    tolerance: float  # absolute (degrees for rotation)
+
+    def keys(self, fitted: Keys) -> SampledKeys:
+        return SampledKeys("CUBICSPLINE", fitted.frames, fitted.values, fitted.in_tangents,
+                           fitted.out_tangents, exact=False, tolerance=self.tolerance)
+
+
+def plan_keys(channel: Channel, start: float, end: float, tolerance: float,
+              fps: float = 24.0) -> SampledKeys | Resampling | None:
+    """Exact keys where possible, else the :class:`Resampling` to run; None if constant.
+
+    Resamplings of many channels are run together by :func:`fit_many` (see
+    :meth:`_Exporter.animation`); :func:`choose_keys` runs one at once.
+    """
     is_rotation = channel.path == "rotation"
     if channel.components is not None:
         exact = exact_keys(channel.components, start, end)
@@ -391,11 +428,26 @@ def choose_keys(channel: Channel, start: float, end: float, tolerance: float,
                 return exact
             if exact.interpolation == "LINEAR":
                 return _split_for_slerp(exact)
+    # Resampling looks at 32 samples a frame: refuse a range too long for that
+    # before the first sample is taken.
+    frame_count(start, end, 1.0 / RESAMPLE_SAMPLES_PER_FRAME, f"resampling frames "
+                f"{start:g}-{end:g} ({RESAMPLE_SAMPLES_PER_FRAME} samples a frame)")
     n_range = max(2, int(np.ceil((end - start) * RANGE_SAMPLES_PER_FRAME)) + 1)
     probe = np.asarray(channel.sample(np.linspace(start, end, n_range)), dtype=np.float64)
     probe = probe.reshape(n_range, -1)
+    finite = np.isfinite(probe).all(axis=1)
+    if not finite.all():
+        frame = float(np.linspace(start, end, n_range)[int(np.argmin(finite))])
+        raise NonFiniteError(frame)
     value_range = float(np.max(np.ptp(probe, axis=0)))
     magnitude = float(np.max(np.abs(probe)))
+    if is_rotation and len(probe) > 1:
+        # Quaternion keys cannot follow a turn of 180° or more between two check
+        # samples (1/32 frame): that is noise to any player, not motion.
+        speed = float(np.max(np.abs(np.diff(probe[:, 0])))) * RANGE_SAMPLES_PER_FRAME
+        if speed >= MAX_TURN_PER_FRAME:
+            raise LimitError(f"turns up to {speed:,.0f}° a frame, faster than glTF keys "
+                             f"can follow (the limit is {MAX_TURN_PER_FRAME:,.0f}° a frame)")
     if is_rotation:
         tol = max(tolerance * value_range, MIN_ANGLE_TOLERANCE)
         if value_range <= MIN_ANGLE_TOLERANCE * 1e-3:
@@ -410,13 +462,22 @@ def choose_keys(channel: Channel, start: float, end: float, tolerance: float,
     seconds_ulp = float(np.spacing(np.float32((end - start) / fps)))
     gap = max(MIN_KEY_GAP, 8.0 * seconds_ulp * fps)
     if is_rotation:
-        keys = fit_keys(lambda f: quaternions(channel.sample(f)), start, end, FIT_SAFETY * tol,
-                        error=quaternion_angle_error, breakpoints=breakpoints, min_width=gap)
+        problem = FitProblem(lambda f: quaternions(channel.sample(f)), start, end,
+                             FIT_SAFETY * tol, error=quaternion_angle_error,
+                             breakpoints=breakpoints, min_width=gap)
     else:
-        keys = fit_keys(channel.sample, start, end, FIT_SAFETY * tol, breakpoints=breakpoints,
-                        min_width=gap)
-    return SampledKeys("CUBICSPLINE", keys.frames, keys.values, keys.in_tangents,
-                       keys.out_tangents, exact=False, tolerance=tol)
+        problem = FitProblem(channel.sample, start, end, FIT_SAFETY * tol,
+                             breakpoints=breakpoints, min_width=gap)
+    return Resampling(problem, tol)
+
+
+def choose_keys(channel: Channel, start: float, end: float, tolerance: float,
+                fps: float = 24.0) -> SampledKeys | None:
+    """Exact keys where possible, else error-bounded resampled keys; None if constant."""
+    plan = plan_keys(channel, start, end, tolerance, fps)
+    if isinstance(plan, Resampling):
+        return plan.keys(fit_many([plan.problem])[0])
+    return plan
 
 
 # ----------------------------------------------------------------------------
@@ -452,22 +513,6 @@ def srgb_to_linear(c: np.ndarray) -> np.ndarray:
     return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
 
 
-def _image_payload(path: Path) -> tuple[bytes, str]:
-    data = path.read_bytes()
-    if data[:8] == b"\x89PNG\r\n\x1a\n":
-        return data, "image/png"
-    if data[:3] == b"\xff\xd8\xff":
-        return data, "image/jpeg"
-    import io
-
-    from PIL import Image  # other formats are converted: glTF core knows PNG and JPEG
-
-    with Image.open(path) as image:
-        buf = io.BytesIO()
-        image.convert("RGBA").save(buf, format="PNG")
-    return buf.getvalue(), "image/png"
-
-
 # ----------------------------------------------------------------------------
 # The exporter
 # ----------------------------------------------------------------------------
@@ -476,6 +521,26 @@ def _image_payload(path: Path) -> tuple[bytes, str]:
 # ----------------------------------------------------------------------------
 # Continuous angles from matrices
 # ----------------------------------------------------------------------------
+
+
+def inverse_2x2(m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Inverses of the (n, 2, 2) matrices ``m`` and which of them exist.
+
+    A matrix is singular here when its determinant is below 1e-12 of its
+    squared size (a scale of 0, or nearly): its inverse is returned as the
+    identity, and ``ok`` is False for it, so that callers decide what a
+    collapsed transform means instead of failing on ``Singular matrix``.
+    """
+    a, b, c, d = m[:, 0, 0], m[:, 0, 1], m[:, 1, 0], m[:, 1, 1]
+    det = a * d - b * c
+    size2 = a * a + b * b + c * c + d * d
+    ok = np.abs(det) > 1e-12 * size2
+    safe = np.where(ok, det, 1.0)
+    inv = np.empty_like(m)
+    inv[:, 0, 0], inv[:, 0, 1] = np.where(ok, d / safe, 1.0), np.where(ok, -b / safe, 0.0)
+    inv[:, 1, 0], inv[:, 1, 1] = np.where(ok, -c / safe, 0.0), np.where(ok, a / safe, 1.0)
+    return inv, ok
+
 
 # Samples per frame of the dense references that pick an angle's branch.
 REFERENCE_SAMPLES_PER_FRAME = 16
@@ -494,6 +559,9 @@ class BranchReference:
     @classmethod
     def build(cls, raw: Callable[[np.ndarray], np.ndarray], start: float, end: float,
               period: float, valid: Callable[[np.ndarray], np.ndarray] | None = None):
+        # Checked before allocating (the range, not the frame either side of it).
+        frame_count(start, end, 1.0 / REFERENCE_SAMPLES_PER_FRAME,
+                    f"the angle reference over frames {start:g}-{end:g}")
         n = int(np.ceil((end - start + 2) * REFERENCE_SAMPLES_PER_FRAME)) + 1
         frames = np.linspace(start - 1.0, end + 1.0, n)
         angles = np.asarray(raw(frames), dtype=np.float64)
@@ -505,6 +573,8 @@ class BranchReference:
                 idx = np.maximum.accumulate(idx)
                 idx[: int(np.argmax(ok))] = int(np.argmax(ok))
                 angles = angles[idx]
+            else:  # meaningless throughout (a shape scaled to nothing): any angle will do
+                angles = np.zeros(n)
         return cls(frames, np.unwrap(angles, period=period), period)
 
     def reference(self, frames: np.ndarray) -> np.ndarray:
@@ -573,7 +643,10 @@ class VelocityStretch:
     """
 
     def __init__(self, world, own, start: float, end: float):
-        self.world, self.own = world, own  # frames → (W, P) and frames → (θ °, scale (n, 3))
+        # frames → (W, P): the object's world matrix as if its own scale were 1 (the
+        # stretch depends only on how its origin moves, and so stays measurable when
+        # the object is scaled to 0), and its parent's; frames → (θ °, scale (n, 3)).
+        self.world, self.own = world, own
         self.ref = BranchReference.build(lambda f: self._parts(f)[0], start, end, 180.0,
                                          valid=lambda f: self._parts(f)[3])
 
@@ -590,17 +663,18 @@ class VelocityStretch:
         world, parent = self.world(frames)
         theta, scale = self.own(frames)
         r = np.radians(theta)
-        own = np.zeros((len(frames), 2, 2))
-        own[:, 0, 0], own[:, 0, 1] = np.cos(r) * scale[:, 0], -np.sin(r) * scale[:, 1]
-        own[:, 1, 0], own[:, 1, 1] = np.sin(r) * scale[:, 0], np.cos(r) * scale[:, 1]
-        plain = parent[:, :2, :2] @ own
-        stretch = world[:, :2, :2] @ np.linalg.inv(plain)
+        turn = np.zeros((len(frames), 2, 2))
+        turn[:, 0, 0], turn[:, 0, 1] = np.cos(r), -np.sin(r)
+        turn[:, 1, 0], turn[:, 1, 1] = np.sin(r), np.cos(r)
+        inverse, regular = inverse_2x2(parent[:, :2, :2] @ turn)
+        # Under a parent scaled to nothing the object is a point: no stretch shows.
+        stretch = np.where(regular[:, None, None], world[:, :2, :2] @ inverse, np.eye(2))
         p, q = stretch[:, 0, 0], stretch[:, 1, 1]
         sym = 0.5 * (stretch[:, 0, 1] + stretch[:, 1, 0])
         mean, radius = 0.5 * (p + q), np.hypot(0.5 * (p - q), sym)
         psi = np.degrees(0.5 * np.arctan2(2 * sym, p - q))
         rho = np.degrees(np.arctan2(parent[:, 1, 0], parent[:, 0, 0]))
-        valid = radius > 1e-9 * np.maximum(np.abs(mean), 1e-300)
+        valid = regular & (radius > 1e-9 * np.maximum(np.abs(mean), 1e-300))
         return psi - rho, mean + radius, mean - radius, valid, theta, scale
 
     def __call__(self, frames: np.ndarray):
@@ -630,16 +704,21 @@ class _Exporter:
         self.pose = self.evaluator.evaluate(start)
         self.b = GltfBuilder(generator=GENERATOR)
         self.curves = {t.target: t.fcurve for t in doc.tracks}
+        self.target_of = {id(curve): target for target, curve in self.curves.items()}
+        # Track values evaluated ahead for many channels: frames bytes → target → values.
+        self.prefetched: dict[bytes, dict[str, np.ndarray]] = {}
         self.objects = {o.name: o for o in doc.objects}
         self.node_of: dict[str, int] = {}  # object name → node carrying its children
         self.bone_node: dict[tuple[str, str], int] = {}
         self.roots: list[int] = []
         self.textures: dict[Path, int] = {}
+        self.geometry_accessors: dict[tuple, int] = {}
         self.channels: list[Channel] = []
         self.reports: list[ChannelReport] = []
         self.used_unlit = False
         self.references: dict[tuple[str, str], BranchReference] = {}
-        self.world_cache: dict[bytes, dict[str, np.ndarray]] = {}
+        self.world_cache: dict[tuple[str, str, bytes], dict[str, np.ndarray]] = {}
+        self.chain_evaluators: dict[tuple[str, str], object] = {}
 
     # -- values ----------------------------------------------------------------
 
@@ -653,7 +732,32 @@ class _Exporter:
         curve = self.curves.get(target)
         if curve is None:
             return np.full(len(frames), float(static))
-        return np.asarray(curve.evaluate(np.asarray(frames, dtype=np.float64)), dtype=np.float64)
+        frames = np.asarray(frames, dtype=np.float64)
+        if self.prefetched:
+            known = self.prefetched.get(frames.tobytes())
+            if known is not None and target in known:
+                return known[target]
+        return np.asarray(curve.evaluate(frames), dtype=np.float64)
+
+    def prefetch(self, frames: np.ndarray, targets) -> None:
+        """Evaluate the tracks of ``targets`` at ``frames`` in one pass, for :meth:`values`.
+
+        Every channel samples its tracks at the same frames (the start, the range
+        probe, the fit's check times): one TrackSet pass over thousands of tracks
+        costs what a few single evaluations do. The same kernel gives the same values.
+        """
+        from spline.batch import TrackSet
+
+        frames = np.asarray(frames, dtype=np.float64)
+        known = self.prefetched.setdefault(frames.tobytes(), {})
+        targets = [t for t in dict.fromkeys(targets) if t in self.curves and t not in known]
+        for begin in range(0, len(targets), PREFETCH_TRACKS):
+            part = targets[begin:begin + PREFETCH_TRACKS]
+            baked = TrackSet([self.curves[t] for t in part]).bake(frames)
+            known.update(zip(part, baked, strict=True))
+
+    def channel_targets(self, channels) -> list[str]:
+        return [self.target_of[id(c)] for ch in channels for c in ch.curves]
 
     def animated(self, *targets: str) -> bool:
         return any(t in self.curves for t in targets)
@@ -662,6 +766,9 @@ class _Exporter:
 
     def add_node(self, name: str, parent: int | None, trs: tuple, extras: dict | None = None):
         t, angle, s = trs
+        if not np.isfinite([*t, angle, *s]).all():  # JSON (and glTF) have no infinity
+            raise ExportError(f"node {name!r}: its transform at frame {self.start:g} is not "
+                              "a finite number (the values overflow)")
         node: dict = {"name": name}
         if any(abs(v) > 0 for v in t):
             node["translation"] = [float(t[0]), float(t[1]), 0.0]
@@ -688,6 +795,12 @@ class _Exporter:
                 self.bone_nodes(obj, node)
 
     def add_object_node(self, obj, parent: int | None) -> int:
+        try:
+            return self._add_object_node(obj, parent)
+        except (LimitError, NonFiniteError) as err:
+            raise ExportError(f"object {obj.name!r}: {err}") from None
+
+    def _add_object_node(self, obj, parent: int | None) -> int:
         if obj.auto_stretch > 0:
             return self.add_stretched_nodes(obj, parent)
         name = obj.name
@@ -739,21 +852,24 @@ class _Exporter:
         hold: an outer node (translation, stretch rotation and scale) and an inner
         one (the rest of the rotation, the object's own scale) reproduce it."""
         name, base = obj.name, f"{obj.name}/"
+        frame_count(self.start, self.end, 1.0 / REFERENCE_SAMPLES_PER_FRAME,
+                    f"auto stretch over frames {self.start:g}-{self.end:g}")
         frames = np.linspace(self.start - 1, self.end + 1,
                              int((self.end - self.start + 2) * REFERENCE_SAMPLES_PER_FRAME) + 1)
-        if not obj.parent or VelocityStretch.applies(self.world_many(frames)[obj.parent]):
+        if not obj.parent or VelocityStretch.applies(self.world_many(frames, name)[obj.parent]):
             def world(f, o=obj):
-                worlds = self.world_many(f)
-                parent_world = worlds[o.parent] if o.parent else np.broadcast_to(
-                    np.eye(3), (len(f), 3, 3))
-                return worlds[o.name], parent_world
+                unscaled = self.world_many(f, o.name, "unscaled")[o.name]
+                parent_world = (self.world_many(f, o.name)[o.parent] if o.parent
+                                else np.broadcast_to(np.eye(3), (len(f), 3, 3)))
+                return unscaled, parent_world
 
             def own(f, o=obj):
                 return self.object_rotation(o, f), self.object_scale(o, f)
 
             split = VelocityStretch(world, own, self.start, self.end)
         else:
-            split = StretchSplit(lambda f, o=obj: self.local_matrices(o, f), self.start, self.end)
+            split = StretchSplit(lambda f, o=obj: self.stretched_local(o, f), self.start,
+                                 self.end)
         f0 = np.array([self.start])
         outer_rot, outer_scale, inner_rot, inner_scale = split(f0)
         x, y = self.object_translation(obj, f0)[0, :2]
@@ -790,24 +906,97 @@ class _Exporter:
         q = np.asarray(q, dtype=np.float64)
         return np.where(np.abs(q) < self.min_squash, np.copysign(self.min_squash, q), q)
 
-    def world_many(self, frames: np.ndarray) -> dict[str, np.ndarray]:
-        """World matrices of every object at ``frames``, remembering the last few calls:
+    def world_many(self, frames: np.ndarray, name: str,
+                   variant: str = "chain") -> dict[str, np.ndarray]:
+        """World matrices of object ``name`` and its ancestors at ``frames`` (see
+        :meth:`chain_evaluator` for ``variant``), remembering the last few calls:
         the channels of one node are fitted on the same sample times."""
-        key = np.asarray(frames, dtype=np.float64).tobytes()
+        frames = np.asarray(frames, dtype=np.float64)
+        key = (name, variant, frames.tobytes())
         cache = self.world_cache
         if key not in cache:
             if len(cache) >= WORLD_CACHE_SIZE:
                 cache.pop(next(iter(cache)))
-            cache[key] = self.evaluator.world_many(np.asarray(frames, dtype=np.float64))
+            cache[key] = self.chain_evaluator(name, variant).world_many(frames)
         return cache[key]
 
+    def chain_evaluator(self, name: str, variant: str = "chain"):
+        """A scene evaluator of ``name`` and its ancestors only.
+
+        An object's world matrix depends on nothing else, and the resampler asks
+        for it thousands of times (every bisection of a stretch channel): over
+        the chain alone, each ask costs one object's work instead of the scene's.
+
+        ``variant`` ``"unscaled"``: the object's own scale and squash are 1 (its auto
+        stretch, which depends only on how its origin moves, can then be read off
+        even while it is scaled to 0); ``"rooted"``: the object alone, without
+        parent or auto stretch, so that its world matrix is its matrix relative to
+        its parent (a path rider's), found without inverting a parent that may
+        be scaled to 0.
+        """
+        evaluator = self.chain_evaluators.get((name, variant))
+        if evaluator is None:
+            from dataclasses import replace
+
+            from app.scene import SceneEvaluator
+
+            chain, parent = set(), name
+            while parent is not None and variant != "rooted":
+                chain.add(parent)
+                parent = self.objects[parent].parent
+            chain.add(name)
+            dropped = {"scale.x", "scale.y", "squash"} if variant == "unscaled" else set()
+            objects = []
+            for o in self.doc.objects:
+                if o.name not in chain:
+                    continue
+                # Only what world matrices read: no bones, skins or shapes.
+                o = replace(o, kind="empty", skin=None, bones=[])
+                if o.name == name and variant == "unscaled":
+                    o = replace(o, props={**o.props, **dict.fromkeys(dropped, 1.0)})
+                if variant == "rooted":
+                    o = replace(o, parent=None, auto_stretch=0.0)
+                objects.append(o)
+            tracks = [t for t in self.doc.tracks if t.target.count("/") == 1
+                      and t.target.split("/")[0] in chain
+                      and not (t.target.startswith(name + "/")
+                               and t.target.split("/")[1] in dropped)]
+            evaluator = SceneEvaluator(replace(self.doc, objects=objects, tracks=tracks))
+            self.chain_evaluators[(name, variant)] = evaluator
+        return evaluator
+
     def local_matrices(self, obj, frames: np.ndarray) -> np.ndarray:
-        """(n, 3, 3) object matrices relative to the parent (follow-path objects)."""
-        worlds = self.world_many(frames)
+        """(n, 3, 3) object matrices relative to the parent (follow-path objects),
+        without auto stretch."""
+        return self.world_many(frames, obj.name, "rooted")[obj.name]
+
+    def stretched_local(self, obj, frames: np.ndarray) -> np.ndarray:
+        """(n, 3, 3) matrices of an auto-stretched object relative to its parent.
+
+        The stretch is applied in world space, so this needs the parent's inverse:
+        where the parent is scaled to 0 no local matrix gives the object's world
+        one, and the export says so rather than failing on a singular matrix.
+        """
+        worlds = self.world_many(frames, obj.name)
         own = worlds[obj.name]
         if not obj.parent:
             return own
-        return np.linalg.inv(worlds[obj.parent]) @ own
+        parent = worlds[obj.parent]
+        inverse, regular = inverse_2x2(parent[:, :2, :2])
+        if not regular.all():
+            bad = int(np.argmin(regular))
+            frame = float(np.asarray(frames)[bad])
+            why = ("whose world transform overflows" if not np.isfinite(parent[bad]).all()
+                   else "which is scaled to 0")
+            raise ExportError(
+                f"object {obj.name!r}: auto stretch under {obj.parent!r}, {why} at frame "
+                f"{frame:g}, cannot be written as glTF nodes (no local transform under it "
+                "gives the stretched shape)")
+        local = np.zeros_like(own)
+        local[:, :2, :2] = inverse @ own[:, :2, :2]
+        local[:, :2, 2] = np.einsum("nij,nj->ni", inverse, own[:, :2, 2] - parent[:, :2, 2])
+        local[:, 2, 2] = 1.0
+        return local
 
     def object_translation(self, obj, frames: np.ndarray) -> np.ndarray:
         base, p = f"{obj.name}/", obj.props
@@ -829,15 +1018,23 @@ class _Exporter:
         """What orienting along the path adds to the rotation, continuous over time."""
         def raw(f):
             scale = self.object_scale(obj, f)
-            lin = self.local_matrices(obj, f)[:, :2, :2] / scale[:, None, :2]
+            lin = self.local_matrices(obj, f)[:, :2, :2]
+            sx, sy = scale[:, 0], scale[:, 1]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                # The turned x axis gives the angle; with scale.x at 0, the y axis does;
+                # scaled to nothing, the object has no angle (NaN, filled in below).
+                by_x = np.arctan2(lin[:, 1, 0] / sx, lin[:, 0, 0] / sx)
+                by_y = np.arctan2(-lin[:, 0, 1] / sy, lin[:, 1, 1] / sy)
+            angle = np.where(sx != 0, by_x, np.where(sy != 0, by_y, np.nan))
             own = self.values(f"{obj.name}/rotation", obj.props["rotation"], f)
-            return np.degrees(np.arctan2(lin[:, 1, 0], lin[:, 0, 0])) - own
+            return np.degrees(angle) - own
 
         ref = self.references.get(("tangent", obj.name))
         if ref is None:
             ref = self.references[("tangent", obj.name)] = BranchReference.build(
-                raw, self.start, self.end, 360.0)
-        return ref.align(frames, raw(frames))
+                raw, self.start, self.end, 360.0, valid=lambda f: np.isfinite(raw(f)))
+        angle = ref.align(frames, raw(frames))
+        return np.where(np.isfinite(angle), angle, ref.reference(frames))
 
     def object_scale(self, obj, frames: np.ndarray) -> np.ndarray:
         base, p = f"{obj.name}/", obj.props
@@ -889,15 +1086,22 @@ class _Exporter:
     # -- meshes, materials, skins ---------------------------------------------
 
     def meshes(self) -> None:
+        shapes: dict[tuple, tuple | None] = {}  # circles and rectangles by their sizes
         for obj in self.doc.objects:
-            geometry = shape_geometry(obj)
+            key = {"circle": (obj.radius,), "rectangle": (obj.width, obj.height)}.get(obj.kind)
+            if key is not None and (obj.kind, *key) in shapes:
+                geometry = shapes[(obj.kind, *key)]
+            else:
+                geometry = shape_geometry(obj)
+                if geometry is not None:
+                    vertices, triangles, uvs = geometry
+                    triangles = triangles[self.non_degenerate(vertices, triangles)]
+                    geometry = (vertices, triangles, uvs) if len(triangles) else None
+                if key is not None:
+                    shapes[(obj.kind, *key)] = geometry
             if geometry is None:
                 continue
             vertices, triangles, uvs = geometry
-            keep = self.non_degenerate(vertices, triangles)
-            triangles = triangles[keep]
-            if len(triangles) == 0:
-                continue
             skin = getattr(obj, "skin", None) if obj.kind == "mesh" else None
             mesh = self.add_mesh(obj, vertices, triangles, uvs, skin)
             if skin is None:
@@ -921,31 +1125,44 @@ class _Exporter:
         return distinct & (np.abs(cross) > 1e-12 * scale * scale)
 
     def add_mesh(self, obj, vertices, triangles, uvs, skin) -> int:
-        b = self.b
         positions = np.column_stack([vertices, np.zeros(len(vertices))])
-        attributes = {"POSITION": b.add_accessor(positions, FLOAT, "VEC3",
-                                                 target=ARRAY_BUFFER, bounds=True)}
+        attributes = {"POSITION": self.accessor(positions, FLOAT, "VEC3",
+                                                target=ARRAY_BUFFER, bounds=True)}
         texture = self.add_texture(obj) if obj.kind == "mesh" and obj.texture else None
         if texture is not None and uvs is None:
             raise ExportError(f"object {obj.name!r}: a texture needs 'uvs'")
         if texture is not None:
             # Document UVs have v = 0 at the bottom of the image, glTF at the top.
             tex = np.column_stack([uvs[:, 0], 1.0 - uvs[:, 1]])
-            attributes["TEXCOORD_0"] = b.add_accessor(tex, FLOAT, "VEC2", target=ARRAY_BUFFER)
+            attributes["TEXCOORD_0"] = self.accessor(tex, FLOAT, "VEC2", target=ARRAY_BUFFER)
         if skin is not None:
             joints, weights = self.skin_attributes(skin)
             ctype = UNSIGNED_BYTE if joints.max(initial=0) < 256 else UNSIGNED_SHORT
-            attributes["JOINTS_0"] = b.add_accessor(joints, ctype, "VEC4", target=ARRAY_BUFFER)
-            attributes["WEIGHTS_0"] = b.add_accessor(weights, FLOAT, "VEC4", target=ARRAY_BUFFER)
+            attributes["JOINTS_0"] = self.accessor(joints, ctype, "VEC4", target=ARRAY_BUFFER)
+            attributes["WEIGHTS_0"] = self.accessor(weights, FLOAT, "VEC4", target=ARRAY_BUFFER)
         index_type = UNSIGNED_SHORT if len(vertices) < 65535 else UNSIGNED_INT
-        indices = b.add_accessor(triangles.reshape(-1), index_type, "SCALAR",
-                                 target=ELEMENT_ARRAY_BUFFER)
+        indices = self.accessor(triangles.reshape(-1), index_type, "SCALAR",
+                                target=ELEMENT_ARRAY_BUFFER)
         material = self.add_material(obj, texture)
-        return b.append("meshes", {
+        return self.b.append("meshes", {
             "name": obj.name,
             "primitives": [{"attributes": attributes, "indices": indices,
                             "material": material, "mode": 4}],
         })
+
+    def accessor(self, values: np.ndarray, component_type: int, accessor_type: str,
+                 **options) -> int:
+        """A geometry accessor, shared by every mesh with the same data: ten thousand
+        circles of one radius store their vertices once (meshes differ only in
+        their materials)."""
+        values = np.ascontiguousarray(values)
+        key = (values.tobytes(), values.dtype.str, values.shape, component_type, accessor_type,
+               tuple(sorted(options.items())))
+        index = self.geometry_accessors.get(key)
+        if index is None:
+            index = self.b.add_accessor(values, component_type, accessor_type, **options)
+            self.geometry_accessors[key] = index
+        return index
 
     @staticmethod
     def skin_attributes(skin) -> tuple[np.ndarray, np.ndarray]:
@@ -993,13 +1210,18 @@ class _Exporter:
         })
 
     def add_texture(self, obj) -> int:
-        path = find_texture(obj.texture, self.base_dir)
-        if path is None:
-            raise ExportError(f"object {obj.name!r}: texture {obj.texture!r} not found")
-        if path not in self.textures:
-            data, mime = _image_payload(path)
-            image = self.b.add_image(data, mime)
-            self.textures[path] = self.b.append("textures", {"source": image})
+        from app.images import TextureError, decode_image, encode_png, texture_path
+
+        try:
+            path = texture_path(obj.texture, self.base_dir, obj.name)
+            if path not in self.textures:
+                # Decoded, checked and encoded again: only pixels leave in the file,
+                # never the bytes of whatever the name pointed at.
+                rgba = decode_image(path, f"object {obj.name!r}: texture {obj.texture!r}")
+                image = self.b.add_image(encode_png(rgba), "image/png")
+                self.textures[path] = self.b.append("textures", {"source": image})
+        except TextureError as err:
+            raise ExportError(str(err)) from None
         return self.textures[path]
 
     def add_material(self, obj, texture: int | None) -> int:
@@ -1024,17 +1246,57 @@ class _Exporter:
     def animation(self) -> None:
         samplers, channels = [], []
         input_cache: dict[bytes, int] = {}
-        for channel in self.channels:
-            keys = choose_keys(channel, self.start, self.end, self.tolerance, self.fps)
+        # Exact keys, or what to resample; the range probes of a block of channels
+        # share their frames, so their tracks are evaluated in one pass first.
+        n_range = max(2, int(np.ceil((self.end - self.start) * RANGE_SAMPLES_PER_FRAME)) + 1)
+        # (A range too long to resample is refused by plan_keys, channel by channel.)
+        probe = np.linspace(self.start, self.end, n_range) if n_range <= MAX_PROBE else None
+        plans = []
+        for begin in range(0, len(self.channels), PREFETCH_TRACKS):
+            block = self.channels[begin:begin + PREFETCH_TRACKS]
+            if probe is not None:
+                self.prefetch(probe, self.channel_targets(block))
+            plans += [self.guarded(channel, plan_keys, channel, self.start, self.end,
+                                   self.tolerance, self.fps) for channel in block]
+            self.prefetched.clear()
+        # Every channel to resample, fitted together (one sweep for thousands of them).
+        jobs = [k for k, plan in enumerate(plans) if isinstance(plan, Resampling)]
+
+        def prepare(window: list[tuple[int, np.ndarray]]) -> None:
+            self.prefetched.clear()
+            by_times: dict[bytes, tuple[np.ndarray, list]] = {}
+            for index, times in window:
+                entry = by_times.setdefault(times.tobytes(), (times, []))
+                entry[1].append(self.channels[jobs[index]])
+            for times, channels in by_times.values():
+                self.prefetch(times, self.channel_targets(channels))
+
+        try:
+            fitted = fit_many([plans[k].problem for k in jobs], prepare)
+        except NonFiniteError as err:
+            raise self.channel_error(self.channels[jobs[err.problem]], err) from None
+        finally:
+            self.prefetched.clear()
+        for k, keys in zip(jobs, fitted, strict=True):
+            plans[k] = plans[k].keys(keys)
+        for channel, keys in zip(self.channels, plans, strict=True):
             if keys is None:
                 continue
             seconds = ((keys.frames - self.start) / self.fps).astype(np.float32)
             if np.any(np.diff(seconds) <= 0):
-                raise ExportError(f"{channel.node_name}: keys closer than float32 seconds allow")
+                k = int(np.argmax(np.diff(seconds) <= 0))
+                raise self.channel_error(
+                    channel, f"keys at frames {keys.frames[k]:g} and {keys.frames[k + 1]:g} are "
+                    f"the same time in glTF's float32 seconds ({seconds[k]:g} s); export a "
+                    "shorter range (--frames) or fewer frames per second")
             key = seconds.tobytes()
             if key not in input_cache:
                 input_cache[key] = self.b.add_accessor(seconds, FLOAT, "SCALAR", bounds=True)
             output = self.output_values(channel, keys)
+            with np.errstate(over="ignore", invalid="ignore"):
+                stored = output.astype(np.float32)
+            if not np.isfinite(stored).all():
+                raise self.channel_error(channel, "has values beyond float32 (glTF's numbers)")
             out_type = "VEC4" if channel.path == "rotation" else "VEC3"
             samplers.append({
                 "input": input_cache[key],
@@ -1049,6 +1311,18 @@ class _Exporter:
         if channels:
             self.b.append("animations", {"name": "animation", "samplers": samplers,
                                          "channels": channels})
+
+    @staticmethod
+    def channel_error(channel: Channel, reason) -> ExportError:
+        what = "bone" if "/" in channel.node_name else "object"  # object names have no "/"
+        return ExportError(f"{what} {channel.node_name!r}: {channel.path}: {reason}")
+
+    def guarded(self, channel: Channel, fn, *args):
+        """``fn(*args)`` with what goes wrong said as one line about ``channel``."""
+        try:
+            return fn(*args)
+        except (NonFiniteError, LimitError) as err:
+            raise self.channel_error(channel, err) from None
 
     def output_values(self, channel: Channel, keys: SampledKeys) -> np.ndarray:
         values = keys.values
@@ -1079,7 +1353,10 @@ class _Exporter:
         self.roots.append(self.b.append("nodes", node))
 
     def build(self) -> GltfBuilder:
+        # The nodes' static transforms are every track at the first frame.
+        self.prefetch(np.array([self.start]), list(self.curves))
         self.object_nodes()
+        self.prefetched.clear()
         self.meshes()
         self.camera()
         if self.end > self.start:
@@ -1103,9 +1380,13 @@ def build_gltf(
     start, end = frame_range(doc, frames)
     if not tolerance > 0:
         raise ValueError(f"tolerance must be > 0 (got {tolerance!r})")
-    exporter = _Exporter(doc, start, end, float(tolerance),
-                         None if base_dir is None else Path(base_dir))
-    return exporter.build(), exporter.reports, (start, end)
+    # Degenerate documents (scales of 0, overflowing hierarchies) make numpy warn on
+    # stderr; every value written is checked for being finite instead, and what is
+    # not is reported as one line naming the object.
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        exporter = _Exporter(doc, start, end, float(tolerance),
+                             None if base_dir is None else Path(base_dir))
+        return exporter.build(), exporter.reports, (start, end)
 
 
 def export_gltf(

@@ -20,23 +20,40 @@ Linear fitting is kept for channels whose players interpolate linearly.
 
 Algorithm: candidate key times lie on a grid (``grid`` frames apart) plus the
 given ``breakpoints`` (key frames of the source curves, where derivatives may
-jump). Each key reaches as far as possible: from key ``i`` the furthest
-candidate ``j`` whose segment stays within tolerance at every check sample
-(``checks`` per grid step, so sub-frame motion is seen, since players
-evaluate continuously) is found by exponential then binary search. A grid
-step that cannot be met at all holds a kink or a jump between grid points: a
-kink is located from the ratio of second differences and gets one key on it
-(in- and out-tangents differ), a jump is located by bisection and gets a ramp
-of ``min_width`` frames ending on it; anything else is split where the samples
-bend most, recursively.
+jump). Each key reaches as far as possible: from key ``i`` a candidate ``j``
+whose segment stays within tolerance at every check sample (``checks`` per
+grid step, so sub-frame motion is seen, since players evaluate continuously)
+is searched for as far as it goes. Each try predicts the next from its own
+error (a cubic fitted to a smooth function errs like the 4th power of its
+length), growing while tries fit and narrowing the bracket once one fails,
+until the bracket is within 1/16 of the reach: about three tries a key, where
+doubling then halving took eleven. A try that fails by far more than the
+tolerance crossed a kink or a jump; the bracket is then halved down to one
+grid step, so that the key lands right before it. A grid step that cannot be
+met at all holds a kink or a jump between grid points: a kink is located from
+the ratio of second differences and gets one key on it (in- and out-tangents
+differ), a jump is located by bisection and gets a ramp of ``min_width``
+frames ending on it; anything else is split where the samples bend most,
+recursively. Every segment kept was tested against every check sample; the
+prediction only decides which to try.
+
+Speed: every segment test is array work over its samples, components that
+never change are left out, and :func:`fit_many` runs the sweeps of many
+functions in lockstep: each round, every unfinished function proposes its
+next segment and all of them are fitted together, a cache-sized chunk of
+concatenated samples at a time (``np.add.reduceat`` per segment), so ten
+thousand channels cost about as many numpy calls as one. Fitting a function
+alone or among others gives the same keys.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+
+from app.limits import MAX_FRAMES_PER_COMMAND, LimitError
 
 # Step for the one-sided derivative estimates, in frames. Curves are evaluated
 # at float32-rounded frames (as Blender does), so h must dwarf the float32
@@ -57,10 +74,31 @@ LAWSON_HOPELESS = 2.0
 BISECTION_CHECKS = 4
 # Zooms locating a kink: each narrows the bracket to 4 sample spacings of 32.
 KINK_ZOOMS = 6
+# Second differences below this share of the largest are rounding noise.
+KINK_NOISE = 1e-8
 # Zooms locating a jump: each narrows the bracket 32-fold (to 1e-9 frame after 6).
 JUMP_ZOOMS = 6
+# fit_many samples functions in groups of about this many check times: enough
+# to amortise numpy's per-call cost over many functions, few enough to keep
+# their samples small (~16 MB of float64 for four components).
+BATCH_SAMPLES = 1 << 19
+# Bisection remembers this many of its latest samplings of f.
+MEMO_SIZE = 8
+# Segments are fitted in chunks of about this many samples, so that numpy's
+# temporaries stay in cache.
+CHUNK_SAMPLES = 1 << 14
 
 ErrorFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+_MODES = ("fit", "derivative", "linear")
+
+
+class NonFiniteError(ValueError):
+    """The function gave a value that is not a finite number; ``frame`` says where."""
+
+    def __init__(self, frame: float):
+        super().__init__(f"is not a finite number at frame {frame:g}")
+        self.frame = frame
 
 
 @dataclass
@@ -82,9 +120,41 @@ class Keys:
     out_tangents: np.ndarray
 
 
+@dataclass
+class FitProblem:
+    """One function to fit; the fields are the arguments of :func:`fit_keys`."""
+
+    f: Callable[[np.ndarray], np.ndarray]
+    start: float
+    end: float
+    tolerance: float
+    error: ErrorFn | None = None
+    breakpoints: np.ndarray | None = None
+    grid: float = 0.25
+    checks: int = 8
+    tangents: str = "fit"
+    min_width: float = 1.0 / 64.0
+
+    def __post_init__(self) -> None:
+        self.start, self.end = float(self.start), float(self.end)
+        if not self.end > self.start:
+            raise ValueError("fit_keys needs start < end")
+        if self.tangents not in _MODES:
+            raise ValueError(f"tangents must be fit, derivative or linear (got {self.tangents!r})")
+        if self.error is None:
+            self.error = max_abs_error
+
+
 def max_abs_error(true: np.ndarray, approx: np.ndarray) -> np.ndarray:
     """Default error: the largest component difference per sample, (m, d) → (m,)."""
-    return np.max(np.abs(true - approx), axis=-1)
+    diff = np.abs(np.asarray(true) - np.asarray(approx))
+    if diff.ndim == 1:
+        return diff
+    # Column by column: numpy reduces a short last axis some 30 times slower.
+    out = diff[..., 0].copy()
+    for k in range(1, diff.shape[-1]):
+        np.maximum(out, diff[..., k], out=out)
+    return out
 
 
 def hermite(
@@ -131,8 +201,147 @@ def one_sided_derivatives(
 
 
 def _call(f: Callable[[np.ndarray], np.ndarray], frames: np.ndarray) -> np.ndarray:
-    out = np.asarray(f(frames), dtype=np.float64)
-    return out.reshape(len(frames), -1)
+    out = np.asarray(f(frames), dtype=np.float64).reshape(len(frames), -1)
+    if not np.isfinite(out).all():
+        # Nothing can be fitted to an overflow (and NaN would make every test fail).
+        finite = np.isfinite(out).all(axis=1)
+        raise NonFiniteError(float(frames[int(np.argmin(finite))]))
+    return out
+
+
+# ----------------------------------------------------------------------------
+# Fitting many segments at once
+# ----------------------------------------------------------------------------
+
+
+def _fit_rows(t, y, starts, lengths, tol, mode, error, d0=None, d1=None):
+    """Fit one segment to each row of flat samples.
+
+    Row ``r`` holds samples ``starts[r] … starts[r] + lengths[r] − 1`` of ``t``
+    (M,) and ``y`` (M, d); its first and last samples are the segment's ends,
+    through which it passes. ``tol`` (R,) is each row's tolerance; ``d0``, ``d1``
+    (R, d) the given end tangents in ``"derivative"`` mode.
+
+    Returns
+    -------
+    ok : (R,) bool, the segment stays within tolerance at every sample
+    b0, a1 : (R, d) its out-tangent at the start and in-tangent at the end
+    worst : (R,) the largest sample error of the first fit (least squares before
+        any reweighting), from which the sweep predicts how far a key reaches
+    """
+    ends = starts + lengths - 1
+    t0, v0, v1 = t[starts], y[starts], y[ends]
+    td = t[ends] - t0
+    s = (t - np.repeat(t0, lengths)) / np.repeat(td, lengths)
+    if mode == "linear":
+        slope = (v1 - v0) / td[:, None]
+        approx = np.repeat(v0, lengths, axis=0) + s[:, None] * np.repeat(v1 - v0, lengths, axis=0)
+        worst = np.maximum.reduceat(error(y, approx), starts)
+        return worst <= tol, slope, slope, worst
+    s2 = s * s
+    s3 = s2 * s
+    # Hermite basis: h01 = 3s² − 2s³ (h00 = 1 − h01), h10, h11 scaled by the length.
+    h01 = 3 * s2 - 2 * s3
+    base = np.repeat(v0, lengths, axis=0) + h01[:, None] * np.repeat(v1 - v0, lengths, axis=0)
+    tds = np.repeat(td, lengths)
+    h10 = tds * (s3 - 2 * s2 + s)
+    h11 = tds * (s3 - s2)
+    if mode == "derivative":
+        approx = (base + h10[:, None] * np.repeat(d0, lengths, axis=0)
+                  + h11[:, None] * np.repeat(d1, lengths, axis=0))
+        worst = np.maximum.reduceat(error(y, approx), starts)
+        return worst <= tol, d0, d1, worst
+    slope = (v1 - v0) / td[:, None]
+    return _lawson(y, base, h10, h11, starts, lengths, tol, slope, error)
+
+
+def _lawson(y, base, h10, h11, starts, lengths, tol, slope, error):
+    """Tangents fitted to each row's samples: least squares, then Lawson's
+    reweighting towards the minimax fit (the tolerance is a maximum, not a mean).
+
+    Rows leave the iteration as soon as they fit, are hopeless, or their weights
+    vanish; the others go on with their samples gathered again, so the work
+    shrinks with the rows left.
+    """
+    n_rows, d = len(starts), y.shape[1]
+    ok = np.zeros(n_rows, dtype=bool)
+    b0 = np.zeros((n_rows, d))
+    a1 = np.zeros((n_rows, d))
+    alive = np.arange(n_rows)  # the row each compacted row stands for
+    first_worst = None
+    residual = y - base
+    weights = None  # uniform at first
+    tol = np.asarray(tol, dtype=np.float64)
+    for iteration in range(LAWSON_ITERATIONS + 1):
+        # The 2×2 weighted normal equations of every row, solved in closed form.
+        w10, w11 = (h10, h11) if weights is None else (weights * h10, weights * h11)
+        g00 = np.add.reduceat(w10 * h10, starts)
+        g01 = np.add.reduceat(w10 * h11, starts)
+        g11 = np.add.reduceat(w11 * h11, starts)
+        r0 = np.add.reduceat(w10[:, None] * residual, starts, axis=0)
+        r1 = np.add.reduceat(w11[:, None] * residual, starts, axis=0)
+        det = g00 * g11 - g01 * g01
+        regular = (np.abs(det) > 1e-300)[:, None]  # else too few samples: a straight segment
+        safe = np.where(regular, det[:, None], 1.0)
+        c0 = np.where(regular, (g11[:, None] * r0 - g01[:, None] * r1) / safe, slope)
+        c1 = np.where(regular, (g00[:, None] * r1 - g01[:, None] * r0) / safe, slope)
+        approx = (base + h10[:, None] * np.repeat(c0, lengths, axis=0)
+                  + h11[:, None] * np.repeat(c1, lengths, axis=0))
+        err = error(base + residual, approx)
+        worst = np.maximum.reduceat(err, starts)
+        if first_worst is None:
+            first_worst = worst
+        fits = worst <= tol
+        ok[alive[fits]] = True
+        b0[alive[fits]], a1[alive[fits]] = c0[fits], c1[fits]
+        weights = err if weights is None else weights * err
+        total = np.add.reduceat(weights, starts)
+        # far off: reweighting will not bring it within tolerance
+        going = ~fits & ~(worst > LAWSON_HOPELESS * tol) & (total > 0)
+        if iteration == LAWSON_ITERATIONS or not going.any():
+            break
+        weights = weights / np.repeat(np.where(going, total, 1.0), lengths)
+        if not going.all():
+            keep = np.flatnonzero(np.repeat(going, lengths))  # (an index gathers faster)
+            lengths = lengths[going]
+            starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])
+            base, residual, h10, h11 = base[keep], residual[keep], h10[keep], h11[keep]
+            weights = weights[keep]
+            alive, tol, slope = alive[going], tol[going], slope[going]
+    return ok, b0, a1, first_worst
+
+
+def _fit_ranges(times, values, lo, hi, tol, mode, error, d0=None, d1=None):
+    """:func:`_fit_rows` for the segments over samples ``lo[r]..hi[r]`` of ``times``
+    and ``values``, gathered and fitted a chunk of about :data:`CHUNK_SAMPLES` at
+    a time: numpy's temporaries then stay in cache (several times faster per
+    sample than one pass over everything)."""
+    n_rows = len(lo)
+    ok = np.zeros(n_rows, dtype=bool)
+    b0 = np.zeros((n_rows, values.shape[1]))
+    a1 = np.zeros_like(b0)
+    worst = np.zeros(n_rows)
+    ends = np.cumsum(hi - lo + 1)  # row r's samples end there in the gathered order
+    begin = 0
+    while begin < n_rows:
+        done = ends[begin - 1] if begin else 0
+        stop = max(begin + 1, int(np.searchsorted(ends, done + CHUNK_SAMPLES, side="right")))
+        part = slice(begin, stop)  # at least one row, however long
+        index, starts, lengths = _gather(lo[part], hi[part])
+        ok[part], b0[part], a1[part], worst[part] = _fit_rows(
+            times[index], values[index], starts, lengths, tol[part], mode, error,
+            None if d0 is None else d0[part], None if d1 is None else d1[part])
+        begin = stop
+    return ok, b0, a1, worst
+
+
+def _gather(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Flat indices of the inclusive index ranges ``lo[r]..hi[r]``, their row
+    starts in the flat array and their lengths."""
+    lengths = hi - lo + 1
+    starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])
+    index = np.arange(int(lengths.sum())) + np.repeat(lo - starts, lengths)
+    return index, starts, lengths
 
 
 @dataclass
@@ -145,116 +354,124 @@ class _Segment:
     a1: np.ndarray  # in-tangent at t1
 
 
+def check_times(problem: FitProblem) -> tuple[np.ndarray, np.ndarray]:
+    """The candidate key times of ``problem`` and the times its fit samples ``f`` at.
+
+    Candidates are the grid and the breakpoints; ``checks`` samples per step
+    between them, the last candidate included. Raises :class:`LimitError` when
+    that is more than :data:`app.limits.MAX_FRAMES_PER_COMMAND` samples, before
+    anything is allocated.
+    """
+    start, end, grid, checks = problem.start, problem.end, problem.grid, int(problem.checks)
+    n_steps = max(1, int(np.ceil((end - start) / grid - 1e-9)))
+    if n_steps * checks + 1 > MAX_FRAMES_PER_COMMAND:
+        raise LimitError(
+            f"resampling frames {start:g}-{end:g} takes {n_steps * checks + 1:,} "
+            f"samples, more than the limit of {MAX_FRAMES_PER_COMMAND:,}")
+    cand = np.linspace(start, end, n_steps + 1)
+    if problem.breakpoints is not None:
+        bp = np.asarray(problem.breakpoints, dtype=np.float64)
+        cand = np.concatenate([cand, bp[(bp > start) & (bp < end)]])
+    cand = np.unique(cand)
+    # Merge candidates closer than a millionth of a frame (float noise from callers).
+    keep = np.concatenate([[True], np.diff(cand) > 1e-6])
+    keep[-1] = True
+    cand = cand[keep]
+    if len(cand) > 2 and cand[-2] >= cand[-1] - 1e-6:
+        cand = np.delete(cand, -2)
+    frac = np.arange(checks) / checks
+    widths = np.diff(cand)
+    checks_t = (cand[:-1, None] + widths[:, None] * frac).ravel()
+    return cand, np.concatenate([checks_t, cand[-1:]])
+
+
 class _Fitter:
     """State of one fit: candidate times, check samples and their values."""
 
-    def __init__(self, f, start, end, tolerance, error, breakpoints, grid, checks, mode,
-                 min_width):
-        self.f, self.tol, self.error, self.mode = f, tolerance, error, mode
-        self.min_width, self.checks = min_width, checks
-        self.last_worst = np.inf  # sample error of the last segment tried
-        n_steps = max(1, int(np.ceil((end - start) / grid - 1e-9)))
-        cand = np.linspace(start, end, n_steps + 1)
-        if breakpoints is not None:
-            bp = np.asarray(breakpoints, dtype=np.float64)
-            cand = np.concatenate([cand, bp[(bp > start) & (bp < end)]])
-        cand = np.unique(cand)
-        # Merge candidates closer than a millionth of a frame (float noise from callers).
-        keep = np.concatenate([[True], np.diff(cand) > 1e-6])
-        keep[-1] = True
-        cand = cand[keep]
-        if len(cand) > 2 and cand[-2] >= cand[-1] - 1e-6:
-            cand = np.delete(cand, -2)
-        self.cand = cand
-        frac = np.arange(checks) / checks
-        widths = np.diff(cand)
-        checks_t = (cand[:-1, None] + widths[:, None] * frac).ravel()
-        self.times = np.concatenate([checks_t, cand[-1:]])
-        self.index = np.arange(len(cand)) * checks  # position of each candidate in times
-        self.values = _call(f, self.times)
-        if mode == "derivative":
-            self.d_in, self.d_out = one_sided_derivatives(f, cand)
+    def __init__(self, problem: FitProblem, cand: np.ndarray, times: np.ndarray):
+        self.f, self.tol, self.error, self.mode = (problem.f, float(problem.tolerance),
+                                                   problem.error, problem.tangents)
+        self.min_width, self.checks = float(problem.min_width), int(problem.checks)
+        self.cand, self.times = cand, times
+        values = _call(self.f, self.times)
+        # The sweep fits only the components that vary: under the largest-component
+        # metric a constant one (z of a 2-D translation, say) adds nothing to any error
+        # and gets zero tangents, so leaving it out changes no key and saves its work.
+        # Bisection samples between the checks and so keeps every component.
+        self.full = values[0].copy()
+        self.cols = np.arange(values.shape[1])
+        if self.error is max_abs_error and values.shape[1] > 1:
+            varying = np.nonzero(np.any(values != values[0], axis=0))[0]
+            if len(varying):
+                self.cols = varying
+        self.values = np.ascontiguousarray(values[:, self.cols])
+        if self.mode == "derivative":
+            self.d_in, self.d_out = one_sided_derivatives(self.f, cand)
+            self.d_in, self.d_out = self.d_in[:, self.cols], self.d_out[:, self.cols]
+        self.segments: list[_Segment] = []
+        self.memo: dict[bytes, np.ndarray] = {}
 
-    # -- one segment ---------------------------------------------------------
+    def group(self) -> tuple:
+        """Fitters of one group can share a sweep: same mode, metric, checks, dimension."""
+        return self.mode, self.error, self.checks, self.values.shape[1]
 
-    def segment(self, t, true, d0=None, d1=None) -> _Segment | None:
+    def sample(self, t: np.ndarray) -> np.ndarray:
+        """``f`` at ``t`` for the bisection, remembering the last few calls: a failed
+        free segment, the kink search and the jump search all begin with the same
+        samples, and ``f`` may be a whole scene evaluation."""
+        key = t.tobytes()
+        hit = self.memo.get(key)
+        if hit is None:
+            if len(self.memo) >= MEMO_SIZE:
+                self.memo.pop(next(iter(self.memo)))
+            hit = self.memo[key] = _call(self.f, t)
+        return hit
+
+    def widen(self, v: np.ndarray, values: bool) -> np.ndarray:
+        """A swept row of components (the varying ones) with the others filled in:
+        their constant values (``values``) or zero tangents."""
+        out = self.full.copy() if values else np.zeros_like(self.full)
+        out[self.cols] = v
+        return out
+
+    # -- one free segment ------------------------------------------------------
+
+    def segment(self, t, true, d0=None, d1=None, tol=None) -> _Segment | None:
         """The segment from ``t[0]`` to ``t[-1]`` through the end samples, or None if it
         misses a sample of ``true`` (m, d) by more than the tolerance."""
-        t0, t1 = float(t[0]), float(t[-1])
-        v0, v1 = true[0], true[-1]
-        td = t1 - t0
-        s = ((t - t0) / td)[:, None]
-        if self.mode == "linear":
-            approx = (1 - s) * v0 + s * v1
-            b0 = a1 = (v1 - v0) / td
-        else:
-            s2, s3 = s * s, s * s * s
-            base = (2 * s3 - 3 * s2 + 1) * v0 + (-2 * s3 + 3 * s2) * v1
-            h10, h11 = td * (s3 - 2 * s2 + s), td * (s3 - s2)
-            if self.mode == "fit":
-                return self._fitted(true, base, h10, h11, t0, t1, v0, v1)
-            b0, a1 = d0, d1
-            approx = base + h10 * b0 + h11 * a1
-        self.last_worst = float(np.max(self.error(true, approx)))
-        if self.last_worst <= self.tol:
-            return _Segment(t0, t1, v0, v1, np.asarray(b0), np.asarray(a1))
-        return None
-
-    def _fitted(self, true, base, h10, h11, t0, t1, v0, v1) -> _Segment | None:
-        """Tangents fitted to the samples: least squares, then Lawson's reweighting
-        towards the minimax fit (the tolerance is a maximum, not a mean)."""
-        a = np.hstack([h10, h11])
-        residual = true - base
-        weights = np.ones(len(true))
-        for _ in range(LAWSON_ITERATIONS + 1):
-            # The 2×2 weighted normal equations, solved in closed form (this runs
-            # thousands of times per export; numpy.linalg's overhead would dominate).
-            aw = a * weights[:, None]
-            g00, g01, g11 = aw[:, 0] @ a[:, 0], aw[:, 0] @ a[:, 1], aw[:, 1] @ a[:, 1]
-            det = g00 * g11 - g01 * g01
-            if not abs(det) > 1e-300:  # too few samples: a straight segment
-                slope = (v1 - v0) / (t1 - t0)
-                coef = np.stack([slope, slope])
-            else:
-                r0, r1 = aw[:, 0] @ residual, aw[:, 1] @ residual
-                coef = np.stack([g11 * r0 - g01 * r1, g00 * r1 - g01 * r0]) / det
-            err = self.error(true, base + a @ coef)
-            worst = self.last_worst = float(np.max(err))
-            if worst <= self.tol:
-                return _Segment(t0, t1, v0, v1, coef[0], coef[1])
-            if worst > LAWSON_HOPELESS * self.tol:
-                return None  # far off: reweighting will not bring it within tolerance
-            weights = weights * err
-            total = weights.sum()
-            if not total > 0:
-                return None
-            weights /= total
-        return None
-
-    def grid_segment(self, i: int, j: int) -> _Segment | None:
-        lo, hi = self.index[i], self.index[j]
-        if self.mode == "derivative":
-            return self.segment(self.times[lo : hi + 1], self.values[lo : hi + 1],
-                                self.d_out[i], self.d_in[j])
-        return self.segment(self.times[lo : hi + 1], self.values[lo : hi + 1])
+        tol = self.tol if tol is None else tol
+        d0 = None if d0 is None else np.asarray(d0).reshape(1, -1)
+        d1 = None if d1 is None else np.asarray(d1).reshape(1, -1)
+        ok, b0, a1, _ = _fit_rows(np.asarray(t, dtype=np.float64), true, np.array([0]),
+                               np.array([len(t)]), np.array([tol]), self.mode, self.error,
+                               d0, d1)
+        if not ok[0]:
+            return None
+        return _Segment(float(t[0]), float(t[-1]), true[0], true[-1], b0[0], a1[0])
 
     # -- bisection of a grid step that cannot be met --------------------------
 
-    def free_segment(self, t0: float, t1: float) -> tuple[_Segment | None, float]:
+    def free_segment(self, t0: float, t1: float, tol=None) -> tuple[_Segment | None, float]:
         """The segment from t0 to t1 (or None), and where to split it if it fails:
         at the sample where the curve bends most (a kink or jump lies within one
         sample of it), so bisection homes in on it eight times faster than halving."""
         # Four times the grid's sample density: these short segments exist because
         # of a kink or jump, whose peak error hides between sparse samples.
         t = np.linspace(t0, t1, BISECTION_CHECKS * self.checks + 1)
-        true = _call(self.f, t)
+        true = self.sample(t)
         if self.mode == "derivative":
             d_in, d_out = one_sided_derivatives(self.f, np.array([t0, t1]))
-            seg = self.segment(t, true, d_out[0], d_in[1])
+            seg = self.segment(t, true, d_out[0], d_in[1], tol)
         else:
-            seg = self.segment(t, true)
+            seg = self.segment(t, true, tol=tol)
         bend = np.max(np.abs(true[2:] - 2 * true[1:-1] + true[:-2]), axis=1)
         return seg, float(t[1 + int(np.argmax(bend))])
+
+    def forced_segment(self, t0: float, t1: float) -> _Segment:
+        """The segment from t0 to t1 through the true end values, whatever its error
+        (a jump cannot be met by any cubic)."""
+        seg, _ = self.free_segment(t0, t1, tol=np.inf)
+        return seg
 
     def bisect(self, t0: float, t1: float) -> list[_Segment]:
         """Segments covering ``[t0, t1]``, split until each fits or is ``min_width`` wide.
@@ -267,12 +484,7 @@ class _Fitter:
         if seg is not None:
             return [seg]
         if t1 - t0 <= 2 * self.min_width:
-            # A jump cannot be met by any cubic: keep the shortest segment through
-            # the true end values.
-            self.tol_backup, self.tol = self.tol, np.inf
-            seg, _ = self.free_segment(t0, t1)
-            self.tol = self.tol_backup
-            return [seg]
+            return [self.forced_segment(t0, t1)]
         best = self.kink_split(t0, t1)
         if best is None:
             best = self.jump_split(t0, t1)
@@ -295,7 +507,7 @@ class _Fitter:
         p = None
         for _ in range(KINK_ZOOMS):
             t = np.linspace(lo, hi, BISECTION_CHECKS * self.checks + 1)
-            y = _call(self.f, t)
+            y = self.sample(t)
             bend = y[2:] - 2 * y[1:-1] + y[:-2]  # (m - 2, d), bend[k] is at sample k + 1
             size = np.max(np.abs(bend), axis=1)
             k = int(np.argmax(size))
@@ -303,6 +515,10 @@ class _Fitter:
             # The kink lies between the peak sample and its larger neighbour.
             left_k = k - 1 if k > 0 and (k == len(size) - 1 or size[k - 1] > size[k + 1]) else k
             b_a, b_b = bend[left_k, comp], bend[min(left_k + 1, len(size) - 1), comp]
+            # A kink right on a sample leaves rounding noise of either sign beside it:
+            # that is no jump (whose bends flip sign at full size).
+            noise = KINK_NOISE * max(abs(b_a), abs(b_b))
+            b_a, b_b = (0.0 if abs(b) <= noise else b for b in (b_a, b_b))
             if left_k + 1 >= len(size) or b_a * b_b < 0 or b_a + b_b == 0:
                 return None  # no single kink (a jump flips the sign of the bends)
             h = t[1] - t[0]
@@ -321,7 +537,7 @@ class _Fitter:
         first = None
         for _ in range(JUMP_ZOOMS):  # zoom in on the largest step between samples
             t = np.linspace(lo, hi, BISECTION_CHECKS * self.checks + 1)
-            steps = np.max(np.abs(np.diff(_call(self.f, t), axis=0)), axis=1)
+            steps = np.max(np.abs(np.diff(self.sample(t), axis=0)), axis=1)
             k = int(np.argmax(steps))
             first = steps[k] if first is None else first
             if steps[k] < 0.5 * first:
@@ -334,53 +550,200 @@ class _Fitter:
         right, _ = self.free_segment(p, t1)
         if left is None or right is None:
             return None
-        saved, self.tol = self.tol, np.inf
-        try:
-            ramp, _ = self.free_segment(p - self.min_width, p)
-        finally:
-            self.tol = saved
-        return [left, ramp, right]
+        return [left, self.forced_segment(p - self.min_width, p), right]
 
-    # -- the greedy sweep ----------------------------------------------------
-
-    def run(self) -> list[_Segment]:
-        last = len(self.cand) - 1
-        segments: list[_Segment] = []
-        i = 0
-        while i < last:
-            first = self.grid_segment(i, i + 1)
-            if first is None:
-                segments += self.bisect(self.cand[i], self.cand[i + 1])
-                i += 1
-                continue
-            good, good_seg, step, bad = i + 1, first, 1, None
-            while good < last:  # exponential search for a failing reach
-                step *= 2
-                j = min(i + step, last)
-                seg = self.grid_segment(i, j)
-                if seg is None:
-                    bad = j
-                    break
-                good, good_seg = j, seg
-            if bad is not None:
-                while bad - good > 1:  # binary search between the last success and failure
-                    mid = (good + bad) // 2
-                    seg = self.grid_segment(i, mid)
-                    if seg is None:
-                        bad = mid
-                    else:
-                        good, good_seg = mid, seg
-            segments.append(good_seg)
-            i = good
-        return segments
+    def keys(self) -> Keys:
+        segments = self.segments
+        frames = np.array([s.t0 for s in segments] + [segments[-1].t1])
+        values = np.array([s.v0 for s in segments] + [segments[-1].v1])
+        out_t = np.array([s.b0 for s in segments] + [segments[-1].a1])
+        in_t = np.array([segments[0].b0] + [s.a1 for s in segments])
+        return Keys(frames, values, in_t, out_t)
 
 
-def _keys_from_segments(segments: list[_Segment]) -> Keys:
-    frames = np.array([s.t0 for s in segments] + [segments[-1].t1])
-    values = np.array([s.v0 for s in segments] + [segments[-1].v1])
-    out_t = np.array([s.b0 for s in segments] + [segments[-1].a1])
-    in_t = np.array([segments[0].b0] + [s.a1 for s in segments])
-    return Keys(frames, values, in_t, out_t)
+# ----------------------------------------------------------------------------
+# The greedy sweep, many functions in lockstep
+# ----------------------------------------------------------------------------
+
+# What a function's sweep does next: test the first grid step from its current
+# key, or search for the furthest reach from it.
+_FIRST, _SEARCH, _DONE = 0, 1, 2
+# The sweep predicts how far a segment reaches from the error of one it tried:
+# a cubic fitted to a smooth function errs like the 4th power of its length.
+ERROR_ORDER = 4.0
+# Growth of the reach per try while no try has failed yet, and its first guess
+# from the single grid step every key starts with.
+GROWTH = (1.05, 3.0)
+FIRST_GROWTH = 8.0
+# Prediction aims this much short of the predicted reach (a miss costs a try).
+AIM = 0.98
+# The search ends when the bracket between the furthest fitting and the
+# nearest failing reach is within this share of the reach (or one grid step),
+# or after this many tries.
+SETTLE_SHARE = 1.0 / 16.0
+MAX_TRIES = 16
+# A failing try that errs by more than this many tolerances past a fitting one
+# crossed something no cubic follows (a kink, a jump, a sudden change): the
+# bracket is then halved, not predicted, down to one grid step, so the key
+# lands right before it as the exhaustive search would place it.
+HARD_MISS = 4.0
+
+
+def _sweep(fitters: list[_Fitter]) -> None:
+    """Place every fitter's keys (into ``fitter.segments``), all sweeps in lockstep.
+
+    From key ``i`` each fitter first tests the single grid step to ``i + 1``
+    (one that cannot be met is bisected), then searches for the furthest
+    candidate whose segment fits: every try predicts the reach from the error
+    of the last one (errors grow like the 4th power of the length), growing
+    while tries fit and narrowing the bracket once one fails, until the bracket
+    is within 1/16 of the reach. Every segment kept was tested against every
+    check sample; the prediction only saves tries. Each round proposes one
+    segment per unfinished fitter and fits all of them at once.
+    """
+    mode, error, checks, _ = fitters[0].group()
+    n = len(fitters)
+    sizes = np.array([len(f.times) for f in fitters])
+    offset = np.concatenate([[0], np.cumsum(sizes)[:-1]])  # of each fitter's samples
+    times = np.concatenate([f.times for f in fitters])
+    values = np.concatenate([f.values for f in fitters])
+    tol = np.array([f.tol for f in fitters])
+    last = np.array([len(f.cand) - 1 for f in fitters])
+    if mode == "derivative":
+        cand_offset = np.concatenate([[0], np.cumsum(last + 1)[:-1]])
+        d_in = np.concatenate([f.d_in for f in fitters])
+        d_out = np.concatenate([f.d_out for f in fitters])
+    i = np.zeros(n, dtype=np.int64)         # the current key (candidate index)
+    good = np.zeros(n, dtype=np.int64)      # furthest reach known to fit
+    bad = np.zeros(n, dtype=np.int64)       # nearest reach known to fail (0: none yet)
+    proposal = np.zeros(n, dtype=np.int64)  # the next reach to try
+    tries = np.zeros(n, dtype=np.int64)
+    previous = np.zeros(n, dtype=np.int64)  # length of the fitter's last segment
+    miss = np.zeros(n)                      # error of the nearest failing try, in tolerances
+    phase = np.where(last > 0, _FIRST, _DONE)
+    good_b0 = np.zeros((n, values.shape[1]))
+    good_a1 = np.zeros_like(good_b0)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        while True:
+            act = np.nonzero(phase != _DONE)[0]
+            if len(act) == 0:
+                break
+            first = phase[act] == _FIRST
+            i_a = i[act]
+            j = np.where(first, i_a + 1, proposal[act])
+            d0 = d1 = None
+            if mode == "derivative":
+                d0, d1 = d_out[cand_offset[act] + i_a], d_in[cand_offset[act] + j]
+            ok, b0, a1, worst = _fit_ranges(times, values, offset[act] + i_a * checks,
+                                            offset[act] + j * checks, tol[act], mode, error,
+                                            d0, d1)
+            good[act[ok]] = j[ok]
+            good_b0[act[ok]], good_a1[act[ok]] = b0[ok], a1[ok]
+            bad[act[~ok & ~first]] = j[~ok & ~first]
+            miss[act[~ok & ~first]] = (worst / tol[act])[~ok & ~first]
+            tries[act] += 1
+            for r in np.nonzero(first & ~ok)[0]:  # a grid step that cannot be met: bisect it
+                fitter, k = fitters[act[r]], i_a[r]
+                try:
+                    fitter.segments += fitter.bisect(fitter.cand[k], fitter.cand[k + 1])
+                except NonFiniteError as err:
+                    err.fitter = fitter
+                    raise
+            i[act[first & ~ok]] += 1
+            # The next reach, predicted from this try's error.
+            g, b, lst = good[act] - i_a, bad[act] - i_a, last[act] - i_a
+            ratio = (tol[act] / worst) ** (1.0 / ERROR_ORDER)
+            ratio = np.where(np.isfinite(ratio), ratio, GROWTH[1])
+            tried = j - i_a
+            grow = np.where(first, np.minimum(ratio, FIRST_GROWTH),
+                            np.clip(ratio, *GROWTH))
+            if_open = np.where(first & (previous[act] > 0), previous[act],
+                               np.ceil(tried * np.maximum(grow, 1.0)).astype(np.int64))
+            gap = b - g
+            hard = ~(miss[act] <= HARD_MISS)
+            margin = np.maximum(1, gap // 8)
+            aimed = np.floor(tried * ratio * AIM).astype(np.int64)
+            if_bracket = np.where(hard, g + gap // 2, np.clip(aimed, g + margin, b - margin))
+            bracketed = ~first & (bad[act] > i_a)
+            reach = np.where(bracketed, if_bracket, np.minimum(if_open, lst))
+            close = gap <= np.where(hard, 1, np.maximum(1, g * SETTLE_SHARE))
+            settled = ok & (g >= lst)
+            settled |= ~first & bracketed & close
+            settled |= ~first & (tries[act] >= MAX_TRIES)
+            tries[act[first & ok & ~settled]] = 1
+            proposal[act] = i_a + np.maximum(reach, 1)
+            nxt = np.where(first & ~ok, _FIRST, _SEARCH)
+            for r in np.nonzero(settled)[0]:
+                p = act[r]
+                fitter, k0, k1 = fitters[p], i[p], good[p]
+                fitter.segments.append(_Segment(
+                    float(fitter.cand[k0]), float(fitter.cand[k1]),
+                    fitter.widen(fitter.values[k0 * checks], True),
+                    fitter.widen(fitter.values[k1 * checks], True),
+                    fitter.widen(good_b0[p], False), fitter.widen(good_a1[p], False)))
+            previous[act[settled]] = good[act[settled]] - i[act[settled]]
+            i[act[settled]] = good[act[settled]]
+            tries[act[settled]] = 0
+            bad[act[settled]] = 0  # a new key: nothing is known to fail from it yet
+            nxt = np.where(settled, _FIRST, nxt)
+            phase[act] = np.where(i[act] >= last[act], _DONE, nxt)
+
+
+def fit_many(problems: Sequence[FitProblem],
+             prepare: Callable[[list[tuple[int, np.ndarray]]], None] | None = None) -> list[Keys]:
+    """:func:`fit_keys` for many functions at once (the same guarantees, a fraction
+    of the time).
+
+    Functions are sampled a batch at a time (about :data:`BATCH_SAMPLES` check
+    samples); within a batch, those with the same mode, error metric, checks
+    and dimension are swept together. ``prepare``, if given, is called before a
+    batch is sampled with ``(index into problems, check times)`` of each of its
+    functions, so that a caller can evaluate them all in one pass first.
+
+    Raises
+    ------
+    NonFiniteError
+        when a function gives a value that is not finite; its ``problem``
+        attribute is the index of that function in ``problems``.
+    LimitError
+        when a range needs more samples than the limit.
+    """
+    results: list[Keys | None] = [None] * len(problems)
+    grids: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}  # most problems share theirs
+    k = 0
+    while k < len(problems):
+        window, held = [], 0
+        while k < len(problems) and (not window or held < BATCH_SAMPLES):
+            problem = problems[k]
+            bp = problem.breakpoints
+            grid_key = (problem.start, problem.end, problem.grid, problem.checks,
+                        None if bp is None else np.asarray(bp, dtype=np.float64).tobytes())
+            if grid_key not in grids:
+                grids[grid_key] = check_times(problem)
+            cand, times = grids[grid_key]
+            window.append((k, cand, times))
+            held += len(times)
+            k += 1
+        if prepare is not None:
+            prepare([(index, times) for index, _, times in window])
+        groups: dict[tuple, list[tuple[int, _Fitter]]] = {}
+        for index, cand, times in window:
+            try:
+                fitter = _Fitter(problems[index], cand, times)
+            except NonFiniteError as err:
+                err.problem = index
+                raise
+            groups.setdefault(fitter.group(), []).append((index, fitter))
+        del window
+        for members in groups.values():
+            try:
+                _sweep([fitter for _, fitter in members])
+            except NonFiniteError as err:  # a bisection sampled anew: say whose
+                err.problem = next(i for i, f in members if f is err.fitter)
+                raise
+            for index, fitter in members:
+                results[index] = fitter.keys()
+    return results
 
 
 def fit_keys(
@@ -429,14 +792,17 @@ def fit_keys(
     Returns
     -------
     Keys
+
+    Raises
+    ------
+    NonFiniteError
+        ``f`` gave a value that is not a finite number.
+    LimitError
+        the range needs more than :data:`app.limits.MAX_FRAMES_PER_COMMAND` samples.
     """
-    if not end > start:
-        raise ValueError("fit_keys needs start < end")
-    if tangents not in ("fit", "derivative", "linear"):
-        raise ValueError(f"tangents must be fit, derivative or linear (got {tangents!r})")
-    fitter = _Fitter(f, float(start), float(end), float(tolerance), error, breakpoints,
-                     float(grid), int(checks), tangents, float(min_width))
-    return _keys_from_segments(fitter.run())
+    problem = FitProblem(f, start, end, tolerance, error, breakpoints, float(grid), int(checks),
+                         tangents, float(min_width))
+    return fit_many([problem])[0]
 
 
 def evaluate_keys(keys: Keys, frames: np.ndarray, *, cubic: bool = True) -> np.ndarray:

@@ -19,8 +19,8 @@ from pathlib import Path
 import moderngl
 import numpy as np
 
-from app.document import find_texture, texture_candidates
 from app.gl.shaders import load_program, set_uniforms
+from app.limits import MAX_BONES
 from app.render import geometry
 from app.render.camera import Camera, mat3_bytes
 from app.render.gpu import use_premultiplied_blend
@@ -139,7 +139,14 @@ class SceneLayer:
             if len(joints) != n or len(weights) != n:
                 raise RenderError(f"object {name!r}: skin needs one joints/weights row per vertex")
             n_bones = bone_counts.get(armature, 0)
-            defines["MAX_BONES"] = max(256, n_bones)
+            if n_bones > MAX_BONES:
+                # Validation refuses such armatures; a document built in code may not be.
+                raise RenderError(f"object {name!r}: armature {armature!r} has {n_bones:,} "
+                                  f"bones, more than the limit of {MAX_BONES} the skinning "
+                                  "shader holds")
+            # One size for every skin: any valid document compiles, and one program
+            # (one shader compile) serves every skinned mesh.
+            defines["MAX_BONES"] = MAX_BONES
             columns += [joints, weights]
             layout += ["4f", "4f"]
             attributes += ["in_joints", "in_weights"]
@@ -167,39 +174,33 @@ class SceneLayer:
         return item
 
     def _texture(self, file_name: str, object_name: str) -> moderngl.Texture:
-        path = self._find_texture(file_name, object_name)
-        cached = self._textures.get(path)
-        if cached is not None:
-            return cached
-        from PIL import Image
+        from app.images import TextureError, decode_image, texture_path
 
         try:
-            with Image.open(path) as image:
-                rgba = np.asarray(image.convert("RGBA"), dtype=np.float32) / 255.0
-        except OSError as exc:
-            raise RenderError(
-                f"object {object_name!r}: cannot read texture {path}: {exc}"
-            ) from None
+            path = texture_path(file_name, self.base_dir, object_name)
+            cached = self._textures.get(path)
+            if cached is not None:
+                return cached
+            rgba = decode_image(path, f"object {object_name!r}: texture {file_name!r}")
+        except TextureError as err:
+            raise RenderError(str(err)) from None
         # Bottom row first (UV v=0 at the bottom) and premultiplied, so linear filtering
         # does not bleed the colour of transparent texels into the edges.
-        rgba = rgba[::-1].copy()
-        rgba[..., :3] *= rgba[..., 3:4]
-        data = np.round(rgba * 255.0).astype(np.uint8)
-        texture = self.ctx.texture((data.shape[1], data.shape[0]), 4, data.tobytes())
+        texels = rgba[::-1].astype(np.float32) / 255.0
+        texels[..., :3] *= texels[..., 3:4]
+        data = np.round(texels * 255.0).astype(np.uint8)
+        try:
+            texture = self.ctx.texture((data.shape[1], data.shape[0]), 4, data.tobytes())
+        except moderngl.Error as err:  # e.g. larger than this driver's GL_MAX_TEXTURE_SIZE
+            first = (str(err).strip().splitlines() or ["unknown error"])[0]
+            raise RenderError(f"object {object_name!r}: texture {file_name!r}: "
+                              f"OpenGL refused {data.shape[1]}x{data.shape[0]} pixels: "
+                              f"{first}") from None
         texture.build_mipmaps()
         texture.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
         texture.anisotropy = 4.0
         self._textures[path] = texture
         return texture
-
-    def _find_texture(self, file_name: str, object_name: str) -> Path:
-        path = find_texture(file_name, self.base_dir)
-        if path is None:
-            looked = ", ".join(str(c.parent) for c in texture_candidates(file_name, self.base_dir))
-            raise RenderError(
-                f"object {object_name!r}: texture {file_name!r} not found (looked in {looked})"
-            )
-        return path
 
     # -- drawing -----------------------------------------------------------
 

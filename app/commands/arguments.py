@@ -18,23 +18,13 @@ import re
 from collections.abc import Callable
 
 from app.limits import MAX_INT_DIGITS, MAX_MAGNITUDE
+from app.messages import quoted
 
 _NUMBER = r"-?(?:\d+(?:\.\d*)?|\.\d+)"
 # "A-B", "A:B", "A..B" or a single "A"; both ends inclusive, as animators count frames
 _RANGE = re.compile(rf"^\s*({_NUMBER})\s*(?:(?:-|:|\.\.)\s*({_NUMBER}))?\s*$")
 # Six digits a side is far beyond any image size limit and keeps int() cheap.
 _SIZE = re.compile(r"^\s*(\d{1,6})\s*[xX×]\s*(\d{1,6})\s*$")
-
-#: Longest piece of a refused value quoted in an error message (characters).
-QUOTE_CHARS = 40
-
-
-def quoted(text: str) -> str:
-    """``repr(text)``, shortened in the middle when longer than :data:`QUOTE_CHARS`."""
-    if len(text) <= QUOTE_CHARS:
-        return repr(text)
-    half = QUOTE_CHARS // 2
-    return f"{text[:half]!r}…{text[-half:]!r} ({len(text):,} characters)"
 
 
 def finite_number(text: str) -> float:

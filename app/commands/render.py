@@ -25,7 +25,8 @@ import argparse
 import math
 from pathlib import Path
 
-from app.commands.arguments import QUOTE_CHARS, image_size, quoted, whole_frame_range
+from app.commands.arguments import image_size, whole_frame_range
+from app.messages import QUOTE_CHARS, quoted
 from app.render.frames import RenderFailed, render_frames
 
 MAX_SIDE = 16384

@@ -26,8 +26,9 @@ import re
 import sys
 from argparse import ArgumentTypeError
 
-from app.commands.arguments import frame_number, quoted
+from app.commands.arguments import frame_number
 from app.limits import MAX_FRAME_FILE_BYTES, MAX_FRAMES_PER_COMMAND, LimitError, frame_count
+from app.messages import quoted
 
 _NEGATIVE_FRAMES = re.compile(r"^-[\d.]+(?:[eE][-+]?\d+)?(?:[:,\s][-+\d.eE,:\s]*)?$")
 _TOKEN = re.compile(r"[^\s,]+")

@@ -23,7 +23,6 @@ from pathlib import Path
 
 import numpy as np
 
-from app.commands.arguments import QUOTE_CHARS, quoted
 from app.limits import (
     MAX_GLTF_BYTES,
     MAX_GLTF_ELEMENTS,
@@ -31,6 +30,7 @@ from app.limits import (
     MAX_INT_DIGITS,
     MAX_JSON_DEPTH,
 )
+from app.messages import QUOTE_CHARS, quoted
 from app.safe_io import UnsafePathError, read_regular_file, resolve_inside
 
 # ----------------------------------------------------------------------------

@@ -2,7 +2,10 @@
 
 (a) one F-curve of 1,000 auto-clamped Bézier keys sampled at 1,000,000 sorted
     frames, against ``scipy.interpolate.CubicHermiteSpline`` on the same keys
-    (slopes taken from our recalculated handles) in the same run, interleaved;
+    (slopes taken from our recalculated handles) and against the same samples
+    through Blender's closed-form cubic solve (two ``np.cbrt`` per sample, the
+    path before the certified inverse table), in the same run, interleaved,
+    minimum of each, with the load average (the CPU may be shared);
 (b) 10,000 tracks x 8 keys evaluated at one frame through ``TrackSet``
     (default keys, and a mix of interpolations, cycles and smoothing modes);
     also baking them over 100 frames and packing them;
@@ -15,12 +18,14 @@ Run: ``.venv/bin/python bench/bench_fcurve.py`` (scipy comes with the dev extras
 
 from __future__ import annotations
 
+import os
 import statistics
 import time
 
 import numpy as np
 
 from spline import FCurve, Key, TrackSet
+from spline.fcurve_sorted import evaluate_sorted
 
 
 def _times(fn, repeat):
@@ -46,31 +51,54 @@ def _long_curve(n=1000, interpolation="bezier"):
     return fc
 
 
-def bench_one_curve(repeat=11):
+def _load() -> str:
+    """The machine's load average, printed with the timings (the CPU is shared)."""
+    try:
+        return f"load average {os.getloadavg()[0]:.1f}"
+    except OSError:  # pragma: no cover - not on every platform
+        return "load average unknown"
+
+
+def bench_one_curve(repeat=15):
     fc = _long_curve()
     kx = np.array([k.frame for k in fc.keys])
     samples = np.linspace(kx[0] - 5.0, kx[-1] + 5.0, 1_000_000)
-    fc.evaluate(samples)  # warm-up
+    pack = fc._prepared()
+    # warm-up: the first dense evaluation takes Blender's closed form, the second builds
+    # the inverse table (kept with the curve until it changes)
+    first, second = (_times(lambda: fc.evaluate(samples), 1)[0] for _ in range(2))
+
+    def closed_form():  # the same values through Blender's closed form (np.cbrt per sample)
+        return evaluate_sorted(pack, samples, closed_form=True)
+
+    cases = {"ours": lambda: fc.evaluate(samples), "closed form": closed_form}
     try:
         from scipy.interpolate import CubicHermiteSpline
     except ImportError:  # pragma: no cover - scipy is a dev extra
-        ours = _median_time(lambda: fc.evaluate(samples), repeat)
-        print(f"(a) 1 curve x 1000 keys at 1e6 sorted frames: ours {ours * 1e3:.1f} ms "
-              "(scipy not installed, no comparison)")
-        return
-    h = fc.handles()
-    ky = np.array([k.value for k in fc.keys])
-    slope = (h[:, 1, 1] - ky) / (h[:, 1, 0] - kx)
-    spline = CubicHermiteSpline(kx, ky, slope, extrapolate=True)
-    # interleaved, so that both see the same load on a shared machine
-    ours, theirs = [], []
+        CubicHermiteSpline = None
+    if CubicHermiteSpline is not None:
+        h = fc.handles()
+        ky = np.array([k.value for k in fc.keys])
+        slope = (h[:, 1, 1] - ky) / (h[:, 1, 0] - kx)
+        spline = CubicHermiteSpline(kx, ky, slope, extrapolate=True)
+        cases["scipy"] = lambda: spline(samples)
+    # interleaved, minimum of each: all see the same load on a shared machine
+    best = dict.fromkeys(cases, np.inf)
     for _ in range(repeat):
-        ours += _times(lambda: fc.evaluate(samples), 1)
-        theirs += _times(lambda: spline(samples), 1)
-    ours, theirs = statistics.median(ours), statistics.median(theirs)
-    print(f"(a) 1 curve x 1000 auto-clamped keys at 1e6 sorted frames: ours {ours * 1e3:.1f} ms, "
-          f"scipy CubicHermiteSpline {theirs * 1e3:.1f} ms, ratio ours/scipy {ours / theirs:.2f} "
-          "(goal <= 1.0)")
+        for name, fn in cases.items():
+            best[name] = min(best[name], _times(fn, 1)[0])
+    ours = best["ours"]
+    line = (f"(a) 1 curve x 1000 auto-clamped keys at 1e6 sorted frames (min of {repeat}, "
+            f"{_load()}): ours {ours * 1e3:.1f} ms (first call {first * 1e3:.0f} ms, second, "
+            f"building the table, {second * 1e3:.0f} ms), Blender's closed form "
+            f"{best['closed form'] * 1e3:.1f} ms")
+    if "scipy" in best:
+        line += (f", scipy CubicHermiteSpline {best['scipy'] * 1e3:.1f} ms; ratio ours/scipy "
+                 f"{ours / best['scipy']:.2f} (goal <= 1.0), closed form/scipy "
+                 f"{best['closed form'] / best['scipy']:.2f}")
+    else:  # pragma: no cover
+        line += " (scipy not installed, no comparison)"
+    print(line)
 
 
 def _tracks(n_tracks=10_000, n_keys=8, mixed=False, seed=2):
@@ -103,11 +131,13 @@ def bench_trackset(mixed, repeat=51):
     # frame 12 and 99 % end after frame 30
     frames = iter(np.linspace(12.0, 30.0, repeat * 2))
     ts.evaluate_at(next(frames))  # warm-up
-    at = _median_time(lambda: ts.evaluate_at(next(frames)), repeat)
+    times = _times(lambda: ts.evaluate_at(next(frames)), repeat)
+    at = min(times)
     kind = ("mixed interpolations, cycles, both smoothing modes" if mixed
             else "default keys: Bezier, auto-clamped")
-    print(f"(b) {len(curves)} tracks x 8 keys at one frame, {kind}: {at * 1e3:.3f} ms, "
-          f"ratio to the 1 ms goal {at / 1e-3:.2f}")
+    print(f"(b) {len(curves)} tracks x 8 keys at one frame, {kind} ({_load()}): min "
+          f"{at * 1e3:.3f} ms (median {statistics.median(times) * 1e3:.3f}), ratio to the 1 ms "
+          f"goal {at / 1e-3:.2f}")
     bake_frames = np.arange(0.0, 100.0)
     bake = _median_time(lambda: ts.bake(bake_frames), 3)
     print(f"    bake x {bake_frames.size} frames: {bake * 1e3:.0f} ms; packing into the TrackSet "

@@ -30,11 +30,9 @@ from __future__ import annotations
 
 import numpy as np
 
-#: interpolation names that use Penner easing (Blender's BEZT_IPO_* easing modes)
-EASING_TYPES = ("sine", "quad", "cubic", "quart", "quint", "expo", "circ", "back", "bounce",
-                "elastic")
-#: easing directions as stored on a key
-EASING_MODES = ("auto", "ease_in", "ease_out", "ease_in_out")
+# the names are the vocabulary's (defined once); EASING_MODES is its EASINGS
+from .vocabulary import EASING_TYPES as EASING_TYPES
+from .vocabulary import EASINGS as EASING_MODES
 
 EASE_IN, EASE_OUT, EASE_IN_OUT = 1, 2, 3
 _AUTO_OUT = frozenset(("back", "bounce", "elastic"))

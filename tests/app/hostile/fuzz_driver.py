@@ -108,7 +108,9 @@ def mutate(tree, choices: list[tuple[int, object, str]]):
         elif how == "grow" and isinstance(parent[key], list) and parent[key]:
             parent[key] = parent[key] * 50
         else:
-            parent[key] = value
+            # a copy: st.just() hands out one shared object, which inserted twice
+            # could end up inside itself
+            parent[key] = copy.deepcopy(value)
     return tree
 
 

@@ -486,7 +486,8 @@ def test_property_distance_inverse(seed, closed, f):
     s = f * p.length
     u = p.param_at_distance(s)
     assert 0.0 <= u <= p.n_segments
-    assert float(p.arc_length(u)) == pytest.approx(s, rel=1e-9, abs=1e-12)
+    # near u = 0 the arc length's own rounding is about 1e-14 of the whole length
+    assert float(p.arc_length(u)) == pytest.approx(s, rel=1e-9, abs=1e-13 * p.length)
     # the cumulative table agrees with an independent rule too (random curves can
     # come close to a cusp, where a generic adaptive quadrature goes wrong)
     assert p.length == pytest.approx(trapezoid_length(p), rel=1e-8)

@@ -13,7 +13,11 @@ out of range, is reported with its JSON path at once); only a :class:`Track`
 made from a dict, or a :meth:`Document.copy`, builds its curve on first use.
 
 Handles of ``vector`` / ``auto`` / ``auto_clamped`` sides are derived data:
-the engine recomputes them, and files store ``null`` for them.
+the engine recomputes them, and files store ``null`` for them. Free and
+aligned handles are held as Blender's float32 numbers; saving writes each one
+as the file had it while its float32 value is unchanged, else as the shortest
+text of that float32 value (see :func:`_write_handles`), so a save without an
+edit changes no number.
 
 Files are read through :func:`app.safe_io.read_regular_file` (regular files
 only, never blocking on a FIFO, at most :data:`app.limits.MAX_DOCUMENT_BYTES`).
@@ -23,7 +27,9 @@ from __future__ import annotations
 
 import copy
 import json
+import math
 import os
+import struct
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -31,9 +37,18 @@ from typing import TYPE_CHECKING, Any
 from app.atomic import atomic_write_text
 from app.limits import MAX_DOCUMENT_BYTES, MAX_MAGNITUDE
 from app.validation import (
+    DocumentError,
+    check_all,
+    check_document,
+    check_track,
+    parse_json,
+    validate_all,
+)
+from app.vocabulary import (
     BONE_PROPERTIES,
     DEFAULT_BACKGROUND,
     DEFAULT_BONE_LENGTH,
+    DEFAULT_CAMERA_CENTER,
     DEFAULT_CAMERA_HEIGHT,
     DEFAULT_COLOR,
     DEFAULT_FPS,
@@ -42,18 +57,12 @@ from app.validation import (
     DEFAULT_RADIUS,
     DEFAULT_SIZE,
     DEFAULT_TENSION,
-    DERIVED_HANDLE_TYPES,
     FORMAT,
     OBJECT_PROPERTIES,
     VERSION,
-    DocumentError,
-    check_all,
-    check_document,
-    check_track,
-    parse_json,
     parse_target,
-    validate_all,
 )
+from spline.vocabulary import DERIVED_HANDLE_TYPES
 
 if TYPE_CHECKING:
     from spline.fcurve import FCurve
@@ -63,8 +72,8 @@ __all__ = [
     "BONE_PROPERTIES", "OBJECT_PROPERTIES", "FORMAT", "VERSION",
     "Bone", "Camera", "Document", "DocumentError", "FollowPath", "MotionPath",
     "SceneObject", "Skin", "Track",
-    "dumps", "load", "loads", "new_document", "parse_target", "save", "validate_file",
-    "validate_all",
+    "canonical_text", "dumps", "load", "loads", "new_document", "parse_target", "save",
+    "validate_file", "validate_all",
 ]
 
 Vec2 = tuple[float, float]
@@ -88,7 +97,7 @@ def _vecs(rows) -> list[tuple[float, ...]]:
 class Camera:
     """The world rectangle shown: ``height`` world units tall, centred on ``center``, +y up."""
 
-    center: Vec2 = (0.0, 0.0)
+    center: Vec2 = DEFAULT_CAMERA_CENTER
     height: float = DEFAULT_CAMERA_HEIGHT
 
     def to_dict(self) -> dict:
@@ -284,7 +293,7 @@ class Track:
     (mutate ``fcurve.keys`` then call ``fcurve.update()``).
     """
 
-    __slots__ = ("_target", "_fcurve", "_data")
+    __slots__ = ("_target", "_fcurve", "_data", "_read")
 
     #: Counts target changes of every track, so that :meth:`Document.track_for`'s
     #: index notices a rename (the editor assigns ``track.target`` directly).
@@ -296,6 +305,10 @@ class Track:
         self._target = target
         self._fcurve = fcurve
         self._data = data
+        # The free / aligned handles as the file wrote them, by the key that read
+        # them (see _build): what to_dict writes back while the engine's float32
+        # copy still says the same.
+        self._read: dict[int, tuple[Any, list | None, list | None]] = {}
 
     @property
     def target(self) -> str:
@@ -316,17 +329,31 @@ class Track:
     @property
     def fcurve(self) -> FCurve:
         if self._fcurve is None:
-            self._fcurve = _curve_from_checked(self._data, "track")
             # Rounding drift is settled as on loading; a handle really out of
             # range (only made by a program, never loaded) is refused on saving.
-            _settle_stored_handles(self._data["keys"], self._fcurve.keys)
-            self._data = None  # the FCurve is now the one source of truth
+            self._build("track")
         return self._fcurve
 
     @fcurve.setter
     def fcurve(self, value: FCurve) -> None:
+        # (the handles read stay paired with their keys: a new curve made of the
+        # same Key objects still writes them as they were read)
         self._fcurve = value
         self._data = None
+
+    def _build(self, where: str) -> tuple[str, str] | None:
+        """Build the f-curve from the checked dict, which it replaces; returns what
+        :func:`_settle_stored_handles` reports (``ValueError`` for an engine refusal).
+
+        The engine keeps handles as Blender's float32 numbers (1.1333 becomes
+        1.1332999467849731); the handles the file gave are remembered, by key, so
+        that saving writes them as the user wrote them.
+        """
+        data = self._data
+        curve, read = _curve_from_checked(data, where)
+        self._fcurve, self._data = curve, None  # the FCurve is now the one source of truth
+        self._read = read
+        return _settle_stored_handles(data["keys"], curve.keys)
 
     @property
     def key_count(self) -> int:
@@ -341,11 +368,7 @@ class Track:
         """
         if self._fcurve is not None:
             d = _plain(self._fcurve.to_dict())
-            for key in d["keys"]:
-                if key.get("handle_left_type") in DERIVED_HANDLE_TYPES:
-                    key.pop("handle_left", None)
-                if key.get("handle_right_type") in DERIVED_HANDLE_TYPES:
-                    key.pop("handle_right", None)
+            _write_handles(self._fcurve.keys, d["keys"], self._read)
         else:
             d = copy.deepcopy(self._data)
         d["target"] = self.target
@@ -555,9 +578,8 @@ def _engine_problems(doc: Document, source: str):
     for i, track in enumerate(doc.tracks):
         if track._fcurve is not None:
             continue
-        data = track._data
         try:
-            track.fcurve = _curve_from_checked(data, f"tracks[{i}]")
+            problem = track._build(f"tracks[{i}]")
         except ValueError as err:
             path, _, reason = str(err).partition(": ")
             yield DocumentError(source, path, reason)
@@ -566,7 +588,6 @@ def _engine_problems(doc: Document, source: str):
             yield DocumentError(source, f"tracks[{i}].keys",
                                 f"the engine cannot compute this curve ({err!r})")
             continue
-        problem = _settle_stored_handles(data["keys"], track.fcurve.keys)
         if problem:
             yield DocumentError(source, f"tracks[{i}].{problem[0]}", problem[1])
     for i, motion_path in enumerate(doc.paths):
@@ -580,8 +601,10 @@ def _engine_problems(doc: Document, source: str):
                                 f"the engine cannot compute this path ({err!r})")
 
 
-def _curve_from_checked(data: dict, where: str) -> FCurve:
-    """The updated f-curve of a track dict the checker returned.
+def _curve_from_checked(data: dict, where: str) -> tuple[FCurve, dict]:
+    """The updated f-curve of a track dict the checker returned, and the stored
+    handles it read: ``{id(key): (key, handle_left, handle_right)}`` for each key
+    with one (the checked lists; None for a derived side).
 
     As ``FCurve.from_dict(data)``, without checking every key field again
     (the checker did, and a long track has a million keys).
@@ -589,12 +612,16 @@ def _curve_from_checked(data: dict, where: str) -> FCurve:
     from spline.fcurve import FCurve, Key
 
     keys = []
+    read = {}
     for k in data["keys"]:
         key = Key(**k)
-        if key.handle_left is not None:
-            key.handle_left = tuple(key.handle_left)
-        if key.handle_right is not None:
-            key.handle_right = tuple(key.handle_right)
+        left, right = key.handle_left, key.handle_right
+        if left is not None:
+            key.handle_left = tuple(left)
+        if right is not None:
+            key.handle_right = tuple(right)
+        if left is not None or right is not None:  # (the checker nulls derived sides)
+            read[id(key)] = (key, left, right)
         keys.append(key)
     cycles = data["cycles"]
     curve = FCurve(keys, extrapolation=data["extrapolation"],
@@ -604,7 +631,76 @@ def _curve_from_checked(data: dict, where: str) -> FCurve:
         curve.update()
     except ValueError as err:
         raise ValueError(f"{where}.{err}") from None
-    return curve
+    return curve, read
+
+
+def _write_handles(keys: list, written: list[dict], read: dict) -> None:
+    """Set the handles of the key dicts ``written`` (from ``keys``, one each) as saved.
+
+    Derived sides are left out: the file stores ``null`` for them, so what the
+    engine computed for them (however far out extreme keys put it) is never
+    written or re-checked. A free or aligned coordinate whose float32 value is
+    still the one read is written as the file had it; any other (edited,
+    re-aligned, made by a program) as the shortest text of the engine's float32
+    number (:func:`_shortest_float32`), never as that number's 17-digit double.
+    """
+    import numpy as np
+
+    derived = DERIVED_HANDLE_TYPES
+    sides = []  # (key dict, field, stored [x, y], given [x, y] or None)
+    for key, out in zip(keys, written, strict=True):
+        entry = read.get(id(key))
+        given = entry[1:] if entry is not None and entry[0] is key else (None, None)
+        for side, was in zip(("handle_left", "handle_right"), given, strict=True):
+            if out[side + "_type"] in derived:
+                out.pop(side, None)
+            elif out.get(side) is not None:
+                sides.append((out, side, out[side], was))
+    if not sides:
+        return
+    # One numpy pass decides which coordinates are as read (a long track has a
+    # million); only the others cost a shortest-text search each.
+    nan = (math.nan, math.nan)
+    stored = np.array([row[2] for row in sides], dtype=np.float64).astype(np.float32)
+    given = np.array([row[3] or nan for row in sides], dtype=np.float64).astype(np.float32)
+    same = stored == given  # (NaN, for no handle read, equals nothing)
+    for (out, side, _, was), kept in zip(sides, same.all(axis=1).tolist(), strict=True):
+        if kept:
+            out[side] = list(was)
+    for row in np.flatnonzero(~same.all(axis=1)).tolist():
+        out, side, xy, was = sides[row]
+        out[side] = [was[i] if same[row, i] else _shortest_float32(xy[i]) for i in (0, 1)]
+
+
+_FLOAT32 = struct.Struct("f")
+
+
+def _float32(x: float) -> float:
+    """``x`` rounded to float32 (as the engine stores handles), as a Python float."""
+    try:
+        return _FLOAT32.unpack(_FLOAT32.pack(x))[0]
+    except OverflowError:  # beyond float32's range (not a document's number): itself
+        return x
+
+
+def _shortest_float32(x: float) -> float:
+    """The double with the fewest significant digits that rounds to float32 ``x``.
+
+    ``x`` = 1.1332999467849731 (float32 1.1333) gives 1.1333, which ``repr``
+    prints as such and which reads back (JSON double, then the engine's float32)
+    to the same float32. ``x`` that is not a float32 value is returned as it is:
+    nothing is rounded that the engine did not round. Trying 6 to 9 significant
+    digits ("%g" drops trailing zeros, so 5.4 comes out of 6) finds the shortest;
+    9 always suffice for float32, and the check covers the double rounding of
+    the read path.
+    """
+    if _float32(x) != x:
+        return x
+    for digits in (6, 7, 8, 9):
+        number = float(f"{x:.{digits}g}")
+        if _float32(number) == x:
+            return number
+    return x  # pragma: no cover - 9 digits always name a float32
 
 
 #: How far (relative) the float32 recalculation may carry a stored handle past
@@ -652,8 +748,17 @@ def _settle_stored_handles(given: list[dict], keys: list) -> tuple[str, str] | N
 
 def dumps(doc: Document) -> str:
     """The canonical JSON text of ``doc`` (checked first: an invalid document is refused)."""
-    checked = check_document(_plain(doc.to_dict()), "<document being saved>")
-    return _format(checked, 0) + "\n"
+    return canonical_text(_plain(doc.to_dict()), "<document being saved>")
+
+
+def canonical_text(data: Any, source: str = "<document>") -> str:
+    """The canonical JSON text of parsed document JSON ``data``, as the checker reads it.
+
+    Opening a document and saving it without an edit gives this text: every
+    number as the file wrote it (in its shortest form: ``1.10`` is ``1.1``),
+    defaults filled in, derived handles ``null``. Raises :class:`DocumentError`.
+    """
+    return _format(check_document(data, source), 0) + "\n"
 
 
 def save(doc: Document, path: str | os.PathLike) -> None:

@@ -39,78 +39,44 @@ from app.limits import (
     MAX_POLYGON_POINTS,
 )
 
-FORMAT = "inbetween"
-VERSION = 1
-
-# ---------------------------------------------------------------------------
-# Vocabulary of the format (the single source of truth for names and defaults)
-# ---------------------------------------------------------------------------
-
-#: Animatable properties of every object, with their static defaults.
-OBJECT_PROPERTIES: dict[str, float] = {
-    "location.x": 0.0,
-    "location.y": 0.0,
-    "rotation": 0.0,
-    "scale.x": 1.0,
-    "scale.y": 1.0,
-    "opacity": 1.0,
-    "squash": 1.0,
-    "path_offset": 0.0,
-}
-#: Animatable properties of every bone, with their static defaults.
-BONE_PROPERTIES: dict[str, float] = {
-    "location.x": 0.0,
-    "location.y": 0.0,
-    "rotation": 0.0,
-    "scale.x": 1.0,
-    "scale.y": 1.0,
-}
-
-OBJECT_KINDS = ("empty", "circle", "rectangle", "polygon", "mesh", "armature")
-PATH_KINDS = ("bezier", "hermite", "catmull_rom")
-JOINT_TYPES = ("corner", "aligned", "smooth")
-INTERPOLATIONS = (
-    "constant", "linear", "bezier", "sine", "quad", "cubic", "quart", "quint",
-    "expo", "circ", "back", "bounce", "elastic",
+# The vocabulary of the format is defined once, in spline.vocabulary (curve
+# terms) and app.vocabulary (scene terms); it is imported here, and these names
+# stay importable from this module.
+from app.vocabulary import (
+    BONE_PROPERTIES,
+    DEFAULT_BACKGROUND,
+    DEFAULT_BONE_LENGTH,
+    DEFAULT_CAMERA_CENTER,
+    DEFAULT_CAMERA_HEIGHT,
+    DEFAULT_COLOR,
+    DEFAULT_FPS,
+    DEFAULT_FRAME_END,
+    DEFAULT_FRAME_START,
+    DEFAULT_RADIUS,
+    DEFAULT_SIZE,
+    DEFAULT_TENSION,
+    FORMAT,
+    JOINT_TYPES,
+    OBJECT_KINDS,
+    OBJECT_PROPERTIES,
+    PATH_KINDS,
+    VERSION,
+    parse_target,
 )
-EASINGS = ("auto", "ease_in", "ease_out", "ease_in_out")
-HANDLE_TYPES = ("free", "aligned", "vector", "auto", "auto_clamped")
-#: Handle types whose positions are computed from the keys (given positions are ignored).
-DERIVED_HANDLE_TYPES = ("vector", "auto", "auto_clamped")
-EXTRAPOLATIONS = ("constant", "linear")
-CYCLE_MODES = ("none", "repeat", "repeat_offset", "mirror")
-AUTO_SMOOTHING = ("none", "cont_accel")
-
-DEFAULT_BACKGROUND = (0.12, 0.12, 0.14)
-DEFAULT_COLOR = (0.8, 0.8, 0.8)
-DEFAULT_CAMERA_HEIGHT = 10.0
-DEFAULT_FPS = 24.0
-DEFAULT_FRAME_START = 1.0
-DEFAULT_FRAME_END = 48.0
-DEFAULT_RADIUS = 0.5
-DEFAULT_SIZE = 1.0
-DEFAULT_BONE_LENGTH = 1.0
-DEFAULT_TENSION = 0.5
-
-#: Blender's defaults for a key inserted from the UI (see the f-curve reference).
-KEY_DEFAULTS: dict[str, Any] = {
-    "interpolation": "bezier",
-    "easing": "auto",
-    "handle_left_type": "auto_clamped",
-    "handle_right_type": "auto_clamped",
-    "handle_left": None,
-    "handle_right": None,
-    "back": 1.70158,
-    "amplitude": 0.8,
-    "period": 4.1,
-}
-TRACK_DEFAULTS: dict[str, Any] = {
-    "extrapolation": "constant",
-    "cycles": None,
-    "auto_smoothing": "none",
-}
-#: A cycles dict's missing side takes Blender's Cycles-modifier default.
-DEFAULT_CYCLE_MODE = "repeat"
+from spline.vocabulary import (
+    AUTO_SMOOTHING,
+    CYCLE_MODES,
+    CYCLE_SIDES,
+    DEFAULT_CYCLE_MODE,
+    DERIVED_HANDLE_TYPES,
+    EASING_PARAMETERS,
+    EASINGS,
+    EXTRAPOLATIONS,
+    HANDLE_TYPES,
+    INTERPOLATIONS,
+    KEY_DEFAULTS,
+    TRACK_DEFAULTS,
+)
 
 #: Skin weights of a vertex must sum to 1 within this (float32 exporters round).
 WEIGHT_SUM_TOLERANCE = 1e-3
@@ -554,7 +520,7 @@ class _Checker:
         return out
 
     def camera(self, data: dict) -> dict:
-        default = {"center": [0.0, 0.0], "height": DEFAULT_CAMERA_HEIGHT}
+        default = {"center": list(DEFAULT_CAMERA_CENTER), "height": DEFAULT_CAMERA_HEIGHT}
         if "camera" not in data:
             return default
         try:
@@ -562,7 +528,7 @@ class _Checker:
         except _SkipItem:
             return default
         return {
-            "center": self.field(cam, "center", "camera", _vec2, [0.0, 0.0]),
+            "center": self.field(cam, "center", "camera", _vec2, list(DEFAULT_CAMERA_CENTER)),
             "height": self.field(cam, "height", "camera", _positive, DEFAULT_CAMERA_HEIGHT),
         }
 
@@ -783,14 +749,12 @@ class _Checker:
         if value is None:
             return None
         try:
-            self.mapping(value, path, ("before", "after"), "cycles")
+            self.mapping(value, path, CYCLE_SIDES, "cycles")
         except _SkipItem:
             return None
         mode = _enum(CYCLE_MODES)
-        return {
-            "before": self.field(value, "before", path, mode, DEFAULT_CYCLE_MODE),
-            "after": self.field(value, "after", path, mode, DEFAULT_CYCLE_MODE),
-        }
+        return {side: self.field(value, side, path, mode, DEFAULT_CYCLE_MODE)
+                for side in CYCLE_SIDES}
 
     def key(self, value: Any, path: str) -> dict:
         if not isinstance(value, dict):
@@ -819,7 +783,7 @@ class _Checker:
                             "(an absolute [frame, value] point)")
             # Derived data is not kept: these handles are recomputed from the keys.
             out[f"handle_{side}"] = None if kind in DERIVED_HANDLE_TYPES else handle
-        for param in ("back", "amplitude", "period"):
+        for param in EASING_PARAMETERS:
             out[param] = self.field(value, param, path, _number, d[param])
         return out
 
@@ -907,7 +871,7 @@ class _Checker:
 
 _KEY_TEMPLATE: dict[str, Any] = {"frame": None, "value": None, **KEY_DEFAULTS}
 _KEY_FIELDS = frozenset(_KEY_KEYS)
-_KEY_NUMBERS = ("frame", "value", "back", "amplitude", "period")
+_KEY_NUMBERS = ("frame", "value", *EASING_PARAMETERS)
 _KEY_CHOICES = (("interpolation", frozenset(INTERPOLATIONS)), ("easing", frozenset(EASINGS)),
                 ("handle_left_type", frozenset(HANDLE_TYPES)),
                 ("handle_right_type", frozenset(HANDLE_TYPES)))
@@ -1074,21 +1038,6 @@ def _cross(a, b, c, d):
 # ---------------------------------------------------------------------------
 # Targets
 # ---------------------------------------------------------------------------
-
-
-def parse_target(target: str) -> tuple[str, str | None, str]:
-    """Split a track target into ``(object, bone or None, property)``.
-
-    ``"ball/location.x"`` → ``("ball", None, "location.x")``;
-    ``"lamp/neck/rotation"`` → ``("lamp", "neck", "rotation")``. Raises
-    ``ValueError`` for a string of the wrong shape (it does not look the names up).
-    """
-    parts = target.split("/")
-    if len(parts) not in (2, 3) or not all(part.strip() for part in parts):
-        raise ValueError(f"must be 'OBJECT/PROPERTY' or 'OBJECT/BONE/PROPERTY' (got {target!r})")
-    if len(parts) == 2:
-        return parts[0], None, parts[1]
-    return parts[0], parts[1], parts[2]
 
 
 def target_problem(target: str, objects: dict[str, dict]) -> str | None:

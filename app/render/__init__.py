@@ -6,8 +6,9 @@ package is light (names only); ``Renderer``, ``Camera`` and ``RenderError`` load
 moderngl on first use.
 """
 
-#: Overlays a render can ask for.
-OVERLAY_NAMES = ("paths", "handles", "bones", "ticks", "onion", "grid")
+# Overlays a render can ask for: the vocabulary's (defined there once, with the
+# editor's toggles); importing it keeps this package light (standard library only).
+from app.vocabulary import OVERLAY_NAMES
 
 _LAZY = {
     "Camera": "app.render.camera",

@@ -28,6 +28,7 @@ from app.render.camera import Camera
 from app.render.lines import LineBatch, LineDrawer
 from app.render.markers import SELECTED_COLOR, MarkerBatch, MarkerDrawer
 from app.render.model import field
+from app.vocabulary import MOTION_PROPERTIES, parse_target
 
 PATH_COLOR = (0.45, 0.72, 1.0, 0.9)
 PATH_WIDTH = 2.0
@@ -54,8 +55,6 @@ FLATTEN_PIXELS = 0.2       # flattening tolerance, in pixels of the document cam
 TICK_HALF = 0.011          # tick half-length, in document-camera heights
 KEY_TICK_HALF = 0.02
 TRAIL_SAMPLES_PER_FRAME = 4
-TRANSFORM_PROPERTIES = ("location.x", "location.y", "rotation", "scale.x", "scale.y",
-                        "squash", "path_offset")
 
 
 def path2d(path):
@@ -221,9 +220,11 @@ def _stack(arrays: list) -> np.ndarray:
 def _key_frames(doc, name: str) -> set[float]:
     frames: set[float] = set()
     for track in field(doc, "tracks", []) or []:
-        target = str(field(track, "target"))
-        parts = target.split("/")
-        if len(parts) != 2 or parts[0] != name or parts[1] not in TRANSFORM_PROPERTIES:
+        try:
+            obj_name, bone_name, prop = parse_target(str(field(track, "target")))
+        except ValueError:  # (a track dict that never went through the checker)
+            continue
+        if obj_name != name or bone_name is not None or prop not in MOTION_PROPERTIES:
             continue
         if hasattr(track, "fcurve"):
             frames.update(float(k.frame) for k in track.fcurve.keys)

@@ -143,3 +143,37 @@ def test_defaults_match_the_loader():
             top["frame_end"]["default"]) == (v.DEFAULT_FPS, v.DEFAULT_FRAME_START,
                                              v.DEFAULT_FRAME_END)
     assert set(SCHEMA["properties"]) == set(v._TOP_KEYS)
+
+
+# The schema is generated from the vocabulary (app.schema_gen): the committed file is current.
+
+
+def test_the_committed_schema_is_the_generated_one():
+    from app import schema_gen
+
+    assert (ROOT / "app" / "schema.json").read_text(encoding="utf-8") == schema_gen.schema_text(), (
+        "app/schema.json is stale: run python -m app.schema_gen")
+    assert schema_gen.main(["--check"]) == 0
+
+
+def test_the_check_notices_a_stale_schema(tmp_path, monkeypatch, capsys):
+    from app import schema_gen
+
+    stale = tmp_path / "schema.json"
+    stale.write_text(schema_gen.schema_text().replace('"cont_accel"', '"cont_accel", "x"'))
+    monkeypatch.setattr(schema_gen, "SCHEMA_PATH", stale)
+    assert schema_gen.main(["--check"]) == 1
+    assert "is stale" in capsys.readouterr().err
+    assert schema_gen.main([]) == 0  # rewrites it
+    assert stale.read_text(encoding="utf-8") == schema_gen.schema_text()
+    assert schema_gen.main(["--bogus"]) == 2
+
+
+def test_a_new_name_in_the_vocabulary_reaches_the_schema(monkeypatch):
+    # generated, not copied: the enums follow the vocabulary objects themselves
+    from app import schema_gen, vocabulary
+
+    monkeypatch.setattr(vocabulary, "JOINT_TYPES", (*vocabulary.JOINT_TYPES, "cusp"))
+    generated = schema_gen.schema()
+    joints = generated["$defs"]["path"]["allOf"][0]["then"]["properties"]["joints"]
+    assert joints["items"]["enum"][-1] == "cusp"

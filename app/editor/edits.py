@@ -11,6 +11,7 @@ from typing import Any
 
 from app.editor import key_edit
 from app.editor.state import EditorState
+from app.vocabulary import TRANSFORM_PROPERTIES
 
 
 def new_document():
@@ -26,7 +27,6 @@ def split_target(target: str) -> tuple[str, str | None, str]:
     return parse_target(target)
 
 
-TRANSFORM_PROPERTIES = ("location.x", "location.y", "rotation", "scale.x", "scale.y")
 
 
 def transform_targets(state: EditorState) -> list[str]:

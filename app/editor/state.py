@@ -21,8 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from app.editor.history import History
-
-OVERLAY_NAMES = ("paths", "handles", "bones", "ticks", "onion")
+from app.vocabulary import DOCUMENT_OVERLAYS as OVERLAY_NAMES
 
 # A status-bar message is shown this long (seconds), or until the next recorded edit:
 # long enough to read, never so long that it describes an older document ("Undo: Move

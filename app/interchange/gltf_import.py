@@ -40,6 +40,7 @@ from app.interchange.gltf_io import (
 )
 from app.interchange.resample import fit_keys, hermite
 from app.limits import MAX_FRAMES_PER_COMMAND, MAX_IMPORTED_ITEMS, MAX_MAGNITUDE, LimitError
+from app.vocabulary import DEFAULT_FPS, DEFAULT_FRAME_START
 
 # A rotation quaternion whose x or y part exceeds this (relative to its norm)
 # turns about some axis other than z: a 3-D rotation a 2-D document cannot hold.
@@ -49,8 +50,6 @@ OFF_AXIS_LIMIT = 1e-4
 FRAME_SNAP = 1e-6
 # Samples per segment used to unwrap a cubic rotation's angle.
 UNWRAP_SAMPLES = 64
-DEFAULT_FPS = 24.0
-DEFAULT_FRAME_START = 1.0
 # A cubic rotation is refitted to this share of the tolerance, so that an
 # export (which uses up to 0.8 of it) followed by an import stays within it.
 IMPORT_FIT_SHARE = 0.1

@@ -55,6 +55,7 @@ from app.interchange.gltf_io import (
 )
 from app.interchange.resample import FitProblem, Keys, NonFiniteError, fit_many
 from app.limits import MAX_FRAMES_PER_COMMAND, LimitError, frame_count
+from app.render.geometry import shape_geometry  # numpy only: the renderer's own tessellation
 
 # Handles count as "at 1/3 of the segment" within this many frames per unit of
 # frame magnitude: curves keep handles in float32 (as Blender does), which
@@ -483,28 +484,6 @@ def choose_keys(channel: Channel, start: float, end: float, tolerance: float,
 # ----------------------------------------------------------------------------
 # Geometry and materials
 # ----------------------------------------------------------------------------
-
-
-def shape_geometry(obj) -> tuple[np.ndarray, np.ndarray, np.ndarray | None] | None:
-    """(vertices (n, 2), triangles (m, 3), uvs (n, 2) or None) of an object, None if empty."""
-    from app.render import geometry  # numpy only: the renderer's own tessellation
-
-    kind = obj.kind
-    if kind == "circle":
-        v, t = geometry.circle(float(obj.radius))
-    elif kind == "rectangle":
-        v, t = geometry.rectangle(float(obj.width), float(obj.height))
-    elif kind == "polygon":
-        v = np.asarray(obj.points, dtype=np.float64).reshape(-1, 2)
-        t = geometry.ear_clip(v)
-    elif kind == "mesh":
-        v = np.asarray(obj.vertices, dtype=np.float64).reshape(-1, 2)
-        t = np.asarray(obj.triangles, dtype=np.int64).reshape(-1, 3)
-        uvs = None if obj.uvs is None else np.asarray(obj.uvs, dtype=np.float64).reshape(-1, 2)
-        return v, t, uvs
-    else:
-        return None
-    return v, np.asarray(t, dtype=np.int64).reshape(-1, 3), None
 
 
 def srgb_to_linear(c: np.ndarray) -> np.ndarray:

@@ -37,7 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from app.interchange import DEFAULT_TOLERANCE, as_document, frame_range
-from app.interchange.gltf_export import BranchReference, inverse_2x2, shape_geometry
+from app.interchange.gltf_export import BranchReference, inverse_2x2
 from app.interchange.resample import FitProblem, NonFiniteError, fit_many
 from app.interchange.spine_curves import (
     hermite_bezier,
@@ -47,6 +47,7 @@ from app.interchange.spine_curves import (
     track_pieces,
 )
 from app.limits import LimitError
+from app.render.geometry import shape_geometry
 
 #: The format written: Spine 4.2 (spine-cpp checks the major.minor prefix).
 SPINE_VERSION = "4.2.22"

@@ -30,6 +30,32 @@ def rectangle(width: float, height: float) -> tuple[np.ndarray, np.ndarray]:
     return vertices, np.array([[0, 1, 2], [0, 2, 3]])
 
 
+def shape_geometry(obj) -> tuple[np.ndarray, np.ndarray, np.ndarray | None] | None:
+    """The one switch over shape kinds: (vertices (n, 2), triangles (m, 3), uvs (n, 2)
+    or None) of a document object in its own coordinates, None for kinds that fill
+    nothing (empty, armature).
+
+    The renderer, the viewport and every exporter tessellate through here, so a
+    circle has the same 128 segments and a polygon the same ear clipping everywhere.
+    """
+    kind = obj.kind
+    if kind == "circle":
+        v, t = circle(float(obj.radius))
+    elif kind == "rectangle":
+        v, t = rectangle(float(obj.width), float(obj.height))
+    elif kind == "polygon":
+        v = np.asarray(obj.points, dtype=np.float64).reshape(-1, 2)
+        t = ear_clip(v)
+    elif kind == "mesh":
+        v = np.asarray(obj.vertices, dtype=np.float64).reshape(-1, 2)
+        t = np.asarray(obj.triangles, dtype=np.int64).reshape(-1, 3)
+        uvs = None if obj.uvs is None else np.asarray(obj.uvs, dtype=np.float64).reshape(-1, 2)
+        return v, t, uvs
+    else:
+        return None
+    return v, np.asarray(t, dtype=np.int64).reshape(-1, 3), None
+
+
 def signed_area(points: np.ndarray) -> float:
     """Shoelace area of a closed polygon (positive when counter-clockwise)."""
     p = np.asarray(points, dtype=np.float64)

@@ -90,21 +90,14 @@ class SceneLayer:
         kind = field(obj, "kind")
         name = str(field(obj, "name"))
         color = tuple(float(c) for c in field(obj, "color", DEFAULT_COLOR))[:3]
-        if kind == "circle":
-            vertices, triangles = geometry.circle(float(field(obj, "radius", 0.5)))
-        elif kind == "rectangle":
-            vertices, triangles = geometry.rectangle(
-                float(field(obj, "width", 1.0)), float(field(obj, "height", 1.0))
-            )
-        elif kind == "polygon":
-            vertices = np.asarray(field(obj, "points", []), dtype=np.float64).reshape(-1, 2)
-            if len(vertices) < 3:
-                raise RenderError(f"object {name!r}: a polygon needs at least 3 points")
-            triangles = geometry.ear_clip(vertices)
-        elif kind == "mesh":
+        if kind == "mesh":
             return self._build_mesh(obj, name, color, bone_counts)
-        else:
+        if kind == "polygon" and len(field(obj, "points", [])) < 3:
+            raise RenderError(f"object {name!r}: a polygon needs at least 3 points")
+        shape = geometry.shape_geometry(obj)
+        if shape is None:
             return None  # empty, armature: nothing to fill
+        vertices, triangles, _ = shape
         return self._flat_item(name, color, vertices, triangles)
 
     def _flat_item(self, name, color, vertices, triangles) -> DrawItem:

@@ -38,6 +38,13 @@ from app.limits import (
     MAX_MAGNITUDE,
     MAX_POLYGON_POINTS,
 )
+from app.strict_json import (
+    JsonRefused,
+    has_digit_run,
+    nesting_depth,
+    refuse_constant,
+    unique_keys,
+)
 
 # The vocabulary of the format is defined once, in spline.vocabulary (curve
 # terms) and app.vocabulary (scene terms); it is imported here, and these names
@@ -1083,80 +1090,27 @@ def parse_json(text: str, source: str) -> Any:
     :data:`MAX_INT_DIGITS` are kept as :class:`_LongInteger` (refused, with their
     JSON path, by the number checks)."""
 
-    def no_constants(name: str) -> Any:
-        raise _Bad("", f"{name} is not allowed (numbers must be finite)")
-
-    def no_duplicates(pairs: list[tuple[str, Any]]) -> dict:
-        result = dict(pairs)
-        if len(result) != len(pairs):  # rare: find the first repeated key to name it
-            seen: set[str] = set()
-            for key, _ in pairs:
-                if key in seen:
-                    raise _Bad("", f"duplicate key {key!r} in a JSON object")
-                seen.add(key)
-        return result
-
     def integer(literal: str) -> Any:
         return _LongInteger(literal) if len(literal) > MAX_INT_DIGITS else int(literal)
 
     data = text.encode("utf-8", "surrogatepass")
-    depth = _nesting_depth(data)
+    depth = nesting_depth(data)
     if depth > MAX_JSON_DEPTH:
         raise DocumentError(source, "", f"invalid JSON: nested {depth} levels deep, more than "
                                         f"the limit of {MAX_JSON_DEPTH}")
     # The integer hook costs a Python call per integer: only pay for it when the
     # text has a run of digits long enough to need it.
-    hooks = {"parse_int": integer} if _has_digit_run(data, MAX_INT_DIGITS + 1) else {}
+    hooks = {"parse_int": integer} if has_digit_run(data, MAX_INT_DIGITS + 1) else {}
     try:
-        return json.loads(text, parse_constant=no_constants, object_pairs_hook=no_duplicates,
+        return json.loads(text, parse_constant=refuse_constant, object_pairs_hook=unique_keys,
                           **hooks)
     except json.JSONDecodeError as err:
         raise DocumentError(source, "", f"invalid JSON at line {err.lineno}, column {err.colno}: "
                                         f"{err.msg}") from None
-    except _Bad as bad:
-        raise DocumentError(source, "", f"invalid JSON: {bad.reason}") from None
+    except JsonRefused as refused:
+        raise DocumentError(source, "", f"invalid JSON: {refused}") from None
     except RecursionError:  # pragma: no cover - the depth check comes first
         raise DocumentError(source, "", "invalid JSON: nested too deeply") from None
-
-
-#: Bytes scanned per numpy pass by :func:`_nesting_depth`.
-_SCAN_CHUNK = 1 << 24
-_DIGITS_AS_ZERO = bytes.maketrans(b"123456789", b"000000000")
-#: Every byte but ``"[]{}``: what :func:`_nesting_depth` deletes before counting.
-_NOT_STRUCTURE = bytes(b for b in range(256) if b not in b'"[]{}')
-
-
-def _nesting_depth(data: bytes) -> int:
-    """The deepest nesting of ``[``/``{`` outside strings in JSON text ``data`` (UTF-8).
-
-    Linear and vectorized, so that it costs little next to the parse itself:
-    escaped backslashes and quotes are removed first, after which every ``"``
-    opens or closes a string, and a bracket counts only where an even number of
-    quotes precede it. Invalid JSON may give any number (the parser refuses it).
-    """
-    import numpy as np
-
-    if b"\\" in data:  # left to right, as the parser pairs them
-        data = data.replace(b"\\\\", b"").replace(b"\\\"", b"")
-    data = data.translate(None, _NOT_STRUCTURE)  # keep only quotes and brackets
-    deepest = depth = 0
-    in_string = False  # whether the chunk starts inside a string
-    for start in range(0, len(data), _SCAN_CHUNK):
-        chunk = np.frombuffer(data, np.uint8, min(_SCAN_CHUNK, len(data) - start), start)
-        inside = np.logical_xor.accumulate(chunk == ord('"')) ^ in_string
-        in_string = bool(inside[-1])
-        opening = (chunk == ord("[")) | (chunk == ord("{"))
-        where = np.flatnonzero((chunk != ord('"')) & ~inside)
-        if len(where):
-            levels = depth + np.cumsum(np.where(opening[where], 1, -1))
-            deepest = max(deepest, int(levels.max()))
-            depth = int(levels[-1])
-    return deepest
-
-
-def _has_digit_run(data: bytes, length: int) -> bool:
-    """Whether ``data`` holds ``length`` ASCII digits in a row (two C passes)."""
-    return b"0" * length in data.translate(_DIGITS_AS_ZERO)
 
 
 def check_document(data: Any, source: str = "<document>") -> dict:

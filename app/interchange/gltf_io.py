@@ -32,6 +32,7 @@ from app.limits import (
 )
 from app.messages import QUOTE_CHARS, quoted
 from app.safe_io import UnsafePathError, read_regular_file, resolve_inside
+from app.strict_json import JsonRefused, nesting_depth, refuse_constant, unique_keys
 
 # ----------------------------------------------------------------------------
 # Constants of the specification
@@ -276,49 +277,19 @@ def read_gltf(path: str | Path) -> GltfAsset:
     return reader
 
 
-class _JsonRefused(Exception):
-    """Raised by the parser hooks of :func:`parse_json`; the message is the reason."""
-
-
 def _parse_int(literal: str) -> int:
     digits = len(literal) - literal.startswith("-")
     if digits > MAX_INT_DIGITS:
-        raise _JsonRefused(f"an integer has {digits:,} digits, more than the limit of "
-                           f"{MAX_INT_DIGITS}")
+        raise JsonRefused(f"an integer has {digits:,} digits, more than the limit of "
+                          f"{MAX_INT_DIGITS}")
     return int(literal)
 
 
 def _parse_float(literal: str) -> float:
     value = float(literal)
     if not math.isfinite(value):  # 1e999 reads as infinity
-        raise _JsonRefused(f"the number {quoted(literal)} is too large for a double")
+        raise JsonRefused(f"the number {quoted(literal)} is too large for a double")
     return value
-
-
-def _parse_constant(name: str):
-    raise _JsonRefused(f"{name} is not allowed (numbers must be finite)")
-
-
-def _unique_keys(pairs: list) -> dict:
-    result = {}
-    for key, value in pairs:
-        if key in result:
-            raise _JsonRefused(f"duplicate key {quoted(key)} in a JSON object")
-        result[key] = value
-    return result
-
-
-def _deeper_than(value, limit: int) -> bool:
-    """Whether arrays / objects in ``value`` nest more than ``limit`` levels (no recursion)."""
-    stack = [(value, 1)] if isinstance(value, (dict, list)) else []
-    while stack:
-        item, depth = stack.pop()
-        if depth > limit:
-            return True
-        for child in (item.values() if isinstance(item, dict) else item):
-            if isinstance(child, (dict, list)):
-                stack.append((child, depth + 1))
-    return False
 
 
 def parse_json(text: bytes, source: str):
@@ -330,19 +301,19 @@ def parse_json(text: bytes, source: str):
     except UnicodeDecodeError as exc:
         raise GltfError(source, "", f"not UTF-8 JSON (byte {exc.start})") from None
     too_deep = GltfError(source, "", f"invalid JSON: nested deeper than {MAX_JSON_DEPTH} levels")
+    if nesting_depth(text) > MAX_JSON_DEPTH:
+        raise too_deep
     try:
         value = json.loads(decoded, parse_int=_parse_int, parse_float=_parse_float,
-                           parse_constant=_parse_constant, object_pairs_hook=_unique_keys)
+                           parse_constant=refuse_constant, object_pairs_hook=unique_keys)
     except json.JSONDecodeError as exc:
         raise GltfError(
             source, "", f"invalid JSON: {exc.msg} (line {exc.lineno}, column {exc.colno})"
         ) from None
-    except _JsonRefused as exc:
+    except JsonRefused as exc:
         raise GltfError(source, "", f"invalid JSON: {exc}") from None
-    except RecursionError:  # far deeper than the limit: the parser gave up first
+    except RecursionError:  # pragma: no cover - the depth check comes first
         raise too_deep from None
-    if _deeper_than(value, MAX_JSON_DEPTH):
-        raise too_deep
     return value
 
 

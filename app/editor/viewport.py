@@ -25,7 +25,8 @@ from imgui_bundle import imgui
 from app.editor import edits as commands
 from app.editor.state import OVERLAY_NAMES, EditorState
 from app.render import geometry
-from app.render.overlays import SELECTION_COLOR, draw_selection, outline_loops
+from app.render.geometry import outline_loops
+from app.render.overlays import SELECTION_COLOR, draw_selection
 from app.render.scene_layer import RenderError
 from app.skinning import skin_vertices
 

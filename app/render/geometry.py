@@ -122,6 +122,13 @@ def _any_inside(points: np.ndarray, a, b, c) -> bool:
     return bool(inside.any())
 
 
+def position_ids(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(distinct positions, id of each point's position): points closer than 1e-9 in
+    each coordinate are one, so a mesh split at a texture seam has one outline."""
+    unique_points, ids = np.unique(np.round(points, 9), axis=0, return_inverse=True)
+    return unique_points, ids.reshape(-1)
+
+
 def outline_edges(vertices, triangles) -> np.ndarray:
     """Which edges of each triangle lie on the outline of the mesh, and its reflex corners.
 
@@ -146,8 +153,8 @@ def outline_edges(vertices, triangles) -> np.ndarray:
     if len(tris) == 0:
         return np.zeros(0, np.uint16)
     pts = np.asarray(vertices, dtype=np.float64).reshape(-1, 2)
-    unique_points, canonical = np.unique(np.round(pts, 9), axis=0, return_inverse=True)
-    ids = canonical.reshape(-1)[tris]  # (m, 3)
+    unique_points, canonical = position_ids(pts)
+    ids = canonical[tris]  # (m, 3)
     start, end = ids, np.roll(ids, -1, axis=1)  # edge i: corner i -> corner i + 1
     n_ids = int(ids.max()) + 1
     keys = (np.minimum(start, end) * n_ids + np.maximum(start, end)).reshape(-1)
@@ -185,3 +192,58 @@ def outline_edges(vertices, triangles) -> np.ndarray:
     mask = mask + (start_reflex * np.array([8, 16, 32])).sum(axis=1)
     mask = mask + (end_reflex * np.array([64, 128, 256])).sum(axis=1)
     return mask.astype(np.uint16)
+
+
+def outline_loops(vertices, triangles) -> list[np.ndarray]:
+    """The outline of a triangle mesh as closed loops of vertex indices.
+
+    The edges are those :func:`outline_edges` puts on the
+    outline (the edges the renderer anti-aliases), chained head to tail: one loop
+    per island and per hole, so every outline edge is in exactly one loop.
+
+    Parameters
+    ----------
+    vertices : (n, 2) array
+    triangles : (m, 3) int array, either winding
+
+    Returns
+    -------
+    list of int arrays, each ending with its first index (closed).
+    """
+    tris = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
+    pts = np.asarray(vertices, dtype=np.float64).reshape(-1, 2)
+    if len(tris) == 0:
+        return []
+    mask = outline_edges(pts, tris).astype(np.int64)
+    tri_index, edge_index = np.nonzero((mask[:, None] >> np.arange(3)) & 1)
+    a = tris[tri_index, edge_index]
+    b = tris[tri_index, (edge_index + 1) % 3]
+    # Direct every edge with the inside on its left, so that a walk from edge to
+    # edge goes round the outline rather than back along it.
+    corners = pts[tris[tri_index]]
+    e1, e2 = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]
+    clockwise = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0] < 0
+    tail, head = np.where(clockwise, b, a), np.where(clockwise, a, b)
+    # Vertices at the same position are one (a mesh split at a texture seam has one outline)
+    _, ids = position_ids(pts)
+    outgoing: dict[int, list[int]] = {}
+    for edge, vertex in enumerate(ids[tail].tolist()):
+        outgoing.setdefault(vertex, []).append(edge)
+    head_ids = ids[head].tolist()
+    used = [False] * len(tail)
+    loops = []
+    for first in range(len(tail)):
+        if used[first]:
+            continue
+        loop = [int(tail[first])]
+        edge: int | None = first
+        while edge is not None:
+            used[edge] = True
+            loop.append(int(head[edge]))
+            # Where the outline touches itself a vertex has two ways on: take either
+            # unused one, the other is walked later.
+            edge = next((e for e in outgoing.get(head_ids[edge], ()) if not used[e]), None)
+        if ids[loop[-1]] == ids[loop[0]]:
+            loop[-1] = loop[0]  # closed on the very same point: drawn with a join
+        loops.append(np.asarray(loop, dtype=np.int64))
+    return loops

@@ -12,7 +12,7 @@ object's trajectory per frame (longer and warmer on the frames where that object
 has keys), so closely packed ticks read as slow and wide gaps as fast.
 
 The selection highlight (:func:`draw_selection`) is Blender's: a thick line along
-the outline of each selected shape (:func:`outline_loops` for meshes) in the
+the outline of each selected shape (:func:`app.render.geometry.outline_loops` for meshes) in the
 selection colour, the active one lighter, over a dark halo that keeps it readable
 on a shape of about the same colour.
 """
@@ -23,7 +23,6 @@ import math
 
 import numpy as np
 
-from app.render import geometry
 from app.render.camera import Camera
 from app.render.lines import LineBatch, LineDrawer
 from app.render.markers import SELECTED_COLOR, MarkerBatch, MarkerDrawer
@@ -135,63 +134,6 @@ def _nearest_true(flags: np.ndarray) -> np.ndarray:
     after_ok = next_ < len(flags)
     use_after = after_ok & (~before_ok | (next_ - idx < idx - last))
     return np.where(use_after, next_, last)
-
-
-def outline_loops(vertices, triangles) -> list[np.ndarray]:
-    """The outline of a triangle mesh as closed loops of vertex indices.
-
-    The edges are those :func:`app.render.geometry.outline_edges` puts on the
-    outline (the edges the renderer anti-aliases), chained head to tail: one loop
-    per island and per hole, so every outline edge is in exactly one loop.
-
-    Parameters
-    ----------
-    vertices : (n, 2) array
-    triangles : (m, 3) int array, either winding
-
-    Returns
-    -------
-    list of int arrays, each ending with its first index (closed).
-    """
-    tris = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
-    pts = np.asarray(vertices, dtype=np.float64).reshape(-1, 2)
-    if len(tris) == 0:
-        return []
-    mask = geometry.outline_edges(pts, tris).astype(np.int64)
-    tri_index, edge_index = np.nonzero((mask[:, None] >> np.arange(3)) & 1)
-    a = tris[tri_index, edge_index]
-    b = tris[tri_index, (edge_index + 1) % 3]
-    # Direct every edge with the inside on its left, so that a walk from edge to
-    # edge goes round the outline rather than back along it.
-    corners = pts[tris[tri_index]]
-    e1, e2 = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]
-    clockwise = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0] < 0
-    tail, head = np.where(clockwise, b, a), np.where(clockwise, a, b)
-    # Vertices at the same position are one (a mesh split at a texture seam has one
-    # outline), rounded as outline_edges rounds them.
-    _, ids = np.unique(np.round(pts, 9), axis=0, return_inverse=True)
-    ids = ids.reshape(-1)
-    outgoing: dict[int, list[int]] = {}
-    for edge, vertex in enumerate(ids[tail].tolist()):
-        outgoing.setdefault(vertex, []).append(edge)
-    head_ids = ids[head].tolist()
-    used = [False] * len(tail)
-    loops = []
-    for first in range(len(tail)):
-        if used[first]:
-            continue
-        loop = [int(tail[first])]
-        edge: int | None = first
-        while edge is not None:
-            used[edge] = True
-            loop.append(int(head[edge]))
-            # Where the outline touches itself a vertex has two ways on: take either
-            # unused one, the other is walked later.
-            edge = next((e for e in outgoing.get(head_ids[edge], ()) if not used[e]), None)
-        if ids[loop[-1]] == ids[loop[0]]:
-            loop[-1] = loop[0]  # closed on the very same point: drawn with a join
-        loops.append(np.asarray(loop, dtype=np.int64))
-    return loops
 
 
 def draw_selection(lines: LineDrawer, selected, active=(), camera: Camera | None = None,

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from app.document import Document
-from app.render.overlays import ACTIVE_SELECTION_COLOR, SELECTION_COLOR, outline_loops
+from app.render.geometry import outline_loops
+from app.render.overlays import ACTIVE_SELECTION_COLOR, SELECTION_COLOR
 
 ASSETS = Path(__file__).resolve().parents[3] / "assets"
 TOLERANCE = 24          # per channel, 0..255: the line's core is the colour itself

@@ -14,7 +14,15 @@ Cases (units): ``chain`` (objects, each the parent of the next), ``tracks``
 tests about n²/4 pairs of edges), ``path`` (control points of a bezier path an object
 follows), ``mesh`` (vertices of a skinned mesh).
 
-Run: ``.venv/bin/python bench/bench_scaling.py [--max 100000] [--case chain ...]``.
+Sizes double (``--factor 2``, the default) over each case's range: keys and
+tracks 10 to 100k, objects (``chain``) 10 to 10k, mesh triangles 1k to 1M,
+the others 1k to ``--max``. Each row ends with ``growth``: the time per unit
+over that of the row before (the largest column). About 1.0 is linear; a
+value that keeps rising with N (well above 1.0 for a doubling) marks a
+superlinear pass. The ``mesh`` case also times the renderer's frame
+(``render``, GPU finished) at 1280x720.
+
+Run: ``.venv/bin/python bench/bench_scaling.py [--max 100000] [--factor 2] [--case chain ...]``.
 """
 
 from __future__ import annotations
@@ -109,6 +117,9 @@ CASES = {"chain": chain, "tracks": tracks, "keys": keys, "polygon": polygon,
          "polygon_worst": polygon_worst, "path": path, "mesh": mesh}
 #: Cases whose documents refuse larger sizes (a polygon has at most this many points).
 CAPS = {"polygon": MAX_POLYGON_POINTS, "polygon_worst": MAX_POLYGON_POINTS}
+#: (smallest, largest) N of each case; cases not named run from 1,000 to --max.
+RANGES = {"keys": (10, 100_000), "tracks": (10, 100_000), "chain": (10, 10_000),
+          "mesh": (1_000, 1_000_000)}
 
 
 #: The clock: CPU time of this process by default (steady on a shared machine),
@@ -143,12 +154,54 @@ def measure(case: str, n: int, folder: Path) -> dict[str, float]:
     assert not errors, errors[0]
     out["sample"] = _time(lambda: _sample(file))
     out["pose"] = _time(lambda: _pose(file))
+    if case == "mesh":
+        out["render"] = _render_frame(file)
+    return out
+
+
+_gl = {}
+
+
+def _render_frame(file: Path) -> float:
+    """The renderer's frame time for the document (uploads excluded), by the wall clock."""
+    from app.render.renderer import Renderer
+
+    if "ctx" not in _gl:
+        from app.gl.context import create_headless_context
+
+        _gl["ctx"] = create_headless_context()
+    ctx = _gl["ctx"]
+    size = (1280, 720)
+    target = ctx.framebuffer(color_attachments=[ctx.renderbuffer(size, 4)])
+    renderer = Renderer(ctx, load(file))
+    renderer.render(1.0, target, size, set())
+    ctx.finish()
+    t0 = time.perf_counter()
+    renderer.render(12.5, target, size, set())
+    ctx.finish()
+    elapsed = time.perf_counter() - t0
+    renderer.release()
+    target.release()
+    return elapsed
+
+
+def sizes_for(case: str, largest: int, factor: float) -> list[int]:
+    """N for ``case``: from its smallest size, times ``factor`` each row, up to its largest."""
+    low, high = RANGES.get(case, (1_000, largest))
+    high = min(high, largest, CAPS.get(case, high))
+    out, n = [], float(low)
+    while round(n) <= high:
+        out.append(round(n))
+        n *= factor
     return out
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--max", type=int, default=100_000, help="largest N (default 100000)")
+    parser.add_argument("--max", type=int, default=None,
+                        help="largest N of any case (default: each case's range; others 100000)")
+    parser.add_argument("--factor", type=float, default=2.0,
+                        help="growth of N from row to row (default 2: doubling)")
     parser.add_argument("--case", action="append", choices=sorted(CASES),
                         help="cases to run (default all)")
     parser.add_argument("--wall", action="store_true",
@@ -157,15 +210,21 @@ def main() -> None:
     global _clock
     if args.wall:
         _clock = time.perf_counter
-    sizes = [n for n in (1_000, 10_000, 100_000, 1_000_000) if n <= args.max]
+    if args.factor <= 1.0:
+        parser.error("--factor must be above 1")
     with tempfile.TemporaryDirectory() as tmp:
         for case in args.case or list(CASES):
             clock = "wall" if args.wall else "CPU"
             print(f"{case}: {clock} microseconds per unit (total seconds)")
-            for n in sorted({min(n, CAPS.get(case, n)) for n in sizes}):
+            previous = None
+            for n in sizes_for(case, args.max or (10**9 if case in RANGES else 100_000),
+                               args.factor):
                 times = measure(case, n, Path(tmp))
                 cells = "  ".join(f"{k} {v / n * 1e6:8.2f} ({v:6.2f})" for k, v in times.items())
-                print(f"  N={n:>9,}  {cells}", flush=True)
+                per_unit = max(times.values()) / n
+                growth = f"  growth {per_unit / previous:5.2f}" if previous else ""
+                previous = per_unit
+                print(f"  N={n:>9,}  {cells}{growth}", flush=True)
 
 
 if __name__ == "__main__":

@@ -54,7 +54,28 @@ def register(subparsers) -> None:
     parser.add_argument("--gif", metavar="FILE", help="also write a looping animated GIF")
     parser.add_argument("--mp4", metavar="FILE",
                         help="also write an H.264 MP4 (needs the 'video' extra: imageio-ffmpeg)")
+    farm = parser.add_argument_group(
+        "cluster render", "Render on a Dask distributed cluster (the 'farm' extra); the "
+        "--out folder and the document's folder must be shared with the workers.")
+    farm.add_argument("--scheduler", metavar="ADDRESS",
+                      help="submit frame chunks to the Dask scheduler at ADDRESS "
+                      "(e.g. tcp://10.0.0.5:8786)")
+    farm.add_argument("--chunk", type=positive_int, default=None, metavar="N",
+                      help="frames per cluster task (default 8)")
+    farm.add_argument("--resume", action="store_true",
+                      help="skip frames already written in --out for the same document and "
+                      "settings (listed in DIR/.inbetween-render.json)")
     parser.set_defaults(func=run)
+
+
+def positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number (got {text!r})") from None
+    if not 1 <= value <= 100_000:
+        raise argparse.ArgumentTypeError(f"must be between 1 and 100000 (got {value})")
+    return value
 
 
 def overlay_list(text: str) -> tuple[str, ...]:
@@ -91,6 +112,9 @@ def run(args) -> int:
     except OSError as err:
         return error(f"cannot create {err.filename}: {err.strerror or err}")
 
+    if args.scheduler is not None or args.resume:
+        return _render_resumable(args, doc, range(first, last + 1))
+
     from app.gl.context import GLUnavailable, create_headless_context
 
     try:
@@ -119,10 +143,47 @@ def _output_problem(args) -> str | None:
                 "(--gif - writes the GIF to standard output)")
     if args.mp4 == STDOUT:
         return "--mp4 -: an MP4 cannot be streamed to standard output; give a file name"
+    if (args.scheduler is not None or args.resume) and (args.out is None or args.gif or args.mp4):
+        return ("--scheduler and --resume render a PNG sequence: give --out DIR and no "
+                "--gif / --mp4 (make those from the frames afterwards)")
+    if args.chunk is not None and args.scheduler is None:
+        return "--chunk sets the frames per cluster task: it needs --scheduler"
     if args.mp4 is not None and not mp4_available():
         return ("--mp4 needs the optional 'video' extra: "
                 "pip install 'inbetween-studio[video]' (imageio-ffmpeg)")
     return None
+
+
+def _render_resumable(args, doc, frames: range) -> int:
+    """A render that keeps a manifest in --out: on a cluster (--scheduler) or here (--resume)."""
+    from app.cli import error
+    from app.document import dumps
+    from app.render import farm
+
+    out, base_dir = Path(args.out), Path(args.file).resolve().parent
+    doc_text = dumps(doc)
+    try:
+        if args.scheduler is not None:
+            farm.render_on_cluster(args.scheduler, doc_text, base_dir, out, frames, args.size,
+                                   args.overlays, resume=args.resume,
+                                   chunk=args.chunk or farm.DEFAULT_CHUNK, source=args.file)
+            return 0
+        key = farm.settings_key(doc_text, args.size, args.overlays)
+        todo = farm.frames_to_render(out, frames, key, resume=True)
+        done = sorted(set(frames) - set(todo))
+        farm.write_manifest(out, key, done)
+        for part in farm.chunks(todo, farm.DEFAULT_CHUNK):  # the manifest grows as we go
+            farm.render_chunk(doc_text, str(base_dir), str(out), part, args.size,
+                              tuple(args.overlays), args.file)
+            done.extend(part)
+            farm.write_manifest(out, key, done)
+    except farm.FarmFailed as err:
+        return error(str(err))
+    except RuntimeError as err:  # a local chunk: no OpenGL, a texture, the disk
+        return error(str(err))
+    except OSError as err:
+        return error(f"{err.filename or args.out}: {err.strerror or err}")
+    return 0
 
 
 def _frame_range(args, doc) -> tuple[int, int, str]:

@@ -87,9 +87,21 @@ def decode_image(path: str | Path, label: str) -> np.ndarray:
         raise TextureError(f"{label}: {err}") from None
     except OSError as err:
         raise TextureError(f"{label}: cannot read: {err.strerror or err}") from None
+    return decode_image_bytes(data, label)
+
+
+def decode_image_bytes(data: bytes, label: str) -> np.ndarray:
+    """Pixels of an image already in memory (e.g. embedded in a glTF), with the same checks.
+
+    The declared size of a PNG is checked before Pillow sees the data at all;
+    any other format is checked once Pillow has read its header.
+    """
+    if len(data) > MAX_TEXTURE_BYTES:
+        raise TextureError(f"{label}: {len(data):,} bytes, more than the limit of "
+                           f"{MAX_TEXTURE_BYTES:,}")
     declared = _png_size(data)
     if declared is not None:
-        _check_size(*declared, label)  # before Pillow sees the file at all
+        _check_size(*declared, label)
     return _decode(data, label)
 
 

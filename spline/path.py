@@ -742,6 +742,7 @@ class Path2D:
         best_t = (k_best % (_PICK_SAMPLES + 1)) / _PICK_SAMPLES
         # every (query, piece) pair to start with
         width = 1.0 / _PICK_SAMPLES
+        slack = 1e-12 * max(1.0, float(np.abs(self._pick_xy).max()), float(np.abs(q).max()))
         rows = np.repeat(np.arange(m), n * _PICK_SAMPLES)
         seg = np.tile(np.repeat(np.arange(n), _PICK_SAMPLES), m)
         t0 = np.tile(np.tile(np.arange(_PICK_SAMPLES) * width, n), m)
@@ -749,8 +750,13 @@ class Path2D:
             ctrl = self._piece_control_points(seg, t0, width)
             lo_box, hi_box = ctrl.min(axis=1), ctrl.max(axis=1)
             gap = np.maximum(np.maximum(lo_box - q[rows], q[rows] - hi_box), 0.0)
-            keep = np.hypot(gap[:, 0], gap[:, 1]) <= best[rows] * (1 + 1e-12) + 1e-300
+            # The slack is absolute too: for a point on the curve ``best`` is ~0 and
+            # the rounding of a piece's box (~1e-16 of the coordinates) would drop
+            # the very piece that holds it.
+            keep = np.hypot(gap[:, 0], gap[:, 1]) <= best[rows] * (1 + 1e-12) + slack
             rows, seg, t0 = rows[keep], seg[keep], t0[keep]
+            if rows.size == 0:
+                break
             t = self._refine_closest(seg, t0 + 0.5 * width, t0.copy(), t0 + width, q[rows])
             dist = np.hypot(*(self._eval(seg, t) - q[rows]).T)
             order = np.lexsort((dist, rows))

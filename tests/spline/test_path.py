@@ -640,3 +640,17 @@ def test_property_closest_point_is_global(seed, closed):
     brute = np.sqrt(((queries[:, None, :] - dense[None]) ** 2).sum(-1)).min(axis=1)
     assert np.all(dist <= brute + 1e-12)
     assert dist[5:].max() <= 1e-9  # points of the curve itself
+
+
+def test_closest_point_of_points_on_the_curve_itself():
+    # A point on the curve has distance ~0: the pruning must not drop the piece that
+    # holds it because of the rounding of that piece's control-point box.
+    p = Path2D.from_dict({"kind": "bezier", "closed": False, "points": [
+        [-6, -2], [-4, 3], [-1, 3], [0, 0], [1, -3], [3, -3], [4, 0], [4.5, 1.5], [5.5, 2],
+        [6, 1]]})
+    u, point, dist = p.closest_point([1.799987792968749, -1.9725952148437502])
+    assert dist <= 1e-12
+    on_curve = p.point(np.linspace(0.0, 3.0, 997))
+    _, nearest, dists = p.closest_point(on_curve)
+    assert dists.max() <= 1e-9
+    np.testing.assert_allclose(nearest, on_curve, atol=1e-9)

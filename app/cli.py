@@ -36,6 +36,7 @@ COMMAND_MODULES: dict[str, str] = {
     "edit": "edit",
     "export": "export",
     "import_gltf": "import",
+    "tracks": "tracks",
 }
 
 #: Exit status for bad input or a failed command.

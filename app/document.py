@@ -1,8 +1,10 @@
 """The Inbetween keyframe document: dataclasses, loading and atomic saving.
 
-A document on disk is JSON (``"format": "inbetween"``, ``"version": 1``; the
-fields are described in ``docs/format.md``). :func:`load` / :func:`loads`
-check it completely (:mod:`app.validation`) and build the dataclasses below;
+A document on disk is JSON (``"format": "inbetween"``, ``"version": 2``; the
+fields are described in ``docs/format.md``). A version 1 file reads as version 2
+with every newer field at its default, and is saved as version 2.
+:func:`load` / :func:`loads` check it completely (:mod:`app.validation`) and
+build the dataclasses below;
 :func:`dumps` writes it back in a canonical form (fixed key order, every field
 present, 2-space indent, short arrays on one line), so that
 ``dumps(loads(dumps(doc))) == dumps(doc)``. :func:`save` is atomic.
@@ -46,6 +48,7 @@ from app.validation import (
 )
 from app.vocabulary import (
     BONE_PROPERTIES,
+    DEFAULT_ANCHOR,
     DEFAULT_BACKGROUND,
     DEFAULT_BONE_LENGTH,
     DEFAULT_CAMERA_CENTER,
@@ -54,8 +57,12 @@ from app.vocabulary import (
     DEFAULT_FPS,
     DEFAULT_FRAME_END,
     DEFAULT_FRAME_START,
+    DEFAULT_IK,
+    DEFAULT_ONION,
+    DEFAULT_PHYSICS,
     DEFAULT_RADIUS,
     DEFAULT_SIZE,
+    DEFAULT_SOUND_VOLUME,
     DEFAULT_TENSION,
     FORMAT,
     OBJECT_PROPERTIES,
@@ -70,8 +77,9 @@ if TYPE_CHECKING:
 
 __all__ = [
     "BONE_PROPERTIES", "OBJECT_PROPERTIES", "FORMAT", "VERSION",
-    "Bone", "Camera", "Document", "DocumentError", "FollowPath", "MotionPath",
-    "SceneObject", "Skin", "Track",
+    "Bone", "Camera", "Document", "DocumentError", "FollowPath", "IKConstraint", "Marker",
+    "MotionPath", "OnionSettings", "PhysicsSettings", "SceneObject", "Skin", "Sound",
+    "TargetRef", "Track",
     "canonical_text", "dumps", "load", "loads", "new_document", "parse_target", "save",
     "validate_file", "validate_all",
 ]
@@ -105,6 +113,72 @@ class Camera:
 
 
 @dataclass
+class PhysicsSettings:
+    """Secondary motion (version 2): an object's location, or a bone's rotation, lags
+    and overshoots the motion it is given (a spring; see ``docs/format.md``)."""
+
+    inertia: float = DEFAULT_PHYSICS["inertia"]
+    strength: float = DEFAULT_PHYSICS["strength"]
+    damping: float = DEFAULT_PHYSICS["damping"]
+    mass: float = DEFAULT_PHYSICS["mass"]
+    gravity: float = DEFAULT_PHYSICS["gravity"]
+    wind: float = DEFAULT_PHYSICS["wind"]
+    step: float = DEFAULT_PHYSICS["step"]
+
+    @classmethod
+    def from_dict(cls, d: dict) -> PhysicsSettings:
+        return cls(**{name: d[name] for name in DEFAULT_PHYSICS})
+
+    def to_dict(self) -> dict:
+        return {name: getattr(self, name) for name in DEFAULT_PHYSICS}
+
+
+@dataclass
+class TargetRef:
+    """What an IK target or pole names: ``kind`` ``"object"`` (its world location) or
+    ``"bone"`` (the world head of a bone of the same armature), and its ``name``."""
+
+    kind: str
+    name: str
+
+    @classmethod
+    def from_dict(cls, d: dict) -> TargetRef:
+        ((kind, name),) = d.items()
+        return cls(kind, name)
+
+    def to_dict(self) -> dict:
+        return {self.kind: self.name}
+
+
+@dataclass
+class IKConstraint:
+    """A bone's IK constraint (version 2); the bone carrying it ends the chain.
+
+    ``chain`` counts bones from it up through its parents; ``bend`` +1 bends the
+    elbow counter-clockwise, -1 clockwise (a ``pole`` decides instead when given);
+    ``stretch`` lets the chain scale along its length to reach a far target.
+    """
+
+    target: TargetRef
+    chain: int = DEFAULT_IK["chain"]
+    bend: int = DEFAULT_IK["bend"]
+    pole: TargetRef | None = DEFAULT_IK["pole"]
+    stretch: bool = DEFAULT_IK["stretch"]
+
+    @classmethod
+    def from_dict(cls, d: dict) -> IKConstraint:
+        pole = d["pole"]
+        return cls(target=TargetRef.from_dict(d["target"]), chain=d["chain"], bend=d["bend"],
+                   pole=TargetRef.from_dict(pole) if pole is not None else None,
+                   stretch=d["stretch"])
+
+    def to_dict(self) -> dict:
+        return {"target": self.target.to_dict(), "chain": self.chain, "bend": self.bend,
+                "pole": self.pole.to_dict() if self.pole is not None else None,
+                "stretch": self.stretch}
+
+
+@dataclass
 class Bone:
     """A bone of an armature; ``props`` holds the static values of its animatable properties."""
 
@@ -114,18 +188,28 @@ class Bone:
     length: float = DEFAULT_BONE_LENGTH
     rest_rotation: float = 0.0
     props: dict[str, float] = field(default_factory=lambda: dict(BONE_PROPERTIES))
+    ik: IKConstraint | None = None
+    physics: PhysicsSettings | None = None
 
     @classmethod
     def from_dict(cls, d: dict) -> Bone:
         return cls(name=d["name"], parent=d["parent"], head=_vec(d["head"]),
                    length=d["length"], rest_rotation=d["rest_rotation"],
-                   props={p: d[p] for p in BONE_PROPERTIES})
+                   props={p: d[p] for p in BONE_PROPERTIES},
+                   ik=IKConstraint.from_dict(d["ik"]) if d["ik"] is not None else None,
+                   physics=_physics(d["physics"]))
 
     def to_dict(self) -> dict:
         out = {"name": self.name, "parent": self.parent, "head": list(self.head),
                "length": self.length, "rest_rotation": self.rest_rotation}
         out.update({p: self.props.get(p, default) for p, default in BONE_PROPERTIES.items()})
+        out["ik"] = self.ik.to_dict() if self.ik is not None else None
+        out["physics"] = self.physics.to_dict() if self.physics is not None else None
         return out
+
+
+def _physics(d: dict | None) -> PhysicsSettings | None:
+    return PhysicsSettings.from_dict(d) if d is not None else None
 
 
 @dataclass
@@ -186,6 +270,9 @@ class SceneObject:
     texture: str | None = None
     skin: Skin | None = None
     bones: list[Bone] = field(default_factory=list)
+    #: (version 2) the pivot in the object's own coordinates; ``location`` places it.
+    anchor: Vec2 = DEFAULT_ANCHOR
+    physics: PhysicsSettings | None = None
 
     def bone(self, name: str) -> Bone:
         """The bone called ``name`` (``KeyError`` if there is none)."""
@@ -200,7 +287,8 @@ class SceneObject:
         obj = cls(name=d["name"], kind=d["kind"], parent=d["parent"], color=_vec(d["color"]),
                   z=d["z"], props={p: d[p] for p in OBJECT_PROPERTIES},
                   auto_stretch=d["auto_stretch"],
-                  follow_path=FollowPath(**follow) if follow else None)
+                  follow_path=FollowPath(**follow) if follow else None,
+                  anchor=_vec(d["anchor"]), physics=_physics(d["physics"]))
         kind = d["kind"]
         if kind == "circle":
             obj.radius = d["radius"]
@@ -220,10 +308,12 @@ class SceneObject:
 
     def to_dict(self) -> dict:
         out: dict[str, Any] = {"name": self.name, "kind": self.kind, "parent": self.parent,
-                               "color": list(self.color), "z": self.z}
+                               "color": list(self.color), "z": self.z,
+                               "anchor": list(self.anchor)}
         out.update({p: self.props.get(p, default) for p, default in OBJECT_PROPERTIES.items()})
         out["auto_stretch"] = self.auto_stretch
         out["follow_path"] = self.follow_path.to_dict() if self.follow_path else None
+        out["physics"] = self.physics.to_dict() if self.physics is not None else None
         if self.kind == "circle":
             out["radius"] = self.radius
         elif self.kind == "rectangle":
@@ -238,6 +328,57 @@ class SceneObject:
             out["skin"] = self.skin.to_dict() if self.skin else None
         elif self.kind == "armature":
             out["bones"] = [b.to_dict() for b in self.bones]
+        return out
+
+
+@dataclass
+class Marker:
+    """A named frame of the timeline (version 2)."""
+
+    name: str
+    frame: float
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "frame": self.frame}
+
+
+@dataclass
+class Sound:
+    """The document's sound (version 2): ``path`` relative to the document's folder (see
+    :func:`sound_file`), first sample played at frame ``offset``, ``volume`` 0..1."""
+
+    path: str
+    offset: float = DEFAULT_FRAME_START
+    volume: float = DEFAULT_SOUND_VOLUME
+
+    def to_dict(self) -> dict:
+        return {"path": self.path, "offset": self.offset, "volume": self.volume}
+
+
+@dataclass
+class OnionSettings:
+    """How onion skins are shown (version 2; see ``docs/format.md``)."""
+
+    before: int = DEFAULT_ONION["before"]
+    after: int = DEFAULT_ONION["after"]
+    step: int = DEFAULT_ONION["step"]
+    mode: str = DEFAULT_ONION["mode"]
+    before_color: Color = DEFAULT_ONION["before_color"]
+    after_color: Color = DEFAULT_ONION["after_color"]
+    opacity: float = DEFAULT_ONION["opacity"]
+    falloff: bool = DEFAULT_ONION["falloff"]
+
+    @classmethod
+    def from_dict(cls, d: dict) -> OnionSettings:
+        values = {name: d[name] for name in DEFAULT_ONION}
+        values["before_color"] = _vec(d["before_color"])
+        values["after_color"] = _vec(d["after_color"])
+        return cls(**values)
+
+    def to_dict(self) -> dict:
+        out = {name: getattr(self, name) for name in DEFAULT_ONION}
+        out["before_color"] = list(self.before_color)
+        out["after_color"] = list(self.after_color)
         return out
 
 
@@ -430,6 +571,9 @@ class Document:
     objects: list[SceneObject] = field(default_factory=list)
     paths: list[MotionPath] = field(default_factory=list)
     tracks: list[Track] = field(default_factory=list)
+    markers: list[Marker] = field(default_factory=list)
+    sound: Sound | None = None
+    onion: OnionSettings = field(default_factory=OnionSettings)
 
     # -- look-ups -------------------------------------------------------------
 
@@ -513,6 +657,9 @@ class Document:
             objects=[SceneObject.from_dict(o) for o in d["objects"]],
             paths=[MotionPath.from_dict(p) for p in d["paths"]],
             tracks=[Track(t["target"], data=t) for t in d["tracks"]],
+            markers=[Marker(m["name"], m["frame"]) for m in d["markers"]],
+            sound=Sound(**d["sound"]) if d["sound"] is not None else None,
+            onion=OnionSettings.from_dict(d["onion"]),
         )
 
     def to_dict(self) -> dict:
@@ -524,6 +671,9 @@ class Document:
             "objects": [o.to_dict() for o in self.objects],
             "paths": [p.to_dict() for p in self.paths],
             "tracks": [t.to_dict() for t in self.tracks],
+            "markers": [m.to_dict() for m in self.markers],
+            "sound": self.sound.to_dict() if self.sound is not None else None,
+            "onion": self.onion.to_dict(),
         }
 
     def copy(self) -> Document:
@@ -614,7 +764,11 @@ def _curve_from_checked(data: dict, where: str) -> tuple[FCurve, dict]:
     keys = []
     read = {}
     for k in data["keys"]:
-        key = Key(**k)
+        key = Key(k["frame"], k["value"], interpolation=k["interpolation"], easing=k["easing"],
+                  handle_left_type=k["handle_left_type"],
+                  handle_right_type=k["handle_right_type"], handle_left=k["handle_left"],
+                  handle_right=k["handle_right"], back=k["back"], amplitude=k["amplitude"],
+                  period=k["period"], key_type=k["type"])
         left, right = key.handle_left, key.handle_right
         if left is not None:
             key.handle_left = tuple(left)
@@ -794,6 +948,17 @@ def texture_refusal(name: str, base_dir: Path | None) -> str | None:
     except UnsafePathError as err:
         return str(err)
     return None
+
+
+def sound_file(name: str, base_dir: str | os.PathLike | None) -> Path:
+    """Where the document's sound ``name`` is: inside ``base_dir`` (the document's
+    folder; None: the current one), symlinks followed. Raises
+    :class:`app.safe_io.UnsafePathError` for a name that leads outside it (the
+    loader already refused absolute and ``..`` names; a symlink can still point
+    out). The file need not exist."""
+    from app.safe_io import resolve_inside
+
+    return resolve_inside(base_dir if base_dir is not None else ".", name)
 
 
 def find_texture(name: str, base_dir: Path | None) -> Path | None:

@@ -27,6 +27,9 @@ __all__ = [
     "MAX_JSON_DEPTH",
     "MAX_MAGNITUDE",
     "MAX_TEXTURE_BYTES",
+    "MAX_PHYSICS_SUBSTEPS",
+    "MAX_SOUND_BYTES",
+    "MAX_SOUND_SECONDS",
     "MAX_TEXTURE_PIXELS",
     "frame_count",
 ]
@@ -60,6 +63,18 @@ MAX_IMAGE_SIDE = 16384
 
 #: Largest texture file read (bytes).
 MAX_TEXTURE_BYTES = 256 * 1024 * 1024
+
+#: Largest sound file the editor reads (bytes): about 6 minutes of 16-bit stereo WAV at
+#: 48 kHz; a compressed file of this size can hold hours, hence the duration limit too.
+MAX_SOUND_BYTES = 64 * 1024 * 1024
+#: Longest sound decoded (seconds): decoded to mono float32 it costs 4 bytes a sample, so
+#: 20 minutes at 48 kHz is about 230 MB at most.
+MAX_SOUND_SECONDS = 20 * 60
+
+#: The most substeps a physics simulation runs from ``frame_start`` (about 55 minutes
+#: of animation at 60 substeps a second): a frame further away is refused rather than
+#: simulated for hours.
+MAX_PHYSICS_SUBSTEPS = 200_000
 
 #: Most points in one polygon: the renderer's ear clipping is quadratic (a
 #: 4,096-point comb already takes seconds) and so is the worst case of the

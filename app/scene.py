@@ -1,11 +1,12 @@
 """Scene evaluation: a document at a frame → world transforms, squash & stretch,
-follow-path arcs, bone forward kinematics and skin matrices (numpy only).
+follow-path arcs, bones (forward kinematics, IK constraints, physics), skin matrices.
 
 Everything is computed for a batch of frames at once: one ``TrackSet`` call
 evaluates every track of the document, then each object (parents first) and
 each bone (parents first) costs a handful of array operations over the batch.
 ``evaluate(frame)`` is the batch of one; ``evaluate_many(frames)`` gives the
-trajectories for spacing ticks, onion skins and motion trails.
+trajectories for spacing ticks, onion skins and motion trails.  The pose, the
+renderer, the editor and every exporter use this one evaluator, so they agree.
 
 Conventions (see docs/architecture.md): 2-D transforms are 3×3 homogeneous
 float64 matrices applied to column vectors ``[x, y, 1]``; angles are degrees,
@@ -13,25 +14,40 @@ counter-clockwise.
 
 World transform of an object::
 
-    world = parent_world · T(location) · R(rotation) · S(scale) · diag(1/q, q)
+    world = parent_world · T(location) · R(rotation) · S(scale) · diag(1/q, q) · T(−anchor)
 
-with ``q`` the squash (area kept). Children inherit everything in their
-parent's world matrix, squash and stretch included (a squash pivot is an
-empty at the contact point with the shape as its child).
+with ``q`` the squash (area kept) and ``anchor`` the pivot in the object's own
+coordinates: ``location`` places the anchor, and rotation, scale, squash and
+auto stretch turn and scale the shape about it.  Children inherit everything
+in their parent's world matrix, squash and stretch included.
+
+Evaluation order: objects parents first; then each armature's bones: forward
+kinematics parents first, then the IK constraints (each one after whatever
+moves its target), then the physics bones, then the children of all of these.
 
 * Follow path: the path point at arc-length fraction ``path_offset``
   replaces ``location`` (in the parent's space); with ``orient`` the rotation
   is the tangent angle plus ``rotation``.
 * Auto stretch (``auto_stretch`` k > 0): the linear part is further
   stretched by ``a = 1 + k·speed`` along the world velocity of the object's
-  origin and by ``1/a`` across it (area kept), around the origin. The
-  velocity is the central difference over ±half a frame of the origin
+  anchor point and by ``1/a`` across it (area kept), around that point.  The
+  velocity is the central difference over ±half a frame of the anchor point
   computed without any auto stretch (so the stretch never feeds back into
-  its own measurement).
+  its own measurement).  The object's own squash channel owns the shape: the
+  stretch fades out wherever the squash differs from 1 within that window
+  (see :func:`squash_fade`), so a keyed contact squash and the stretch never
+  fight over the axes.
+* Physics (``physics`` settings, see :mod:`app.rig.physics`): an object's
+  anchor point gets a spring offset (``physics_mix`` of it) that lags and
+  overshoots its keyed and parented motion; a physics bone turns about its
+  head.  Integrated with a fixed substep from ``frame_start`` and cached, so
+  every frame is the same whatever order frames are asked in.
 * Opacity multiplies down the hierarchy (a faded parent fades its children).
 * Bones: local = T(head + location) · R(rest_rotation + rotation) · S(scale),
   world = armature world · parent bone world · local; the tail is
-  world · (length, 0).
+  world · (length, 0).  An IK constraint on a bone turns the ``chain`` bones
+  ending at it (and scales them with ``stretch``) so that its tail reaches the
+  target, blended with the FK pose by the end bone's ``ik_mix``.
 * Skin matrices: bone world · inverse(bone rest matrix in armature space),
   so they take a skinned mesh's rest vertices (armature space) straight to
   world space; the mesh object's own transform does not move its vertices.
@@ -44,6 +60,18 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+from app.rig.bones import BonePass
+from app.rig.constraints import plan_constraints
+from app.rig.physics import (
+    BoneChains,
+    PointState,
+    SpringParams,
+    Trajectory,
+    step_points,
+    substep_count,
+)
+from app.rig.transforms import trs_matrices
 
 # The vocabulary (animatable property names and their static defaults) is the
 # format's, defined once next to the document checks.
@@ -59,34 +87,17 @@ MIN_SQUASH = 1e-3
 # for auto stretch: wide enough to be smooth across a key, narrow enough to
 # follow an arc (0.5 frame = the motion between two rendered frames).
 VELOCITY_HALF_STEP = 0.5
+# Auto stretch gives way to the object's own squash channel: it is gone once the
+# squash differs from 1 by this much anywhere in the velocity window (a keyed
+# contact squash owns the shape; the stretch along a velocity that turns at the
+# contact would tilt the pancake).  Sampled at this many frames across the window.
+SQUASH_FADE = 0.02
+SQUASH_FADE_SAMPLES = 9
 
 
 # --------------------------------------------------------------------------
 # 2-D homogeneous matrices (vectorized over a leading batch axis)
 # --------------------------------------------------------------------------
-
-
-def trs_matrices(tx, ty, rotation_deg, sx, sy) -> np.ndarray:
-    """T(tx, ty) · R(rotation) · S(sx, sy) for arrays of equal shape ``B``.
-
-    Returns
-    -------
-    (*B, 3, 3) float64 array.
-    """
-    tx, ty, rotation_deg, sx, sy = np.broadcast_arrays(
-        *(np.asarray(v, dtype=np.float64) for v in (tx, ty, rotation_deg, sx, sy))
-    )
-    r = np.radians(rotation_deg)
-    c, s = np.cos(r), np.sin(r)
-    m = np.zeros(tx.shape + (3, 3))
-    m[..., 0, 0] = c * sx
-    m[..., 0, 1] = -s * sy
-    m[..., 0, 2] = tx
-    m[..., 1, 0] = s * sx
-    m[..., 1, 1] = c * sy
-    m[..., 1, 2] = ty
-    m[..., 2, 2] = 1.0
-    return m
 
 
 def stretch_matrices(direction: np.ndarray, factor: np.ndarray) -> np.ndarray:
@@ -170,6 +181,9 @@ class _ObjectPlan:
     auto_stretch: float
     path: Any | None  # Path2D followed, or None
     orient: bool
+    anchor: tuple[float, float] = (0.0, 0.0)
+    physics: Any | None = None  # PhysicsSettings, or None
+    squash_curve: Any | None = None  # the FCurve animating the squash, or None
 
 
 @dataclass
@@ -188,6 +202,10 @@ class _ArmaturePlan:
     bones: list[_BonePlan]  # document order: parents first, the skin's bone indices
     rest: np.ndarray  # (n_bones, 3, 3) rest matrices in armature space
     inverse_rest: np.ndarray  # (n_bones, 3, 3)
+    constraints: list = field(default_factory=list)  # app.rig.constraints.IKPlan, solve order
+    chains: Any | None = None  # app.rig.physics.BoneChains of the physics bones, or None
+    bone_pass: Any | None = None  # app.rig.bones.BonePass: FK and IK of every bone
+    bone_index: dict[str, int] = field(default_factory=dict)  # bone name → index
 
 
 @dataclass
@@ -224,6 +242,7 @@ class SceneEvaluator:
         doc = self.doc
         order = _parents_first([o.name for o in doc.objects], [o.parent for o in doc.objects])
         self._index = {doc.objects[i].name: n for n, i in enumerate(order)}
+        self._object_names = set(self._index)
 
         targets: list[str] = []
         static: list[float] = []
@@ -261,6 +280,8 @@ class SceneEvaluator:
                     auto_stretch=float(obj.auto_stretch),
                     path=path,
                     orient=orient,
+                    anchor=(float(obj.anchor[0]), float(obj.anchor[1])),
+                    physics=obj.physics,
                 )
             )
             if obj.kind == "armature":
@@ -290,9 +311,30 @@ class SceneEvaluator:
         else:
             self._trackset = None
         self._animated_rows = set(rows)
+        squash_curves = {row: curve for row, curve in zip(rows, curves, strict=True)}
+        for plan in self._plans:
+            plan.squash_curve = squash_curves.get(plan.rows["squash"])
         self._any_auto_stretch = any(p.auto_stretch > 0 for p in self._plans)
         self._moving = self._find_moving()
         self._structure = _structure_key(doc)
+        self._plan_physics()
+
+    def _plan_physics(self) -> None:
+        """The physics bodies and their (empty) caches.
+
+        Every body is integrated on one substep grid, the finest ``step`` any
+        of them asks for, so that a child's driver (its parent's shown motion)
+        exists at each of its own substeps.
+        """
+        doc = self.doc
+        steps = [p.physics.step for p in self._plans if p.physics is not None]
+        for obj in doc.objects:
+            steps += [b.physics.step for b in obj.bones if b.physics is not None]
+        self._physics_rate = float(max(steps)) if steps else 0.0
+        self._object_springs = {i: None for i, p in enumerate(self._plans)
+                                if p.physics is not None}
+        self._bone_springs = {name: None for name, arm in self._armatures.items()
+                              if arm.chains is not None}
 
     def tracks_changed(self, indices: Iterable[int]) -> None:
         """Follow edits to the keys or settings of existing tracks.
@@ -314,6 +356,8 @@ class SceneEvaluator:
         for i in sorted(set(indices)):
             if 0 <= i < len(self._trackset):
                 self._trackset.refresh_curve(i)
+        # any key can move a physics body's driver: the simulated states start over
+        self._plan_physics()
 
     def _plan_armature(self, index: int, obj: SceneObject, add) -> _ArmaturePlan:
         # Bones come parent-before-child (the document checks it), and skins
@@ -337,7 +381,28 @@ class SceneEvaluator:
         for j, bone in enumerate(plans):
             local = trs_matrices(bone.head[0], bone.head[1], bone.rest_rotation, 1.0, 1.0)
             rest[j] = local if bone.parent < 0 else rest[bone.parent] @ local
-        return _ArmaturePlan(index, plans, rest, np.linalg.inv(rest) if plans else rest)
+        plan = _ArmaturePlan(index, plans, rest, np.linalg.inv(rest) if plans else rest)
+        plan.constraints = plan_constraints(obj.bones)
+        plan.bone_index = position
+        plan.bone_pass = BonePass(
+            [b.parent for b in plans], [b.head for b in plans], [b.length for b in plans],
+            [b.rest_rotation for b in plans],
+            {prop: np.array([b.rows[prop] for b in plans], dtype=np.intp)
+             for prop in BONE_PROPERTIES}, plan.constraints)
+        for constraint in plan.constraints:
+            for kind, name in (constraint.target, constraint.pole or ("bone", None)):
+                if kind == "object" and (name not in self._object_names or name == obj.name):
+                    raise ValueError(f"armature {obj.name!r}: IK target object {name!r} "
+                                     "is unknown or the armature itself")
+        physics = [b.physics for b in obj.bones if b.physics is not None]
+        if physics:
+            slots, n = [], 0
+            for b in obj.bones:
+                slots.append(n if b.physics is not None else None)
+                n += b.physics is not None
+            plan.chains = BoneChains([b.parent for b in plans], slots, physics,
+                                     [b.length for b in plans])
+        return plan
 
     def _find_moving(self) -> set[str]:
         """Objects whose world transform can change over time."""
@@ -345,6 +410,7 @@ class SceneEvaluator:
         moving: set[str] = set()
         for plan in self._plans:
             own = any(plan.rows[p] in self._animated_rows for p in transform_props)
+            own = own or plan.physics is not None  # gravity alone can move it
             if plan.path is not None and plan.rows["path_offset"] in self._animated_rows:
                 own = True
             parent_moves = plan.parent >= 0 and self._plans[plan.parent].name in moving
@@ -411,10 +477,10 @@ class SceneEvaluator:
             pose.opacity[plan.name] = float(batch.opacity[i, k])
         for armature, plan in self._armatures.items():
             worlds = batch.bones[armature][:, k]
+            heads = worlds[:, :2, 2]
+            tails = heads + worlds[:, :2, 0] * plan.bone_pass.lengths[:, None]
             for j, bone in enumerate(plan.bones):
-                m = worlds[j]
-                tail = m @ np.array([bone.length, 0.0, 1.0])
-                pose.bones[(armature, bone.name)] = BonePose(m[:2, 2].copy(), tail[:2], m)
+                pose.bones[(armature, bone.name)] = BonePose(heads[j], tails[j], worlds[j])
         for mesh, armature in self._skins.items():
             worlds = batch.bones[armature][:, k]
             pose.skin_matrices[mesh] = worlds @ self._armatures[armature].inverse_rest
@@ -454,10 +520,18 @@ class SceneEvaluator:
             table[self._track_rows] = animated
         return table
 
-    def _evaluate_batch(self, frames: np.ndarray) -> _Batch:
+    def _evaluate_batch(self, frames: np.ndarray, physics_before: int | None = None,
+                        with_bones: bool = True, bone_physics: bool = True) -> _Batch:
+        """The scene over a batch of frames.
+
+        ``physics_before``: only objects earlier in the evaluation order get their
+        physics offset (a body's own driver is its motion without its offset);
+        ``with_bones`` False skips the armatures; ``bone_physics`` False gives the
+        bones' driven (FK + IK) pose.
+        """
         n = len(frames)
         if self._any_auto_stretch:
-            # The velocity needs the origins half a frame either side: the
+            # The velocity needs the anchors half a frame either side: the
             # tracks and local matrices are evaluated over [f, f-h, f+h] at once.
             h = VELOCITY_HALF_STEP
             sample_frames = np.concatenate([frames, frames - h, frames + h])
@@ -469,7 +543,7 @@ class SceneEvaluator:
         world = np.zeros((len(self._plans), n, 3, 3))
         opacity = np.zeros((len(self._plans), n))
         # World matrices without auto stretch at every sampled frame, for the
-        # velocities: the stretch is a deformation around the origin and must
+        # velocities: the stretch is a deformation around the anchor and must
         # not feed back into the velocity it is measured from.
         plain = None
         if self._any_auto_stretch:
@@ -482,12 +556,20 @@ class SceneEvaluator:
             opacity[i] = own_opacity if root else opacity[plan.parent] * own_opacity
             if plain is not None:
                 plain[i] = local if root else plain[plan.parent] @ local
-                if plan.auto_stretch > 0:
-                    world[i] = self._apply_auto_stretch(world[i], plain[i], n, plan.auto_stretch)
+            if i in self._object_springs and (physics_before is None or i < physics_before):
+                # the spring moves the whole object (and its children) in world space
+                offset = self._object_offset(i, sample_frames, samples)
+                world[i][:, :2, 2] += offset[:n]
+                if plain is not None:
+                    plain[i][:, :2, 2] += offset
+            if plain is not None and plan.auto_stretch > 0:
+                world[i] = self._apply_auto_stretch(plan, world[i], plain[i], sample_frames)
 
         bones = {}
-        for armature, arm in self._armatures.items():
-            bones[armature] = self._bone_worlds(arm, values, world[arm.object_index])
+        if with_bones:
+            for armature, arm in self._armatures.items():
+                bones[armature] = self._bone_worlds(
+                    armature, arm, values, world, frames, bone_physics)
         return _Batch(values=values, world=world, opacity=opacity, bones=bones)
 
     def _local_matrices(self, plan: _ObjectPlan, values: np.ndarray) -> np.ndarray:
@@ -503,40 +585,152 @@ class SceneEvaluator:
             if plan.orient:
                 tangent = plan.path.tangent(u)
                 angle = angle + np.degrees(np.arctan2(tangent[..., 1], tangent[..., 0]))
-        squash = values[rows["squash"]]
-        squash = np.where(np.abs(squash) < MIN_SQUASH, np.copysign(MIN_SQUASH, squash), squash)
-        return trs_matrices(
+        squash = clamp_squash(values[rows["squash"]])
+        m = trs_matrices(
             x, y, angle, values[rows["scale.x"]] / squash, values[rows["scale.y"]] * squash
         )
+        if plan.anchor != (0.0, 0.0):
+            # · T(-anchor): the anchor lands on the location, the shape turns about it
+            m[..., :2, 2] -= m[..., :2, :2] @ np.asarray(plan.anchor)
+        return m
 
-    @staticmethod
-    def _apply_auto_stretch(world: np.ndarray, plain3: np.ndarray, n: int, k: float) -> np.ndarray:
-        origins = plain3[:, :2, 2]
-        velocity = (origins[2 * n :] - origins[n : 2 * n]) / (2.0 * VELOCITY_HALF_STEP)
+    def _apply_auto_stretch(self, plan: _ObjectPlan, world: np.ndarray, plain3: np.ndarray,
+                            sample_frames: np.ndarray) -> np.ndarray:
+        n = len(world)
+        anchor = np.array([plan.anchor[0], plan.anchor[1], 1.0])
+        points = (plain3 @ anchor)[:, :2]  # the anchor in world space, (3n, 2)
+        velocity = (points[2 * n :] - points[n : 2 * n]) / (2.0 * VELOCITY_HALF_STEP)
         speed = np.hypot(velocity[:, 0], velocity[:, 1])
         direction = np.where(
             speed[:, None] > 0, velocity / np.where(speed > 0, speed, 1.0)[:, None], [1.0, 0.0]
         )
-        stretch = stretch_matrices(direction, 1.0 + k * speed)
+        fade = self._squash_fade(plan, sample_frames[:n])
+        stretch = stretch_matrices(direction, 1.0 + plan.auto_stretch * speed * fade)
         out = world.copy()
+        # about the anchor's world position p: x ↦ p + S·(world·x − p)
+        centre = (world @ anchor)[:, :2]
         out[:, :2, :2] = stretch @ world[:, :2, :2]
+        out[:, :2, 2] = centre + np.einsum("fij,fj->fi", stretch, world[:, :2, 2] - centre)
         return out
 
     @staticmethod
-    def _bone_worlds(arm: _ArmaturePlan, values: np.ndarray, armature_world: np.ndarray):
-        n = values.shape[1]
-        local_space = np.zeros((len(arm.bones), n, 3, 3))
-        for j, bone in enumerate(arm.bones):
-            rows = bone.rows
-            local = trs_matrices(
-                bone.head[0] + values[rows["location.x"]],
-                bone.head[1] + values[rows["location.y"]],
-                bone.rest_rotation + values[rows["rotation"]],
-                values[rows["scale.x"]],
-                values[rows["scale.y"]],
-            )
-            local_space[j] = local if bone.parent < 0 else local_space[bone.parent] @ local
-        return armature_world[None] @ local_space
+    def _squash_fade(plan: _ObjectPlan, frames: np.ndarray) -> np.ndarray:
+        """How much auto stretch an object keeps: 0 where its squash channel acts."""
+        if plan.squash_curve is None:
+            return np.ones(len(frames))  # a static squash is the object's shape, not a contact
+        h = VELOCITY_HALF_STEP
+        window = frames[:, None] + np.linspace(-h, h, SQUASH_FADE_SAMPLES)[None, :]
+        q = plan.squash_curve.evaluate(window.ravel()).reshape(window.shape)
+        return squash_fade(q).min(axis=1)
+
+    # -- physics -------------------------------------------------------------
+
+    def _substeps(self, frames: np.ndarray) -> np.ndarray:
+        doc = self.doc
+        return substep_count(np.asarray(frames, dtype=np.float64), doc.frame_start, doc.fps,
+                             self._physics_rate)
+
+    def _substep_frames(self, k0: int, k1: int) -> np.ndarray:
+        doc = self.doc
+        return doc.frame_start + np.arange(k0, k1, dtype=np.float64) * doc.fps / self._physics_rate
+
+    def _object_offset(self, i: int, frames: np.ndarray, values: np.ndarray) -> np.ndarray:
+        """The mixed spring offset of object ``i`` at ``frames``, (F, 2)."""
+        trajectory = self._object_springs[i]
+        if trajectory is None:
+            trajectory = self._object_springs[i] = self._object_trajectory(i)
+        mix = np.clip(values[self._plans[i].rows["physics_mix"]], 0.0, 1.0)
+        return trajectory.sample(self._substeps(frames)) * mix[:, None]
+
+    def _object_trajectory(self, i: int) -> Trajectory:
+        plan = self._plans[i]
+        params = SpringParams.from_settings([plan.physics])
+        dt = 1.0 / self._physics_rate
+        anchor = np.array([plan.anchor[0], plan.anchor[1], 1.0])
+
+        def drivers(k0: int, k1: int) -> np.ndarray:
+            batch = self._evaluate_batch(self._substep_frames(k0, k1), physics_before=i,
+                                         with_bones=False)
+            return (batch.world[i] @ anchor)[:, None, :2]  # (K, 1, 2)
+
+        state = [PointState.at_rest(drivers(0, 1)[0])]
+
+        def advance(k0: int, k1: int) -> np.ndarray:
+            offsets, state[0] = step_points(state[0], drivers(k0, k1), params, dt)
+            return offsets[:, 0]
+
+        return Trajectory(np.zeros(2), advance)
+
+    def _bone_trajectory(self, armature: str) -> Trajectory:
+        arm = self._armatures[armature]
+        chains = arm.chains
+        dt = 1.0 / self._physics_rate
+        mix_rows = [b.rows["physics_mix"] for b in arm.bones]
+
+        def driven(k0: int, k1: int):
+            batch = self._evaluate_batch(self._substep_frames(k0, k1), bone_physics=False)
+            mixes = np.clip(batch.values[mix_rows], 0.0, 1.0).T
+            return batch.bones[armature].transpose(1, 0, 2, 3), mixes
+
+        state = [chains.rest_state(driven(0, 1)[0][0])]
+
+        def advance(k0: int, k1: int) -> np.ndarray:
+            worlds, mixes = driven(k0, k1)
+            angles, state[0] = chains.step(state[0], worlds, mixes, dt)
+            return angles
+
+        return Trajectory(np.zeros(len(chains.params.inertia)), advance)
+
+    # -- bones ---------------------------------------------------------------
+
+    def _bone_worlds(self, armature: str, arm: _ArmaturePlan, values: np.ndarray,
+                     object_world: np.ndarray, frames: np.ndarray, bone_physics: bool):
+        """Bone world matrices (n_bones, F, 3, 3): FK, then IK constraints, then physics."""
+        armature_world = object_world[arm.object_index]
+        to_armature = np.linalg.inv(armature_world) if arm.constraints else None
+
+        def points_of(refs, space):
+            return self._ik_points(refs, space, object_world, to_armature, arm)
+
+        space = arm.bone_pass.pose(values, points_of)
+        world = armature_world[None] @ space
+        if bone_physics and arm.chains is not None:
+            trajectory = self._bone_springs[armature]
+            if trajectory is None:
+                trajectory = self._bone_springs[armature] = self._bone_trajectory(armature)
+            angles = trajectory.sample(self._substeps(frames))
+            mixes = np.clip(values[arm.bone_pass.rows["physics_mix"]], 0.0, 1.0)
+            world = arm.chains.shown(world, angles, mixes)
+        return world
+
+    def _ik_points(self, refs, space: np.ndarray, object_world: np.ndarray,
+                   to_armature: np.ndarray, arm: _ArmaturePlan) -> np.ndarray:
+        """IK targets or poles in armature space, (k, F, 2): an object's anchor point, or a
+        bone's head."""
+        out = np.empty((len(refs), space.shape[1], 2))
+        objects = [(r, self._index[name]) for r, (kind, name) in enumerate(refs)
+                   if kind == "object"]
+        if objects:
+            rows, idx = (list(v) for v in zip(*objects, strict=True))
+            anchors = np.array([[*self._plans[i].anchor, 1.0] for i in idx])
+            points = np.einsum("kfij,kj->kfi", object_world[idx], anchors)  # world space
+            out[rows] = np.einsum("fij,kfj->kfi", to_armature, points)[..., :2]
+        for r, (kind, name) in enumerate(refs):
+            if kind == "bone":
+                out[r] = space[arm.bone_index[name], :, :2, 2]
+        return out
+
+
+def clamp_squash(squash):
+    """A squash held away from 0 (see :data:`MIN_SQUASH`), sign kept."""
+    squash = np.asarray(squash, dtype=np.float64)
+    return np.where(np.abs(squash) < MIN_SQUASH, np.copysign(MIN_SQUASH, squash), squash)
+
+
+def squash_fade(squash) -> np.ndarray:
+    """1 where the squash is 1, falling smoothly to 0 once it differs by :data:`SQUASH_FADE`."""
+    x = np.clip(np.abs(np.asarray(squash, dtype=np.float64) - 1.0) / SQUASH_FADE, 0.0, 1.0)
+    return 1.0 - x * x * (3.0 - 2.0 * x)
 
 
 def _structure_key(doc: Document) -> tuple:
@@ -552,9 +746,9 @@ def _structure_key(doc: Document) -> tuple:
     objects = tuple(
         (o.name, o.kind, o.parent, tuple(o.props.items()), o.auto_stretch,
          None if o.follow_path is None else (o.follow_path.path, o.follow_path.orient),
-         None if o.skin is None else o.skin.armature,
+         None if o.skin is None else o.skin.armature, tuple(o.anchor), repr(o.physics),
          tuple((b.name, b.parent, tuple(b.head), b.length, b.rest_rotation,
-                tuple(b.props.items())) for b in o.bones))
+                tuple(b.props.items()), repr(b.ik), repr(b.physics)) for b in o.bones))
         for o in doc.objects
     )
     paths = tuple(
@@ -563,7 +757,8 @@ def _structure_key(doc: Document) -> tuple:
         for p in doc.paths
     )
     tracks = tuple((t.target, id(t.fcurve)) for t in doc.tracks)
-    return objects, paths, tracks
+    # physics integrates from frame_start in seconds
+    return objects, paths, tracks, doc.frame_start, doc.fps
 
 
 def _parents_first(names: Sequence[str], parents: Sequence[str | None]) -> list[int]:

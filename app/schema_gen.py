@@ -19,7 +19,7 @@ from typing import Any
 
 from app import vocabulary as scene
 from app.limits import MAX_BONES, MAX_MAGNITUDE, MAX_POLYGON_POINTS
-from app.validation import INFLUENCES
+from app.validation import _V2_TOP_KEYS, INFLUENCES
 from spline import vocabulary as curve
 
 SCHEMA_PATH = Path(__file__).with_name("schema.json")
@@ -75,10 +75,12 @@ def _when_kind(kind: str, then: dict) -> dict:
     return {"if": {"properties": {"kind": {"const": kind}}, "required": ["kind"]}, "then": then}
 
 
-# Property checks that are not plain numbers (as app.validation's _Checker.object).
+# Property checks that are not plain numbers (as app.validation's _PROPERTY_CHECKS).
 _PROPERTY_CHECKS = {
     "opacity": lambda default: _number(0, 1, default=default),
     "squash": _positive,
+    "physics_mix": lambda default: _number(0, 1, default=default),
+    "ik_mix": lambda default: _number(0, 1, default=default),
 }
 
 
@@ -94,12 +96,14 @@ def _object() -> dict:
         "parent": _nullable(_ref("name"), null_first=False),
         "color": _ref("color", default=scene.DEFAULT_COLOR),
         "z": _number(default=0.0),
+        "anchor": _ref("vec2", default=scene.DEFAULT_ANCHOR),
         **_properties(scene.OBJECT_PROPERTIES),
         "auto_stretch": _number(0, default=0.0),
         "follow_path": _nullable({
             "type": "object", "required": ["path"], "additionalProperties": False,
             "properties": {"path": _ref("name"), "orient": {"type": "boolean", "default": False}},
         }),
+        "physics": _nullable(_ref("physics")),
     }
     kinds = {
         "circle": {"properties": {"radius": _positive(scene.DEFAULT_RADIUS)}},
@@ -149,6 +153,81 @@ def _bone() -> dict:
                 "length": _positive(scene.DEFAULT_BONE_LENGTH),
                 "rest_rotation": _number(default=0.0),
                 **_properties(scene.BONE_PROPERTIES),
+                "ik": _nullable(_ref("ik")),
+                "physics": _nullable(_ref("physics")),
+            }}
+
+
+def _physics() -> dict:
+    d = scene.DEFAULT_PHYSICS
+    checks = {"inertia": _number(0, 1, default=d["inertia"]),
+              "strength": _number(0, default=d["strength"]),
+              "damping": _number(0, 1, default=d["damping"]),
+              "mass": _positive(d["mass"]),
+              "gravity": _number(default=d["gravity"]),
+              "wind": _number(default=d["wind"]),
+              "step": _number(scene.MIN_PHYSICS_STEP, scene.MAX_PHYSICS_STEP,
+                              default=d["step"])}
+    assert list(checks) == list(d), "the physics fields are DEFAULT_PHYSICS'"
+    return {"type": "object", "additionalProperties": False, "properties": checks}
+
+
+def _target_ref() -> dict:
+    return {"type": "object", "minProperties": 1, "maxProperties": 1,
+            "additionalProperties": False,
+            "properties": {kind: _ref("name") for kind in scene.TARGET_REF_KINDS}}
+
+
+def _ik() -> dict:
+    d = scene.DEFAULT_IK
+    properties = {
+        "target": _ref("target_ref"),
+        "chain": {"type": "integer", "minimum": 1, "default": d["chain"],
+                  "description": "Bones from this one up through its parents (the loader "
+                                 "checks it against the ancestry)."},
+        "bend": {"enum": list(scene.IK_BENDS), "default": d["bend"]},
+        "pole": _nullable(_ref("target_ref")),
+        "stretch": {"type": "boolean", "default": d["stretch"]},
+    }
+    assert list(properties)[1:] == list(d), "the IK fields are DEFAULT_IK's"
+    return {"type": "object", "required": ["target"], "additionalProperties": False,
+            "properties": properties}
+
+
+def _onion() -> dict:
+    d = scene.DEFAULT_ONION
+    ghosts = {"type": "integer", "minimum": 0, "maximum": scene.MAX_ONION_GHOSTS}
+    properties = {
+        "before": {**ghosts, "default": d["before"]},
+        "after": {**ghosts, "default": d["after"]},
+        "step": {"type": "integer", "minimum": 1, "default": d["step"]},
+        "mode": _enum(scene.ONION_MODES, d["mode"]),
+        "before_color": _ref("color", default=d["before_color"]),
+        "after_color": _ref("color", default=d["after_color"]),
+        "opacity": _number(0, 1, default=d["opacity"]),
+        "falloff": {"type": "boolean", "default": d["falloff"]},
+    }
+    assert list(properties) == list(d), "the onion fields are DEFAULT_ONION's"
+    return {"type": "object", "additionalProperties": False, "properties": properties}
+
+
+def _marker() -> dict:
+    return {"type": "object", "required": ["name", "frame"], "additionalProperties": False,
+            "properties": {"name": {"type": "string", "pattern": "\\S"},
+                           "frame": _number()}}
+
+
+def _sound() -> dict:
+    return {"type": "object", "required": ["path"], "additionalProperties": False,
+            "properties": {
+                "path": {"type": "string", "minLength": 1,
+                         "description": "Relative to the document's folder; absolute paths "
+                                        "and paths leading outside it are refused (by the "
+                                        "loader)."},
+                "offset": {**_number(), "description": "The frame at which the sound's "
+                                                       "first sample plays; default: "
+                                                       "frame_start."},
+                "volume": _number(0, 1, default=scene.DEFAULT_SOUND_VOLUME),
             }}
 
 
@@ -202,7 +281,8 @@ def _key() -> dict:
         properties[side] = _nullable(_ref("vec2"))
     for name in curve.EASING_PARAMETERS:
         properties[name] = _number(default=d[name])
-    assert list(properties)[2:] == list(d), "the key's fields are KEY_DEFAULTS'"
+    properties["type"] = _enum(curve.KEY_TYPES, curve.DEFAULT_KEY_TYPE)
+    assert list(properties)[2:] == [*d, "type"], "the key's fields are KEY_DEFAULTS', then type"
     # A stored (free / aligned) side needs its handle; derived sides are computed.
     needs_handle = [{"if": {"properties": {f"{side}_type": _enum(curve.STORED_HANDLE_TYPES)},
                             "required": [f"{side}_type"]},
@@ -222,14 +302,16 @@ def schema() -> dict:
                        "app.document is the authority; checks a schema cannot express "
                        "(bezier point counts, self-crossing polygons, lone surrogates in "
                        "strings, references between names, parent cycles, index ranges, "
-                       "weight sums) are made there.",
+                       "weight sums, IK chains and cycles, sound paths, and the refusal of "
+                       "version 2 fields in a version 1 file) are made there.",
         "type": "object",
         "required": ["format", "version"],
         "additionalProperties": False,
         "properties": {
             "format": {"const": scene.FORMAT},
-            "version": {"const": scene.VERSION,
-                        "description": "Format version; newer files are refused."},
+            "version": {"enum": list(scene.READ_VERSIONS),
+                        "description": f"Format version; newer files are refused, and "
+                                       f"{scene.VERSION} is written."},
             "fps": _positive(scene.DEFAULT_FPS),
             "frame_start": _number(default=scene.DEFAULT_FRAME_START),
             "frame_end": {**_number(default=scene.DEFAULT_FRAME_END),
@@ -242,7 +324,13 @@ def schema() -> dict:
             "objects": _array(_ref("object"), default=[]),
             "paths": _array(_ref("path"), default=[]),
             "tracks": _array(_ref("track"), default=[]),
+            "markers": _array(_ref("marker"), default=[]),
+            "sound": _nullable(_ref("sound")),
+            "onion": _ref("onion"),
         },
+        # (the nested version 2 fields of a version 1 file are refused by the loader)
+        "if": {"properties": {"version": {"const": 1}}},
+        "then": {"properties": dict.fromkeys(_V2_TOP_KEYS, False)},
         "$defs": {
             "vec2": _array(_number(), minItems=2, maxItems=2),
             "color": _array(_number(0, 1), minItems=3, maxItems=3),
@@ -255,6 +343,12 @@ def schema() -> dict:
             "path": _path(),
             "track": _track(),
             "key": _key(),
+            "physics": _physics(),
+            "target_ref": _target_ref(),
+            "ik": _ik(),
+            "marker": _marker(),
+            "sound": _sound(),
+            "onion": _onion(),
         },
     }
 

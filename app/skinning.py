@@ -137,6 +137,16 @@ def auto_skin(doc, mesh: str, armature: str, falloff: float = 4.0):
     assign it to ``doc.object(mesh).skin`` (through an undoable command in the
     editor) and rebuild the scene evaluator.
     """
+    return _skin(doc, mesh, armature, lambda v, s: auto_weights(v, s, falloff=falloff))
+
+
+def rigid_skin(doc, mesh: str, armature: str):
+    """As :func:`auto_skin`, with :func:`rigid_weights`: each vertex follows its nearest
+    bone only (rods, shells, anything that must not bend)."""
+    return _skin(doc, mesh, armature, rigid_weights)
+
+
+def _skin(doc, mesh: str, armature: str, weigh):
     from app.document import Skin
     from app.scene import SceneEvaluator
 
@@ -148,9 +158,113 @@ def auto_skin(doc, mesh: str, armature: str, falloff: float = 4.0):
     if not doc.object(armature).bones:
         raise ValueError(f"armature {armature!r} has no bones")
     segments = SceneEvaluator(doc).rest_segments(armature)
-    joints, weights = auto_weights(np.asarray(target.vertices), segments, falloff=falloff)
+    joints, weights = weigh(np.asarray(target.vertices), segments)
     return Skin(
         armature=armature,
         joints=[tuple(int(j) for j in row) for row in joints],
         weights=[tuple(float(w) for w in row) for row in weights],
     )
+
+
+# ---------------------------------------------------------------------------
+# Rigid weights and weight painting
+# ---------------------------------------------------------------------------
+
+
+def rigid_weights(
+    vertices: np.ndarray, bones_world_segments: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Every vertex bound to its nearest bone only (weight 1), as rigid parts need.
+
+    Same inputs and outputs as :func:`auto_weights`; a vertex equally near two
+    bones takes the first of them (bone order), so the result never depends on
+    floating-point noise in the order of the segments.
+    """
+    segments = np.asarray(bones_world_segments, dtype=np.float64)
+    if segments.ndim != 3 or segments.shape[1:] != (2, 2) or len(segments) == 0:
+        raise ValueError("bones_world_segments must have shape (n_bones, 2, 2), n_bones >= 1")
+    distances = point_segment_distances(vertices, segments)
+    nearest = np.argmin(distances, axis=1)  # argmin takes the first of equal minima
+    n = distances.shape[0]
+    joints = np.zeros((n, MAX_INFLUENCES), dtype=np.int64)
+    weights = np.zeros((n, MAX_INFLUENCES), dtype=np.float64)
+    joints[:, 0] = nearest
+    weights[:, 0] = 1.0
+    return joints, weights
+
+
+def dense_weights(joints, weights, n_bones: int) -> np.ndarray:
+    """(n_vert, 4) joint / weight rows as one (n_vert, n_bones) weight per bone."""
+    joints = np.asarray(joints, dtype=np.intp).reshape(-1, MAX_INFLUENCES)
+    weights = np.asarray(weights, dtype=np.float64).reshape(-1, MAX_INFLUENCES)
+    dense = np.zeros((len(joints), n_bones))
+    rows = np.repeat(np.arange(len(joints)), MAX_INFLUENCES)
+    np.add.at(dense, (rows, np.clip(joints.ravel(), 0, n_bones - 1)), weights.ravel())
+    return dense
+
+
+def pack_weights(dense: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The four strongest bones of each row, normalised to sum 1 (as the format stores
+    them); a row with no weight at all goes wholly to bone 0."""
+    dense = np.asarray(dense, dtype=np.float64)
+    n, n_bones = dense.shape
+    k = min(MAX_INFLUENCES, n_bones)
+    order = np.argsort(-dense, axis=1, kind="stable")[:, :k]
+    kept = np.take_along_axis(dense, order, axis=1)
+    total = kept.sum(axis=1, keepdims=True)
+    empty = total[:, 0] <= 0
+    kept[empty] = 0.0
+    kept[empty, 0] = 1.0
+    order[empty, 0] = 0
+    total[empty] = 1.0
+    joints = np.zeros((n, MAX_INFLUENCES), dtype=np.int64)
+    weights = np.zeros((n, MAX_INFLUENCES), dtype=np.float64)
+    joints[:, :k] = order
+    weights[:, :k] = kept / total
+    return joints, weights
+
+
+def vertex_neighbours(n_vertices: int, triangles) -> list[np.ndarray]:
+    """For each vertex, the vertices it shares a triangle edge with."""
+    tris = np.asarray(triangles, dtype=np.intp).reshape(-1, 3)
+    links: list[set[int]] = [set() for _ in range(n_vertices)]
+    for a, b, c in tris:
+        links[a].update((b, c))
+        links[b].update((a, c))
+        links[c].update((a, b))
+    return [np.fromiter(sorted(s), dtype=np.intp) for s in links]
+
+
+def paint_weights(dense: np.ndarray, bone: int, strength: np.ndarray, mode: str,
+                  neighbours: list[np.ndarray] | None = None) -> np.ndarray:
+    """One brush dab on per-bone weights; rows stay normalised.
+
+    ``strength`` (n_vert,) in 0..1 is the brush at each vertex (0 outside it).
+    ``add`` moves the bone's weight towards 1 by that fraction, ``subtract``
+    towards 0; the other bones share the rest in their old proportions (a
+    vertex with no other bone keeps its weight: there is no one to give it to).
+    ``smooth`` blends each touched row towards the mean of its neighbours' rows.
+    """
+    dense = np.array(dense, dtype=np.float64)
+    s = np.clip(np.asarray(strength, dtype=np.float64), 0.0, 1.0)
+    if mode == "smooth":
+        if neighbours is None:
+            raise ValueError("smooth needs the vertex neighbours")
+        means = np.array([dense[nb].mean(axis=0) if len(nb) else dense[i]
+                          for i, nb in enumerate(neighbours)])
+        out = (1 - s[:, None]) * dense + s[:, None] * means
+    elif mode in ("add", "subtract"):
+        old = dense[:, bone]
+        goal = 1.0 if mode == "add" else 0.0
+        new = old + (goal - old) * s
+        others = dense.sum(axis=1) - old
+        out = dense.copy()
+        has_others = others > 1e-12
+        scale = np.where(has_others, (1.0 - new) / np.where(has_others, others, 1.0), 0.0)
+        out *= scale[:, None]
+        out[:, bone] = np.where(has_others | (mode == "add"), new, old)
+        out[~has_others & (mode == "add"), bone] = 1.0
+    else:
+        raise ValueError(f"unknown paint mode {mode!r}")
+    total = out.sum(axis=1, keepdims=True)
+    return np.where(total > 0, out / np.where(total > 0, total, 1.0), out)

@@ -51,6 +51,7 @@ from app.strict_json import (
 # stay importable from this module.
 from app.vocabulary import (
     BONE_PROPERTIES,
+    DEFAULT_ANCHOR,
     DEFAULT_BACKGROUND,
     DEFAULT_BONE_LENGTH,
     DEFAULT_CAMERA_CENTER,
@@ -59,15 +60,27 @@ from app.vocabulary import (
     DEFAULT_FPS,
     DEFAULT_FRAME_END,
     DEFAULT_FRAME_START,
+    DEFAULT_IK,
+    DEFAULT_ONION,
+    DEFAULT_PHYSICS,
     DEFAULT_RADIUS,
     DEFAULT_SIZE,
+    DEFAULT_SOUND_VOLUME,
     DEFAULT_TENSION,
     FORMAT,
+    IK_BENDS,
     JOINT_TYPES,
+    MAX_ONION_GHOSTS,
+    MAX_PHYSICS_STEP,
+    MIN_PHYSICS_STEP,
     OBJECT_KINDS,
     OBJECT_PROPERTIES,
+    ONION_MODES,
     PATH_KINDS,
+    READ_VERSIONS,
+    TARGET_REF_KINDS,
     VERSION,
+    VERSION_2_PROPERTIES,
     parse_target,
 )
 from spline.vocabulary import (
@@ -75,6 +88,7 @@ from spline.vocabulary import (
     CYCLE_MODES,
     CYCLE_SIDES,
     DEFAULT_CYCLE_MODE,
+    DEFAULT_KEY_TYPE,
     DERIVED_HANDLE_TYPES,
     EASING_PARAMETERS,
     EASINGS,
@@ -82,6 +96,7 @@ from spline.vocabulary import (
     HANDLE_TYPES,
     INTERPOLATIONS,
     KEY_DEFAULTS,
+    KEY_TYPES,
     TRACK_DEFAULTS,
 )
 
@@ -92,11 +107,11 @@ INFLUENCES = 4
 
 _TOP_KEYS = (
     "format", "version", "fps", "frame_start", "frame_end", "background",
-    "camera", "objects", "paths", "tracks",
+    "camera", "objects", "paths", "tracks", "markers", "sound", "onion",
 )
 _COMMON_OBJECT_KEYS = (
-    "name", "kind", "parent", "color", "z", *OBJECT_PROPERTIES,
-    "auto_stretch", "follow_path",
+    "name", "kind", "parent", "color", "z", "anchor", *OBJECT_PROPERTIES,
+    "auto_stretch", "follow_path", "physics",
 )
 _KIND_KEYS: dict[str, tuple[str, ...]] = {
     "empty": (),
@@ -106,14 +121,24 @@ _KIND_KEYS: dict[str, tuple[str, ...]] = {
     "mesh": ("vertices", "triangles", "uvs", "texture", "skin"),
     "armature": ("bones",),
 }
-_BONE_KEYS = ("name", "parent", "head", "length", "rest_rotation", *BONE_PROPERTIES)
+_BONE_KEYS = ("name", "parent", "head", "length", "rest_rotation", *BONE_PROPERTIES,
+              "ik", "physics")
 _PATH_KEYS: dict[str, tuple[str, ...]] = {
     "bezier": ("name", "kind", "points", "joints", "closed"),
     "hermite": ("name", "kind", "points", "tangents", "closed"),
     "catmull_rom": ("name", "kind", "points", "tension", "closed"),
 }
 _TRACK_KEYS = ("target", "extrapolation", "cycles", "auto_smoothing", "keys")
-_KEY_KEYS = ("frame", "value", *KEY_DEFAULTS)
+_KEY_KEYS = ("frame", "value", *KEY_DEFAULTS, "type")
+
+# Fields that version 2 added: a version 1 file that has one is refused (it was not
+# written by an Inbetween that knew the field, so what it means there is unknown).
+_V2_TOP_KEYS = ("markers", "sound", "onion")
+_V2_OBJECT_KEYS = ("anchor", "physics", *VERSION_2_PROPERTIES)
+_V2_BONE_KEYS = ("ik", "physics", *VERSION_2_PROPERTIES)
+_V2_KEY_KEYS = ("type",)
+_SOUND_KEYS = ("path", "offset", "volume")
+_MARKER_KEYS = ("name", "frame")
 
 
 # ---------------------------------------------------------------------------
@@ -333,6 +358,81 @@ _vec2 = _fixed(_number, 2, "[x, y]")
 _color = _fixed(_unit, 3, "[r, g, b]")
 
 
+def _at_least_one(value: Any, path: str) -> int:
+    count = _index(value, path)
+    if count < 1:
+        raise _Bad(path, f"must be an integer >= 1 (got {count})")
+    return count
+
+
+def _ghost_count(value: Any, path: str) -> int:
+    count = _index(value, path)
+    if count > MAX_ONION_GHOSTS:
+        raise _Bad(path, f"must be at most {MAX_ONION_GHOSTS} ghosts (got {count})")
+    return count
+
+
+def _bend(value: Any, path: str) -> int:
+    if isinstance(value, float) and value.is_integer():
+        value = int(value)  # (as _index: 1.0 is 1)
+    if isinstance(value, bool) or value not in IK_BENDS:
+        number = isinstance(value, (int, float)) and not isinstance(value, bool)
+        shown = repr(value) if number else _json_type(value)
+        raise _Bad(path, f"must be 1 (counter-clockwise) or -1 (clockwise) (got {shown})")
+    return value
+
+
+def _physics_step(value: Any, path: str) -> float:
+    result = _number(value, path)
+    if not MIN_PHYSICS_STEP <= result <= MAX_PHYSICS_STEP:
+        raise _Bad(path, f"must be between {MIN_PHYSICS_STEP:g} and {MAX_PHYSICS_STEP:g} "
+                         f"substeps per second (got {result!r})")
+    return result
+
+
+def _label(value: Any, path: str) -> str:
+    text = _string(value, path)
+    if not text.strip():
+        raise _Bad(path, "must be a non-empty name")
+    return text
+
+
+def _target_ref(value: Any, path: str) -> dict:
+    """An IK target or pole: ``{"object": NAME}`` or ``{"bone": NAME}`` (names checked later)."""
+    shape = 'must be {"object": NAME} or {"bone": NAME}'
+    if not isinstance(value, dict):
+        raise _Bad(path, f"{shape} (got {_json_type(value)})")
+    if len(value) != 1 or next(iter(value)) not in TARGET_REF_KINDS:
+        fields = ", ".join(map(_printable, value)) or "no field"
+        raise _Bad(path, f"{shape}: exactly one field (got {fields})")
+    kind = next(iter(value))
+    return {kind: _name(value[kind], _join(path, kind))}
+
+
+#: A folder that does not exist: :func:`_relative_file` asks
+#: :func:`app.safe_io.resolve_inside` about a name alone, with no file system under it
+#: (the document's own folder is not known to the checker; loaders of the file
+#: resolve it again, inside that folder, symlinks included).
+_NOWHERE = "/inbetween-document-folder"
+
+
+def _relative_file(value: Any, path: str) -> str:
+    """A file name relative to the document's folder that cannot lead outside it."""
+    from app.safe_io import UnsafePathError, resolve_inside
+
+    text = _string(value, path)
+    if not text.strip():
+        raise _Bad(path, "must be a non-empty file name")
+    try:
+        resolve_inside(_NOWHERE, text)
+    except UnsafePathError as err:
+        reason = str(err)
+        if "leads outside" in reason:
+            reason = f"'{text}' leads outside the document's folder"
+        raise _Bad(path, reason) from None
+    return text
+
+
 def _list_of(convert: Callable[[Any, str], Any], min_items: int = 0,
              plain: Callable[[list], list | None] | None = None):
     """Check every item with ``convert``; ``plain`` (see :func:`_plain_rows`) may give
@@ -413,6 +513,12 @@ def _rows_off_one(rows: list[list[float]]) -> list[int]:
     return [int(i) for i in maybe if abs(math.fsum(rows[i]) - 1.0) > WEIGHT_SUM_TOLERANCE]
 
 
+#: Checks of the animatable properties' static values that are not plain numbers.
+_PROPERTY_CHECKS: dict[str, Callable[[Any, str], Any]] = {
+    "opacity": _unit, "squash": _positive, "physics_mix": _unit, "ik_mix": _unit,
+}
+
+
 # ---------------------------------------------------------------------------
 # The walk
 # ---------------------------------------------------------------------------
@@ -427,6 +533,10 @@ class _Checker:
         self.errors: list[DocumentError] = []
         # JSON path of each checked item (skipped bad items shift list indices)
         self.where: dict[int, str] = {}
+        # The file's version (fields newer than it are refused); a lone track is
+        # checked as the newest version's.
+        self.version = VERSION
+        self.key_fields = _KEY_FIELDS
 
     # -- reporting ---------------------------------------------------------
 
@@ -435,6 +545,15 @@ class _Checker:
         if not self.collect:
             raise error
         self.errors.append(error)
+
+    def newer_fields(self, value: dict, path: str, names: tuple[str, ...]) -> None:
+        """Report each of ``names`` that ``value`` has, when the file predates them."""
+        if self.version >= 2:
+            return
+        for name in names:
+            if name in value:
+                self.report(_join(path, name), f"is a version 2 field (this file says "
+                                               f'"version": {self.version})')
 
     def field(self, obj: dict, key: str, path: str, convert, default: Any = _REQUIRED) -> Any:
         """Read ``obj[key]`` through ``convert``; missing optional fields give ``default``."""
@@ -505,10 +624,15 @@ class _Checker:
             self.report("", f"was written by a newer Inbetween (version {version}); "
                             f"this one reads version {VERSION}")
             raise _SkipItem
-        if version < 1:
-            self.report("version", f"must be {VERSION} (got {version})")
+        if version not in READ_VERSIONS:
+            self.report("version", f"must be {' or '.join(map(str, READ_VERSIONS))} "
+                                   f"(got {version})")
             raise _SkipItem
+        self.version = version
+        if version < 2:
+            self.key_fields = _KEY_FIELDS_V1
         self.mapping(data, "", _TOP_KEYS, "the document")
+        self.newer_fields(data, "", _V2_TOP_KEYS)
 
         out: dict[str, Any] = {"format": FORMAT, "version": VERSION}
         out["fps"] = self.field(data, "fps", "", _positive, DEFAULT_FPS)
@@ -523,8 +647,79 @@ class _Checker:
         out["objects"] = self.items(data, "objects", "", self.object)
         out["paths"] = self.items(data, "paths", "", self.path)
         out["tracks"] = self.items(data, "tracks", "", self.track)
+        out["markers"] = self.items(data, "markers", "", self.marker)
+        out["sound"] = self.field(data, "sound", "", self.sound(start), None)
+        out["onion"] = self.onion(data)
         self.cross_check(out)
         return out
+
+    def marker(self, value: Any, path: str) -> dict:
+        self.mapping(value, path, _MARKER_KEYS, "a marker")
+        return {"name": self.field(value, "name", path, _label),
+                "frame": self.field(value, "frame", path, _number)}
+
+    def sound(self, frame_start: float):
+        def convert(value: Any, path: str) -> dict | None:
+            if value is None:
+                return None
+            try:
+                self.mapping(value, path, _SOUND_KEYS, "the sound")
+                return {
+                    "path": self.field(value, "path", path, _relative_file),
+                    # (the default: the sound starts with the scene)
+                    "offset": self.field(value, "offset", path, _number, frame_start),
+                    "volume": self.field(value, "volume", path, _unit, DEFAULT_SOUND_VOLUME),
+                }
+            except _SkipItem:
+                return None
+
+        return convert
+
+    def onion(self, data: dict) -> dict:
+        default = {k: list(v) if isinstance(v, tuple) else v for k, v in DEFAULT_ONION.items()}
+        if "onion" not in data:
+            return default
+        try:
+            given = self.mapping(data["onion"], "onion", tuple(DEFAULT_ONION), "the onion skins")
+        except _SkipItem:
+            return default
+        checks = {"before": _ghost_count, "after": _ghost_count, "step": _at_least_one,
+                  "mode": _enum(ONION_MODES), "before_color": _color, "after_color": _color,
+                  "opacity": _unit, "falloff": _boolean}
+        return {name: self.field(given, name, "onion", checks[name], default[name])
+                for name in DEFAULT_ONION}
+
+    def physics(self, value: Any, path: str) -> dict | None:
+        """A PhysicsSettings dict (an object's or a bone's ``physics``), or None."""
+        if value is None:
+            return None
+        try:
+            self.mapping(value, path, tuple(DEFAULT_PHYSICS), "physics settings")
+        except _SkipItem:
+            return None
+        checks = {"inertia": _unit, "strength": _non_negative, "damping": _unit,
+                  "mass": _positive, "gravity": _number, "wind": _number,
+                  "step": _physics_step}
+        return {name: self.field(value, name, path, checks[name], default)
+                for name, default in DEFAULT_PHYSICS.items()}
+
+    def ik(self, value: Any, path: str) -> dict | None:
+        """A bone's IK constraint (its names are checked with the armature's bones)."""
+        if value is None:
+            return None
+        try:
+            self.mapping(value, path, ("target", *DEFAULT_IK), "an IK constraint")
+            target = self.field(value, "target", path, _target_ref)
+        except _SkipItem:
+            return None
+        d = DEFAULT_IK
+        return {
+            "target": target,
+            "chain": self.field(value, "chain", path, _at_least_one, d["chain"]),
+            "bend": self.field(value, "bend", path, _bend, d["bend"]),
+            "pole": self.field(value, "pole", path, _optional(_target_ref), d["pole"]),
+            "stretch": self.field(value, "stretch", path, _boolean, d["stretch"]),
+        }
 
     def camera(self, data: dict) -> dict:
         default = {"center": list(DEFAULT_CAMERA_CENTER), "height": DEFAULT_CAMERA_HEIGHT}
@@ -550,16 +745,19 @@ class _Checker:
         kind = self.field(value, "kind", path, _enum(OBJECT_KINDS)) if "kind" in value else "empty"
         allowed = _COMMON_OBJECT_KEYS + _KIND_KEYS[kind]
         self.mapping(value, path, allowed, f"a {kind} object")
+        self.newer_fields(value, path, _V2_OBJECT_KEYS)
 
         out: dict[str, Any] = {"name": name, "kind": kind}
         out["parent"] = self.field(value, "parent", path, _optional(_name), None)
         out["color"] = self.field(value, "color", path, _color, list(DEFAULT_COLOR))
         out["z"] = self.field(value, "z", path, _number, 0.0)
-        checks = {"opacity": _unit, "squash": _positive}
+        out["anchor"] = self.field(value, "anchor", path, _vec2, list(DEFAULT_ANCHOR))
         for prop, default in OBJECT_PROPERTIES.items():
-            out[prop] = self.field(value, prop, path, checks.get(prop, _number), default)
+            out[prop] = self.field(value, prop, path, _PROPERTY_CHECKS.get(prop, _number),
+                                   default)
         out["auto_stretch"] = self.field(value, "auto_stretch", path, _non_negative, 0.0)
         out["follow_path"] = self.field(value, "follow_path", path, self.follow_path, None)
+        out["physics"] = self.field(value, "physics", path, self.physics, None)
         getattr(self, f"kind_{kind}")(value, path, out)
         return out
 
@@ -657,12 +855,98 @@ class _Checker:
                 self.report(f"{where}[{i}].parent", f"{reason} ({parent!r})")
             seen.add(bone["name"])
         out["bones"] = bones
+        self.check_ik(bones, where)
+
+    def check_ik(self, bones: list[dict], where: str) -> None:
+        """Chain lengths, bone names and cycles of an armature's IK constraints.
+
+        A chain is its end bone (the one carrying ``ik``) and ``chain - 1`` of its
+        ancestors. The chain's root turns everything below it, so a target or pole
+        bone at or below the root would move with the solution it steers: refused,
+        as is a loop of constraints each aiming at a bone another one moves.
+        """
+        parent_of = {bone["name"]: bone["parent"] for bone in bones}
+
+        def ancestry(name: str) -> list[str]:
+            """The bone, its parent, ... up to the root (a bad parent ends the walk)."""
+            line: dict[str, None] = {}  # (a dict: ordered, and O(1) to ask)
+            while name in parent_of and name not in line:
+                line[name] = None
+                name = parent_of[name]
+            return list(line)
+
+        constraints: dict[str, tuple[str, str, list[str]]] = {}  # end: (path, root, aims)
+        for i, bone in enumerate(bones):
+            ik = bone["ik"]
+            if ik is None:
+                continue
+            path = f"{where}[{i}].ik"
+            line = ancestry(bone["name"])
+            if ik["chain"] > len(line):
+                self.report(f"{path}.chain", f"is {ik['chain']}, longer than the bone's "
+                                             f"ancestry ({len(line)} bone"
+                                             f"{'s' * (len(line) != 1)}: "
+                                             f"{' -> '.join(line)})")
+                continue
+            chain = line[:ik["chain"]]
+            aims, sound = [], True
+            for side in ("target", "pole"):
+                ref = ik[side]
+                if ref is None or "bone" not in ref:
+                    continue
+                name = ref["bone"]
+                if name not in parent_of:
+                    self.report(f"{path}.{side}.bone", f"names no bone of this armature "
+                                                       f"({name!r})" + _known(list(parent_of)))
+                    sound = False
+                elif chain[-1] in ancestry(name):
+                    place = "in the IK chain" if name in chain else "below the IK chain's root"
+                    self.report(f"{path}.{side}.bone",
+                                f"{name!r} is {place} ({' -> '.join(reversed(chain))}), so "
+                                "it moves with the pose it is to steer")
+                    sound = False
+                else:
+                    aims.append(name)
+            if sound:
+                constraints[bone["name"]] = (path, chain[-1], aims)
+        self.check_ik_cycles(constraints, ancestry)
+
+    def check_ik_cycles(self, constraints: dict[str, tuple[str, str, list[str]]],
+                        ancestry: Callable[[str], list[str]]) -> None:
+        """Report the first loop of IK constraints that aim at bones each other moves."""
+        # c -> d: a bone c aims at lies at or below d's chain root, so d's solution
+        # must be known before c's can be computed.
+        moved_by = {end: {name for aim in aims for name in ancestry(aim)}
+                    for end, (_, _, aims) in constraints.items()}
+        after = {end: [other for other, (_, root, _) in constraints.items()
+                       if other != end and root in moved_by[end]]
+                 for end in constraints}
+        done: set[str] = set()
+        for start in constraints:
+            stack, on_stack = [(start, iter(after[start]))], [start]
+            while stack and start not in done:
+                node, edges = stack[-1]
+                nxt = next(edges, None)
+                if nxt is None:
+                    stack.pop()
+                    on_stack.pop()
+                    done.add(node)
+                elif nxt in on_stack:
+                    loop = on_stack[on_stack.index(nxt):] + [nxt]
+                    self.report(f"{constraints[nxt][0]}.target",
+                                "IK cycle: " + " -> ".join(loop) + " (each chain aims at a "
+                                "bone the next one moves)")
+                    return
+                elif nxt not in done:
+                    stack.append((nxt, iter(after[nxt])))
+                    on_stack.append(nxt)
 
     def bone(self, value: Any, path: str) -> dict:
         if not isinstance(value, dict):
             self.report(path, f"must be an object (got {_json_type(value)})")
             raise _SkipItem
         self.mapping(value, path, _BONE_KEYS, "a bone")
+        self.newer_fields(value, path, _V2_BONE_KEYS)
         out = {
             "name": self.field(value, "name", path, _name),
             "parent": self.field(value, "parent", path, _optional(_name), None),
@@ -671,7 +955,10 @@ class _Checker:
             "rest_rotation": self.field(value, "rest_rotation", path, _number, 0.0),
         }
         for prop, default in BONE_PROPERTIES.items():
-            out[prop] = self.field(value, prop, path, _number, default)
+            out[prop] = self.field(value, prop, path, _PROPERTY_CHECKS.get(prop, _number),
+                                   default)
+        out["ik"] = self.field(value, "ik", path, self.ik, None)
+        out["physics"] = self.field(value, "physics", path, self.physics, None)
         return out
 
     # -- paths -------------------------------------------------------------------
@@ -740,7 +1027,7 @@ class _Checker:
             raise _SkipItem
         keys = []
         for i, item in enumerate(value["keys"]):
-            checked = _plain_key(item)
+            checked = _plain_key(item, self.key_fields)
             if checked is None:  # something to report: the full check says what
                 try:
                     checked = self.key(item, f"{where}[{i}]")
@@ -768,6 +1055,7 @@ class _Checker:
             self.report(path, f"must be an object (got {_json_type(value)})")
             raise _SkipItem
         self.mapping(value, path, _KEY_KEYS, "a key")
+        self.newer_fields(value, path, _V2_KEY_KEYS)
         out: dict[str, Any] = {
             "frame": self.field(value, "frame", path, _number),
             "value": self.field(value, "value", path, _number),
@@ -792,6 +1080,7 @@ class _Checker:
             out[f"handle_{side}"] = None if kind in DERIVED_HANDLE_TYPES else handle
         for param in EASING_PARAMETERS:
             out[param] = self.field(value, param, path, _number, d[param])
+        out["type"] = self.field(value, "type", path, _enum(KEY_TYPES), DEFAULT_KEY_TYPE)
         return out
 
     # -- references between parts ------------------------------------------------
@@ -824,6 +1113,8 @@ class _Checker:
             skin = obj.get("skin")
             if skin is not None:
                 self.check_skin(skin, f"{where}.skin", by_name)
+            for bone in obj.get("bones", ()):
+                self.check_ik_objects(obj, bone, by_name)
         self.check_parent_cycles(objects, by_name)
 
         seen_targets: dict[str, str] = {}
@@ -832,11 +1123,31 @@ class _Checker:
             reason = target_problem(track["target"], by_name)
             if reason:
                 self.report(where, reason)
+            elif self.version < 2 and parse_target(track["target"])[2] in VERSION_2_PROPERTIES:
+                self.report(where, f"{parse_target(track['target'])[2]!r} is a version 2 "
+                                   f'property (this file says "version": {self.version})')
             if track["target"] in seen_targets:
                 self.report(where, f"duplicate track for {track['target']!r} "
                                    f"(also {seen_targets[track['target']]})")
             else:
                 seen_targets[track["target"]] = self.where[id(track)]
+
+    def check_ik_objects(self, armature: dict, bone: dict, by_name: dict[str, dict]) -> None:
+        """The objects a bone's IK target and pole name exist and are not its armature."""
+        ik = bone["ik"]
+        if ik is None:
+            return
+        for side in ("target", "pole"):
+            ref = ik[side]
+            if ref is None or "object" not in ref:
+                continue
+            where = f"{self.where[id(bone)]}.ik.{side}.object"
+            name = ref["object"]
+            if name not in by_name:
+                self.report(where, f"names no object ({name!r})" + _known(sorted(by_name)))
+            elif name == armature["name"]:
+                self.report(where, f"{name!r} is the armature itself (its bones would aim at "
+                                   "the point they move); name a bone of it instead")
 
     def check_skin(self, skin: dict, where: str, by_name: dict[str, dict]) -> None:
         armature = by_name.get(skin["armature"])
@@ -876,12 +1187,15 @@ class _Checker:
             settled.update(walk)
 
 
-_KEY_TEMPLATE: dict[str, Any] = {"frame": None, "value": None, **KEY_DEFAULTS}
+_KEY_TEMPLATE: dict[str, Any] = {"frame": None, "value": None, **KEY_DEFAULTS,
+                                 "type": DEFAULT_KEY_TYPE}
 _KEY_FIELDS = frozenset(_KEY_KEYS)
+#: A version 1 key's fields (its "type" is the default).
+_KEY_FIELDS_V1 = _KEY_FIELDS - frozenset(_V2_KEY_KEYS)
 _KEY_NUMBERS = ("frame", "value", *EASING_PARAMETERS)
 _KEY_CHOICES = (("interpolation", frozenset(INTERPOLATIONS)), ("easing", frozenset(EASINGS)),
                 ("handle_left_type", frozenset(HANDLE_TYPES)),
-                ("handle_right_type", frozenset(HANDLE_TYPES)))
+                ("handle_right_type", frozenset(HANDLE_TYPES)), ("type", frozenset(KEY_TYPES)))
 _DERIVED = frozenset(DERIVED_HANDLE_TYPES)
 
 
@@ -890,14 +1204,14 @@ def _plain_number(value: Any) -> bool:
     return (kind is float or kind is int) and -MAX_MAGNITUDE <= value <= MAX_MAGNITUDE
 
 
-def _plain_key(value: Any) -> dict | None:
+def _plain_key(value: Any, fields: frozenset = _KEY_FIELDS) -> dict | None:
     """What :meth:`_Checker.key` returns for ``value``, when the key has nothing to
     report; None otherwise (the full check then finds and words the problem).
 
     Keys are most of a document (a long track has a million), and the full
     check costs a dozen calls per key; this one is a few dict operations.
     """
-    if type(value) is not dict or not _KEY_FIELDS.issuperset(value):
+    if type(value) is not dict or not fields.issuperset(value):
         return None
     out = _KEY_TEMPLATE.copy()
     out.update(value)  # the template's order is the canonical order

@@ -21,7 +21,10 @@ from types import MappingProxyType
 
 #: The document's ``format`` and the newest ``version`` this Inbetween reads and writes.
 FORMAT = "inbetween"
-VERSION = 1
+VERSION = 2
+#: Every ``version`` this Inbetween reads (an older file is read as the newest with
+#: every field it lacks at its default; saving always writes :data:`VERSION`).
+READ_VERSIONS = (1, 2)
 
 # --- kinds -----------------------------------------------------------------------
 
@@ -43,6 +46,8 @@ OBJECT_PROPERTIES = MappingProxyType({
     "opacity": 1.0,
     "squash": 1.0,
     "path_offset": 0.0,
+    # (version 2) how much of the object's physics (secondary motion) applies: 0 none, 1 all
+    "physics_mix": 1.0,
 })
 #: Animatable properties of every bone, with their static defaults.  Read-only.
 BONE_PROPERTIES = MappingProxyType({
@@ -51,7 +56,12 @@ BONE_PROPERTIES = MappingProxyType({
     "rotation": 0.0,
     "scale.x": 1.0,
     "scale.y": 1.0,
+    # (version 2) IK against FK (0 = FK pose only, 1 = the IK solution) and the physics mix
+    "ik_mix": 1.0,
+    "physics_mix": 1.0,
 })
+#: Animatable properties that version 2 added (a version 1 file cannot name them).
+VERSION_2_PROPERTIES = ("physics_mix", "ik_mix")
 #: An object's (and a bone's) transform: Blender's "Location, Rotation & Scale" keying set.
 TRANSFORM_PROPERTIES = ("location.x", "location.y", "rotation", "scale.x", "scale.y")
 #: Object properties whose keys move or deform the object on screen (all but
@@ -82,6 +92,48 @@ DEFAULT_BONE_LENGTH = 1.0
 #: A catmull_rom path's tension.
 DEFAULT_TENSION = 0.5
 
+# --- version 2: pivots, physics, IK, markers, sound, onion skins -------------------
+
+#: An object's pivot, in its own unrotated, unscaled coordinates (``location`` places it).
+DEFAULT_ANCHOR = (0.0, 0.0)
+#: A PhysicsSettings dict's fields, in the document's order, with their defaults.  Read-only.
+DEFAULT_PHYSICS = MappingProxyType({
+    "inertia": 0.5,
+    "strength": 100.0,
+    "damping": 0.85,
+    "mass": 1.0,
+    "gravity": 0.0,
+    "wind": 0.0,
+    "step": 60.0,
+})
+#: Substeps per second of the physics integration (``step``): at least / at most.
+MIN_PHYSICS_STEP = 1.0
+MAX_PHYSICS_STEP = 1000.0
+#: What an IK target or pole names: an object (its world location) or a bone of the
+#: same armature (its world head).
+TARGET_REF_KINDS = ("object", "bone")
+#: The elbow's side: +1 counter-clockwise (Spine's bendPositive), -1 clockwise.
+IK_BENDS = (1, -1)
+#: An IK constraint's fields after its (required) ``target``, with their defaults.  Read-only.
+DEFAULT_IK = MappingProxyType({"chain": 1, "bend": 1, "pole": None, "stretch": False})
+#: A sound's volume where the file gives none (its ``offset`` defaults to ``frame_start``).
+DEFAULT_SOUND_VOLUME = 1.0
+#: Where onion-skin ghosts are: every ``step`` frames, or at the neighbouring keyframes.
+ONION_MODES = ("frames", "keyframes")
+#: The most ghosts on either side (``before`` / ``after``).
+MAX_ONION_GHOSTS = 50
+#: The document's onion-skin settings, in the document's order, with their defaults.  Read-only.
+DEFAULT_ONION = MappingProxyType({
+    "before": 2,
+    "after": 2,
+    "step": 1,
+    "mode": "frames",
+    "before_color": (0.9, 0.35, 0.3),
+    "after_color": (0.3, 0.8, 0.4),
+    "opacity": 0.5,
+    "falloff": True,
+})
+
 # --- track targets ----------------------------------------------------------------
 
 
@@ -109,4 +161,7 @@ __all__ = [
     "DEFAULT_FPS", "DEFAULT_FRAME_START", "DEFAULT_FRAME_END", "DEFAULT_BACKGROUND",
     "DEFAULT_CAMERA_CENTER", "DEFAULT_CAMERA_HEIGHT", "DEFAULT_COLOR", "DEFAULT_RADIUS",
     "DEFAULT_SIZE", "DEFAULT_BONE_LENGTH", "DEFAULT_TENSION", "parse_target",
+    "READ_VERSIONS", "VERSION_2_PROPERTIES", "DEFAULT_ANCHOR", "DEFAULT_PHYSICS",
+    "MIN_PHYSICS_STEP", "MAX_PHYSICS_STEP", "TARGET_REF_KINDS", "IK_BENDS", "DEFAULT_IK",
+    "DEFAULT_SOUND_VOLUME", "ONION_MODES", "MAX_ONION_GHOSTS", "DEFAULT_ONION",
 ]

@@ -10,12 +10,15 @@ Run: .venv/bin/python bench/bench_editor.py
 
 from __future__ import annotations
 
+import math
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 BALL = ROOT / "assets" / "ball.json"
@@ -148,61 +151,168 @@ def parts(ui) -> None:
     print(f"  UI draw (ImGui, whole window, forced)       : {_ms(gui)}")
 
 
-def key_drag_1000() -> None:
-    from app.document import Document
-    from app.editor import graph_editor
+def large_document():
+    """The large bench scene: 60 shapes, a 20,000-triangle mesh skinned to an 8-bone
+    chain, and 100 tracks of 1,000 keys each (on the shapes' location and rotation)."""
+    sys.path.insert(0, str(ROOT / "bench"))
+    from bench_gpu import many_objects
+    from bench_render import heavy_document
 
-    keys = [{"frame": float(i), "value": float((i * 37) % 11)} for i in range(1, 1001)]
-    doc = Document.from_dict({
-        "format": "inbetween", "version": 1, "frame_start": 1, "frame_end": 1000,
-        "objects": [{"name": "dot", "kind": "circle"}],
-        "tracks": [{"target": "dot/location.y", "keys": keys}],
-    })
-    ui = open_editor(doc=doc)
+    from app.document import Document
+
+    mesh_doc, _triangles = heavy_document(n_curves=0, grid=101, n_bones=8)
+    data = mesh_doc.to_dict()
+    shapes = many_objects(60).to_dict()
+    data["objects"] = data["objects"] + shapes["objects"]
+    frames = np.arange(1.0, 1001.0)
+    tracks = []
+    for i in range(100):
+        name, prop = f"o{i % 60}", ("location.x", "location.y", "rotation")[i // 60 + (i % 2)]
+        wave = np.sin(frames * (0.05 + 0.003 * i)) * (30.0 if prop == "rotation" else 0.5)
+        tracks.append({"target": f"{name}/{prop}",
+                       "keys": [{"frame": float(f), "value": float(v)}
+                                for f, v in zip(frames, wave, strict=True)]})
+    data["tracks"] = data["tracks"] + tracks
+    data["frame_start"], data["frame_end"] = 1, 1000
+    return Document.from_dict(data)
+
+
+SCENES = ("ball", "large")
+CASES = ("playing", "scrubbing", "dragging a key", "dragging a handle", "dragging an object")
+CASE_FRAMES = 60
+
+
+def _open_scene(name: str):
+    ui = open_editor(BALL) if name == "ball" else open_editor(doc=large_document())
     state = ui.state
-    state.selection.select_object("dot")
-    state.selection.active_track = 0
+    owner = "ball_rig" if name == "ball" else "o0"
+    track = next(i for i, t in enumerate(state.doc.tracks) if t.target.startswith(owner + "/")
+                 and not t.target.endswith("squash"))
+    state.selection.select_object(owner)
+    state.selection.active_track = track
     ui.frames(3)
-    ui.move_mouse(*ui.center("panel:Graph Editor"))
-    ui.key("home")
-    ui.frames(2)
-    x, y = graph_editor.key_screen_pos(state, 0, 500)
+    return ui, owner, track
+
+
+class Clock:
+    """Wall and process CPU time of each measured UI frame (GPU work included: llvmpipe
+    runs on this process's threads, so its CPU time is in process_time)."""
+
+    def __init__(self, ui) -> None:
+        self.ui, self.wall, self.cpu = ui, [], []
+        self.after_press = lambda: None  # a check run before the mouse is released
+
+    def frame(self, work) -> None:
+        ctx = self.ui.runner.ctx
+        w0, c0 = time.perf_counter(), time.process_time()
+        work()
+        ctx.finish()  # count the GPU work of the frame, not just its submission
+        self.wall.append(time.perf_counter() - w0)
+        self.cpu.append(time.process_time() - c0)
+
+
+def _drag(ui, clock: Clock, start, offsets) -> None:
+    """Press at ``start``, then time one UI frame per mouse move by each offset."""
+    x, y = start
     ui.move_mouse(x, y)
     ui.mouse_down()
-    ui.move_mouse(x + 6, y)
-    times = []
-    ctx = ui.runner.ctx
-    renders_before = ui.app.viewport.renders
-    partial_before = ui.app.renderer.frames_partial
-    counter = BufferCounter(ctx)
-    with_scene, without_scene = [], []
-    for i in range(60):
-        renders = ui.app.viewport.renders
-        t0 = time.perf_counter()
-        ui.move_mouse(x + 6 + (i % 20), y - (i % 7))
-        ctx.finish()
-        times.append(time.perf_counter() - t0)
-        (with_scene if ui.app.viewport.renders > renders else without_scene).append(times[-1])
+    ui.move_mouse(x + 4, y)  # past the drag threshold: the drag has begun
+    for dx, dy in offsets:
+        clock.frame(lambda dx=dx, dy=dy: ui.move_mouse(x + 4 + dx, y + dy))
+    clock.after_press()
     ui.mouse_up()
-    print(f"dragging a key of a 1,000-key track         : {_ms(times)}   (goal <= 16.7 ms)")
-    # The viewport follows a panel drag every other frame or less often: both kinds.
-    for label, part in (("with a scene render", with_scene), ("without", without_scene)):
-        if part:
-            print(f"  frames {label:<19}: {len(part):2d}, {_ms(part)}")
-    print(f"  viewport renders during the drag: {ui.app.viewport.renders - renders_before} "
-          f"of {len(times)} frames; UI frames drawn in part: "
-          f"{ui.app.renderer.frames_partial - partial_before}; GPU objects created: "
-          f"{counter.created}")
-    print(f"  undo entries after the drag: {state.history.labels[-1:]}")
-    ui.app.shutdown()
-    ui.runner.release()
+    ui.key("z", mods=("ctrl",))  # leave the document as it was for the next case
+
+
+def _wiggle(n: int, amplitude: float = 30.0) -> list[tuple[float, float]]:
+    return [(amplitude * math.sin(i * 0.3), 0.4 * amplitude * math.cos(i * 0.2))
+            for i in range(n)]
+
+
+def run_case(ui, case: str, owner: str, track: int) -> Clock:
+    from app.editor.graph_editor import geometry
+
+    state, clock = ui.state, Clock(ui)
+    start, end = int(state.doc.frame_start), int(state.doc.frame_end)
+    n = CASE_FRAMES
+    if case == "playing":
+        state.playing = True
+        for i in range(n):
+            clock.frame(lambda i=i: (state.set_frame(start + i % (end - start + 1)),
+                                     ui.frames(1)))
+        state.playing = False
+    elif case == "scrubbing":
+        x0, y0, x1, y1 = ui.rect("timeline:ruler")
+        y = (y0 + y1) / 2
+        ui.move_mouse(x0 + 10, y)
+        ui.mouse_down()
+        for i in range(n):
+            t = 0.5 - 0.45 * math.cos(i * math.pi / 20)  # back and forth over the ruler
+            clock.frame(lambda t=t: ui.move_mouse(x0 + 10 + t * (x1 - x0 - 20), y))
+        ui.mouse_up()
+    elif case in ("dragging a key", "dragging a handle"):
+        ui.move_mouse(*ui.center("panel:Graph Editor"))
+        ui.key("home")
+        ui.frames(2)
+        keys = state.fcurve(track).keys
+        k = len(keys) // 2
+        ui.click(geometry.key_screen_pos(state, track, k))  # selected: its handles show
+        ui.frames(2)
+        where = geometry.key_screen_pos(state, track, k) if case == "dragging a key" \
+            else geometry.handle_screen_pos(state, track, k, "right")
+        _drag(ui, clock, where, _wiggle(n, 12.0))
+    else:
+        ui.state.selection.clear_scene()
+        ui.frames(1)
+        shape = "ball" if owner == "ball_rig" else owner  # the ball is what one grabs
+        before = np.array(state.pose.world[owner])
+        where = ui.app.viewport.world_to_screen(np.asarray(before[:2, 2]
+                                                           if shape == owner else
+                                                           state.pose.world[shape][:2, 2]))
+        moved = []
+        clock.after_press = lambda: moved.append(not np.allclose(state.pose.world[owner],
+                                                                 before))
+        _drag(ui, clock, (float(where[0]), float(where[1])), _wiggle(n))
+        if not any(moved):
+            print(f"  (warning: the {case} case moved nothing)")
+    return clock
+
+
+def _figures(values: list[float]) -> tuple[float, float]:
+    v = sorted(values)
+    return statistics.median(v) * 1e3, v[int(0.9 * (len(v) - 1))] * 1e3
+
+
+def interaction_table() -> dict:
+    """Every case on both scenes, printed side by side: wall median / p90 and process
+    CPU median per frame."""
+    results = {}
+    for scene in SCENES:
+        ui, owner, track = _open_scene(scene)
+        for case in CASES:
+            results[(scene, case)] = run_case(ui, case, owner, track)
+        ui.app.shutdown()
+        ui.runner.release()
+    head = "".join(f" | {s:^31}" for s in SCENES)
+    print(f"\n{'1280x720, per UI frame':<22}{head}")
+    print(f"{'':<22}" + " | median  p90  (cpu median)" * len(SCENES))
+    for case in CASES:
+        cells = []
+        for scene in SCENES:
+            c = results[(scene, case)]
+            med, p90 = _figures(c.wall)
+            cells.append(f" | {med:6.1f} {p90:6.1f} ms ({_figures(c.cpu)[0]:5.1f} ms)")
+        print(f"{case:<22}" + "".join(cells))
+    worst = max(_figures(c.wall)[1] for c in results.values())
+    print(f"worst p90: {worst:.1f} ms (goal <= 16.7 ms every case)")
+    return results
 
 
 def main() -> None:
     print(f"start-up to first frame (process, 1280x720): {startup() * 1e3:7.1f} ms   "
           "(goal <= 1500 ms)")
     editor_frames()
-    key_drag_1000()
+    interaction_table()
 
 
 if __name__ == "__main__":

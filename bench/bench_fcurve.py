@@ -7,17 +7,23 @@
     path before the certified inverse table), in the same run, interleaved,
     minimum of each, with the load average (the CPU may be shared);
 (b) 10,000 tracks x 8 keys evaluated at one frame through ``TrackSet``
-    (default keys, and a mix of interpolations, cycles and smoothing modes);
+    (default keys, and a mix of interpolations, cycles and smoothing modes),
+    frame after frame (playback) and at frames in random order (jumps);
     also baking them over 100 frames and packing them;
 (u) ``FCurve.update()`` (sort, clamp, merge, handle recalculation) of one
     1,000-key curve, the editor's cost per mouse move while dragging a key, and
     of 10,000 curves of 8 keys one after the other.
+
+Every time is process CPU time (``time.process_time``: numpy runs these on one
+thread), and the figure compared with a goal is the minimum of many repeats: on
+a machine shared with other jobs, wall-clock medians measure the neighbours.
 
 Run: ``.venv/bin/python bench/bench_fcurve.py`` (scipy comes with the dev extras).
 """
 
 from __future__ import annotations
 
+import itertools
 import os
 import statistics
 import time
@@ -29,11 +35,12 @@ from spline.fcurve_sorted import evaluate_sorted
 
 
 def _times(fn, repeat):
+    """Process CPU times of ``repeat`` calls (not wall time: the machine may be shared)."""
     out = []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         fn()
-        out.append(time.perf_counter() - t0)
+        out.append(time.process_time() - t0)
     return out
 
 
@@ -59,7 +66,7 @@ def _load() -> str:
         return "load average unknown"
 
 
-def bench_one_curve(repeat=15):
+def bench_one_curve(repeat=31):
     fc = _long_curve()
     kx = np.array([k.frame for k in fc.keys])
     samples = np.linspace(kx[0] - 5.0, kx[-1] + 5.0, 1_000_000)
@@ -88,9 +95,9 @@ def bench_one_curve(repeat=15):
         for name, fn in cases.items():
             best[name] = min(best[name], _times(fn, 1)[0])
     ours = best["ours"]
-    line = (f"(a) 1 curve x 1000 auto-clamped keys at 1e6 sorted frames (min of {repeat}, "
-            f"{_load()}): ours {ours * 1e3:.1f} ms (first call {first * 1e3:.0f} ms, second, "
-            f"building the table, {second * 1e3:.0f} ms), Blender's closed form "
+    line = (f"(a) 1 curve x 1000 auto-clamped keys at 1e6 sorted frames (CPU time, min of "
+            f"{repeat}, {_load()}): ours {ours * 1e3:.1f} ms (first call {first * 1e3:.0f} ms, "
+            f"second, building the table, {second * 1e3:.0f} ms), Blender's closed form "
             f"{best['closed form'] * 1e3:.1f} ms")
     if "scipy" in best:
         line += (f", scipy CubicHermiteSpline {best['scipy'] * 1e3:.1f} ms; ratio ours/scipy "
@@ -121,23 +128,28 @@ def _tracks(n_tracks=10_000, n_keys=8, mixed=False, seed=2):
     return curves
 
 
-def bench_trackset(mixed, repeat=51):
+def bench_trackset(mixed, repeat=301):
     curves = _tracks(mixed=mixed)
     t_update = _median_time(lambda: [c.update() for c in curves], 3)
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     ts = TrackSet(curves)
-    t_pack = time.perf_counter() - t0
+    t_pack = time.process_time() - t0
     # frames inside (nearly) every track, the costly case: all tracks start before
-    # frame 12 and 99 % end after frame 30
-    frames = iter(np.linspace(12.0, 30.0, repeat * 2))
-    ts.evaluate_at(next(frames))  # warm-up
-    times = _times(lambda: ts.evaluate_at(next(frames)), repeat)
-    at = min(times)
+    # frame 12 and 99 % end after frame 30.  Playback: successive frames 0.18 apart (a few
+    # hundred tracks change segment per call); jumps: the same frames in random order (no
+    # locality between calls)
+    steps = np.linspace(12.0, 30.0, 101)
     kind = ("mixed interpolations, cycles, both smoothing modes" if mixed
             else "default keys: Bezier, auto-clamped")
-    print(f"(b) {len(curves)} tracks x 8 keys at one frame, {kind} ({_load()}): min "
-          f"{at * 1e3:.3f} ms (median {statistics.median(times) * 1e3:.3f}), ratio to the 1 ms "
-          f"goal {at / 1e-3:.2f}")
+    for label, frames in (("playback", steps),
+                          ("jumps", np.random.default_rng(3).permutation(steps))):
+        frames = itertools.cycle(frames.tolist())
+        ts.evaluate_at(next(frames))  # warm-up
+        times = _times(lambda frames=frames: ts.evaluate_at(next(frames)), repeat)
+        at = min(times)
+        print(f"(b) {len(curves)} tracks x 8 keys at one frame, {kind}, {label} (CPU time, "
+              f"{_load()}): min {at * 1e3:.3f} ms (median {statistics.median(times) * 1e3:.3f}), "
+              f"ratio to the 1 ms goal {at / 1e-3:.2f}")
     bake_frames = np.arange(0.0, 100.0)
     bake = _median_time(lambda: ts.bake(bake_frames), 3)
     print(f"    bake x {bake_frames.size} frames: {bake * 1e3:.0f} ms; packing into the TrackSet "

@@ -28,9 +28,10 @@ _LAZY = {
     "list_presets": "presets",
 }
 # Submodules reachable as attributes of the package (``spline.bases`` after ``import spline``).
-_SUBMODULES = ("bases", "batch", "curve_pack", "easing", "fcurve", "fcurve_kernels",
-               "fcurve_sorted", "fcurve_update", "handles", "path", "presets", "timing",
-               "vocabulary")
+_SUBMODULES = ("angle_filter", "bake", "ballistic", "bases", "batch", "clean", "curve_edit",
+               "curve_pack", "decimate", "easing", "fcurve", "fcurve_kernels", "fcurve_sorted",
+               "fcurve_update", "handles", "path", "presets", "retime", "sliders", "smooth",
+               "timing", "vocabulary")
 
 __all__ = [
     "evaluate", "Key", "FCurve", "TrackSet", "Path2D", "cubic_bezier", "parse_timing_function",

@@ -67,11 +67,13 @@ from .vocabulary import (
     DEFAULT_EXTRAPOLATION,
     DEFAULT_HANDLE_TYPE,
     DEFAULT_INTERPOLATION,
+    DEFAULT_KEY_TYPE,
     DEFAULT_PERIOD,
     EASINGS,
     EXTRAPOLATIONS,
     HANDLE_TYPES,
     INTERPOLATIONS,
+    KEY_TYPES,
     cycle_modes,
 )
 
@@ -101,6 +103,9 @@ class Key:
     back: float = DEFAULT_BACK
     amplitude: float = DEFAULT_AMPLITUDE
     period: float = DEFAULT_PERIOD
+    #: What the key is to the animator (one of KEY_TYPES; the track JSON's ``"type"``).
+    #: Evaluation ignores it, as Blender's does.
+    key_type: str = DEFAULT_KEY_TYPE
     # Blender's keys are created fully selected, so by default the left handle wins the
     # aligned + aligned tie-break (its right handle is turned to oppose the left one).
     select_left_handle: bool = True
@@ -114,7 +119,8 @@ class Key:
             d["handle_left"] = [self.handle_left[0], self.handle_left[1]]
         if self.handle_right is not None:
             d["handle_right"] = [self.handle_right[0], self.handle_right[1]]
-        d.update(back=self.back, amplitude=self.amplitude, period=self.period)
+        d.update(back=self.back, amplitude=self.amplitude, period=self.period,
+                 type=self.key_type)
         return d
 
     @classmethod
@@ -161,6 +167,7 @@ class Key:
             handle_left=point("handle_left"), handle_right=point("handle_right"),
             back=num("back", DEFAULT_BACK), amplitude=num("amplitude", DEFAULT_AMPLITUDE),
             period=num("period", DEFAULT_PERIOD),
+            key_type=choice("type", DEFAULT_KEY_TYPE, KEY_TYPES),
             # runtime selection state (not part of the document format), read when a caller
             # passes it so the aligned + aligned tie-break can follow Blender's selection
             select_left_handle=bool(d.get("select_left_handle", True)),

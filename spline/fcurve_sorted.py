@@ -129,15 +129,99 @@ def _run_cardano(pack, starts, inner, res):
 
 
 def _run_pieces(pack, starts, inner, res):
-    """Piece runs through the certified inverse (:class:`_PieceKernel`)."""
+    """Piece runs through the certified inverse (:class:`_PieceKernel`).
+
+    Per chunk of samples the pieces are a contiguous range of the table (empty
+    pieces included: ``np.repeat`` skips them), so a chunk costs two
+    ``np.repeat`` calls on slices of the table and its arithmetic; the samples
+    per piece and chunk are found for all chunks at once (:class:`_ChunkRuns`).
+    The samples the kernel leaves (uncertifiable pieces, rounding ties) go
+    through the general path in one call.
+    """
     table = _InverseTable.of(pack)
-    # each piece's first sample, kept inside its segment's run (the segment is Blender's)
-    pstart = np.searchsorted(inner, table.x32, side="left")
-    pstart = np.clip(pstart, starts[table.seg], starts[table.seg + 1])
-    pstart[::_PIECES] = starts[:-1]
-    pstart = np.append(pstart, inner.size)
-    kernel = _PieceKernel(min(_CHUNK, inner.size))
-    _run(partial(kernel.run, table), table.ok, table.seg, pstart, inner, res, pack)
+    n = inner.size
+    runs = _ChunkRuns(_piece_starts(table, starts, inner), table.ok, n)
+    kernel = _PieceKernel(min(_CHUNK, n))
+    left = []
+    for k, (p0, p1, r0, r1, bad) in enumerate(runs):
+        a, b = k * _CHUNK, min((k + 1) * _CHUNK, n)
+        if bad * 2 > b - a:  # mostly uncertifiable pieces: all to the general path
+            left.append(np.arange(a, b))
+            continue
+        counts = runs.counts[r0:r1]
+        skip = np.repeat(~table.ok[p0:p1], counts) if bad else None
+        rest = kernel.run(table, p0, p1, counts, inner[a:b], res[a:b], skip)
+        if rest is not None:
+            left.append(a + np.flatnonzero(rest))
+    if left:
+        idx = np.concatenate(left)
+        seg = np.searchsorted(starts, idx, side="right") - 1  # starts[0] = 0
+        res[idx] = _evaluate_inner(pack, seg, inner[idx], False)
+
+
+class _ChunkRuns:
+    """The pieces of each chunk of samples and their sample counts, for all chunks at once.
+
+    The chunks' bounds are inserted among the pieces' first samples; the gaps
+    of that merged list are the counts, chunk after chunk.  Iterating gives,
+    per chunk: its pieces ``p0 .. p1-1``, its slice ``r0 .. r1-1`` of
+    ``counts`` and its number of samples in uncertifiable pieces.
+    """
+
+    def __init__(self, pstart, ok, n):
+        bounds = np.arange(0, n + 1, _CHUNK)
+        if bounds[-1] != n:
+            bounds = np.append(bounds, n)
+        ps = pstart[:-1]  # pstart[0] = 0, each chunk starts inside a piece
+        ins = np.searchsorted(ps, bounds, side="right")
+        merged = np.insert(ps, ins, bounds)
+        self.counts = np.diff(merged)
+        first_run = ins + np.arange(bounds.size)  # where each chunk bound landed
+        self.p0 = ins[:-1] - 1
+        self.p1 = ins[1:]
+        self.r0 = first_run[:-1]
+        self.r1 = first_run[1:]
+        # the piece of every run of chunk k is its index minus k + 1 (the bounds before it),
+        # to count the samples of uncertifiable pieces per chunk
+        r = np.arange(self.r0[0], self.r1[-1])
+        piece = r - np.repeat(np.arange(self.p0.size), self.r1 - self.r0) - 1
+        bad_count = np.where(ok[piece], 0, self.counts[r])
+        bad = np.concatenate([[0], np.cumsum(bad_count)])
+        self.bad = bad[self.r1 - self.r0[0]] - bad[self.r0 - self.r0[0]]
+
+    def __iter__(self):
+        return zip(self.p0.tolist(), self.p1.tolist(), self.r0.tolist(), self.r1.tolist(),
+                   self.bad.tolist(), strict=True)
+
+
+def _piece_starts(table, starts, inner):
+    """First sample of each piece (and ``inner.size`` at the end), non-decreasing.
+
+    Each piece's first sample is searched inside its segment's run (the
+    segment is Blender's choice).  Frames are often evenly spaced (plots,
+    bakes), so each start is first guessed by interpolation in the run and
+    checked against its two neighbouring samples; only the guesses that miss
+    (uneven frames, or a float32 frame rounded past the piece's start) are
+    searched.
+    """
+    n = inner.size
+    lo = starts[table.seg]
+    hi = starts[table.seg + 1]
+    x = table.x32
+    first = inner[np.minimum(lo, n - 1)].astype(np.float64)
+    last = inner[np.clip(hi - 1, 0, n - 1)].astype(np.float64)
+    with np.errstate(all="ignore"):
+        frac = (x - first) / (last - first)
+    frac = np.where(np.isfinite(frac), frac, 0.0)
+    g = np.clip(lo + np.ceil(np.clip(frac, 0.0, 1.0) * (hi - 1 - lo)).astype(np.int64), lo, hi)
+    good = (((g == lo) | (inner[np.maximum(g - 1, 0)] < x))
+            & ((g == hi) | (inner[np.minimum(g, n - 1)] >= x)))
+    miss = np.flatnonzero(~good)
+    if miss.size:
+        found = np.searchsorted(inner, x[miss], side="left")
+        g[miss] = np.clip(found, lo[miss], hi[miss])
+    g[::_PIECES] = starts[:-1]
+    return np.append(g, n)
 
 
 class _CardanoKernel:
@@ -391,6 +475,13 @@ class _InverseTable:
         self.x32 = (pack.kxf[self.seg].astype(np.float64) + self.dj).astype(_F32)
         self.bx0 = pack.bx0[self.seg]
         self.by = [getattr(pack, f"by{k}")[self.seg] for k in range(4)]
+        # what the kernel reads, per piece: the coefficients of t + tol' (tol' = tol widened
+        # by the rounding of that sum and of the subtraction that gives t - tol') and 2 tol',
+        # NaN where a piece may not be certified (NaN != NaN fails the test)
+        wide = self.tol + 8.0 * _F64_EPS * (2.0 + np.abs(self.coef[0]))
+        self.hi64 = np.vstack([self.coef[0] + wide, self.coef[1:],
+                               np.where(self.ok, 2.0 * wide, np.nan)])
+        self.f32 = np.vstack([self.bx0, *self.by])
 
     @classmethod
     def of(cls, pack):
@@ -405,8 +496,9 @@ class _PieceKernel:
     """Bézier samples through the certified inverse table, sorted, in reused buffers."""
 
     def __init__(self, size):
-        self._f64 = [np.empty(size) for _ in range(3)]
-        self._f32 = [np.empty(size, dtype=_F32) for _ in range(4)]
+        self._f64 = [np.empty(size) for _ in range(2)]
+        self._f32 = [np.empty(size, dtype=_F32) for _ in range(3)]
+        self._bad = np.empty(size, dtype=bool)
 
     def run(self, table, p0, p1, counts, t32, out, skip=None):
         """Samples of pieces ``p0 .. p1-1`` (``counts`` each) at ``t32`` into ``out``.
@@ -415,41 +507,38 @@ class _PieceKernel:
         for the exact path: those in ``skip`` and those the certificate does not cover.
         """
         m = t32.shape[0]
-        v, t, w = (buf[:m] for buf in self._f64)
-        c0, lo, hi, tt = (buf[:m] for buf in self._f32)
-
-        def rep(a):
-            return np.repeat(a[p0:p1], counts)
-
-        np.subtract(rep(table.bx0), t32, out=c0)  # float32, as Blender's findzero
+        v, t = (buf[:m] for buf in self._f64)
+        c0, lo, tt = (buf[:m] for buf in self._f32)
+        bad = self._bad[:m]
+        r64 = np.repeat(table.hi64[:, p0:p1], counts, axis=1)
+        bx0, by0, by1, by2, by3 = np.repeat(table.f32[:, p0:p1], counts, axis=1)
+        np.subtract(bx0, t32, out=c0)  # float32, as Blender's findzero
         np.copyto(v, c0)
-        coef = table.coef
-        np.multiply(rep(coef[_DEGREE]), v, out=t)
+        # Horner in c0 gives the upper end of the certified interval, t + tol
+        np.multiply(r64[_DEGREE], v, out=t)
         for k in range(_DEGREE - 1, 0, -1):
-            t += rep(coef[k])
+            t += r64[k]
             t *= v
-        t += rep(coef[0])
-        # the certificate: both ends of the interval round to the same float32
-        tol = rep(table.tol)  # per piece: the pieces near t = 0 have much smaller ones
-        np.subtract(t, tol, out=w)
-        np.copyto(lo, w, casting="same_kind")
-        t += tol
+        t += r64[0]
+        hi = bx0  # the float32 t, in the buffer bx0 is done with
         np.copyto(hi, t, casting="same_kind")
+        t -= r64[_DEGREE + 1]  # the lower end, t - tol
+        np.copyto(lo, t, casting="same_kind")
+        # the certificate: both ends of the interval round to the same float32
+        np.not_equal(lo, hi, out=bad)
         rest = skip
-        if not np.array_equal(lo, hi):
-            other = lo != hi
-            rest = other if rest is None else rest | other
+        if bad.any():
+            rest = bad.copy() if rest is None else rest | bad
         # no window test: the true root of an interior frame is in [0, 1] (x(t) increases),
         # so a certified interval, one float32 wide, rounds into [0, 1], Blender's window
         # berekeny in float32: ((t b1 + b0) + t^2 b2) + t^3 b3
-        by0, by1, by2, by3 = table.by
         res = c0
         np.multiply(hi, hi, out=tt)
-        np.multiply(hi, rep(by1), out=res)
-        res += rep(by0)
+        np.multiply(hi, by1, out=res)
+        res += by0
         hi *= tt
-        tt *= rep(by2)
+        tt *= by2
         res += tt
-        hi *= rep(by3)
+        hi *= by3
         np.add(res, hi, out=out)  # the float32 sum, stored as float64
         return rest

@@ -37,6 +37,10 @@ STORED_HANDLE_TYPES = ("free", "aligned")
 #: The automatic handle types (smoothed by ``auto_smoothing``).
 AUTO_HANDLE_TYPES = ("auto", "auto_clamped")
 
+#: What a key is to the animator (Blender's keyframe types, lower case; Blender's
+#: ``generated`` is its ``GENERATED``).  Evaluation ignores it, as Blender's does.
+KEY_TYPES = ("keyframe", "breakdown", "moving_hold", "extreme", "jitter", "generated")
+
 # --- track choices -------------------------------------------------------------
 
 EXTRAPOLATIONS = ("constant", "linear")
@@ -62,9 +66,13 @@ DEFAULT_AUTO_SMOOTHING = "none"
 #: The mode of a side missing from a ``cycles`` dict: a new Cycles modifier's
 #: (FCM_EXTRAPOLATE_CYCLIC on both sides).
 DEFAULT_CYCLE_MODE = "repeat"
+#: A key's type where none is given (written as the key's ``"type"``, after its other fields).
+DEFAULT_KEY_TYPE = "keyframe"
 
 #: Blender's defaults for a key inserted from the UI, in the document's field order
-#: (``None`` handles: not given yet).  Read-only.
+#: (``None`` handles: not given yet).  Read-only.  The key's ``"type"`` (version 2,
+#: :data:`DEFAULT_KEY_TYPE`) follows these fields; it is not among them because the
+#: engine's :class:`spline.fcurve.Key` calls it ``key_type`` (``type`` is a builtin).
 KEY_DEFAULTS = MappingProxyType({
     "interpolation": DEFAULT_INTERPOLATION,
     "easing": DEFAULT_EASING,
@@ -105,5 +113,6 @@ __all__ = [
     "EXTRAPOLATIONS", "CYCLE_MODES", "CYCLE_SIDES", "CYCLIC_MODES", "AUTO_SMOOTHING",
     "DEFAULT_INTERPOLATION", "DEFAULT_EASING", "DEFAULT_HANDLE_TYPE", "DEFAULT_BACK",
     "DEFAULT_AMPLITUDE", "DEFAULT_PERIOD", "DEFAULT_EXTRAPOLATION", "DEFAULT_AUTO_SMOOTHING",
-    "DEFAULT_CYCLE_MODE", "KEY_DEFAULTS", "TRACK_DEFAULTS", "MERGE_THRESHOLD", "cycle_modes",
+    "DEFAULT_CYCLE_MODE", "KEY_TYPES", "DEFAULT_KEY_TYPE", "KEY_DEFAULTS", "TRACK_DEFAULTS",
+    "MERGE_THRESHOLD", "cycle_modes",
 ]

@@ -15,6 +15,7 @@ def gl_ctx():
 @pytest.fixture(autouse=True)
 def _gl_ctx_current(request):
     """moderngl sends calls to the current context: tests that create or release another
-    context (in-process renders, the headless editor) leave none current, so re-make it."""
+    context (in-process renders, the headless editor) leave that one current (EGL keeps a
+    context released while current until another is made current), so re-make it."""
     if "gl_ctx" in request.fixturenames:
         request.getfixturevalue("gl_ctx").__enter__()

@@ -25,16 +25,28 @@ def register(subparsers) -> None:
     parser.add_argument("--gltf", metavar="OUT", help="write glTF: OUT.gltf (buffer embedded) "
                         "or OUT.glb (binary)")
     parser.add_argument("--lottie", metavar="OUT", help="write a Lottie (Bodymovin JSON) "
-                        "animation for lottie-web, the mobile players and rlottie")
+                        "animation for lottie-web, the mobile players and rlottie; OUT.lottie: "
+                        "a dotLottie archive (zip: manifest, animation, images)")
     parser.add_argument("--spine", metavar="OUT", help="write Spine 4.2 skeleton JSON (bones, "
-                        "slots, mesh attachments, one animation) for the Spine runtimes")
+                        "slots, mesh attachments, IK constraints, one animation) for the Spine "
+                        "runtimes; textures go to an atlas beside it (OUT.atlas, OUT.png)")
     parser.add_argument("--strict", action="store_true",
                         help="with --lottie / --spine: exit with status 2 instead of warning "
                         "about anything the format cannot hold")
     parser.add_argument("--baked", metavar="OUT", help="write baked per-frame JSON to OUT")
     parser.add_argument("--tolerance", type=positive_number, default=None, metavar="T",
-                        help="resampling tolerance as a fraction of each channel's value "
-                        "range (default 1e-4; rotations: of the angle range)")
+                        help="resampling tolerance. --gltf: the largest world distance (scene "
+                        "units) a drawn point may be off, at every sub-frame (default 1e-5 of "
+                        "the camera height; with --interpolation linear 1e-4 of it). --lottie "
+                        "/ --spine: a fraction of each channel's value range (default 1e-4)")
+    parser.add_argument("--interpolation", choices=("auto", "linear"), default="auto",
+                        help="--gltf samplers: auto = exact CUBICSPLINE / LINEAR / STEP where "
+                        "the curves allow, CUBICSPLINE resampling elsewhere (default); linear = "
+                        "LINEAR (and STEP) only, keyed so that slerp and nlerp playback both "
+                        "hold the tolerance (Blender's importer drops CUBICSPLINE tangents)")
+    parser.add_argument("--verbose", action="store_true",
+                        help="--gltf: print every channel's sampler, key count, tolerance and "
+                        "measured worst error")
     parser.add_argument("--frames", type=frame_range, default=None, metavar="A-B",
                         help="frame range to export (default: the document's)")
     parser.add_argument("--step", type=positive_number, default=1.0, metavar="S",
@@ -74,7 +86,6 @@ def run(args) -> int:
     report = sys.stderr if STDOUT in outputs else sys.stdout
 
     from app.document import load  # a DocumentError escapes to app.cli (one line, exit 2)
-    from app.interchange import DEFAULT_TOLERANCE
     from app.interchange.baked import bake_frames
     from app.limits import LimitError
 
@@ -98,8 +109,9 @@ def run(args) -> int:
 
         try:
             result = export_gltf(
-                doc, args.gltf, tolerance=args.tolerance or DEFAULT_TOLERANCE,
+                doc, args.gltf, tolerance=args.tolerance, interpolation=args.interpolation,
                 frames=args.frames, separate_bin=args.separate_bin, base_dir=base_dir,
+                measure=args.verbose,
             )
         except UnsafeDestinationError as err:
             return error(str(err))
@@ -113,6 +125,11 @@ def run(args) -> int:
               f"channels ({exact} exact, {len(result.channels) - exact} resampled), {keys} keys "
               f"for frames {result.frame_start:g}-{result.frame_end:g} at {result.fps:g} fps",
               file=report)
+        if args.verbose:
+            from app.interchange.gltf_writer import channel_lines
+
+            for line in channel_lines(result.channels):
+                print(line, file=report)
     for kind in ("lottie", "spine"):
         if getattr(args, kind):
             status = _export_2d(kind, doc, args, base_dir, report)
@@ -160,6 +177,9 @@ def _export_2d(kind: str, doc, args, base_dir, report) -> int:
     for warning in result.warnings:
         print(f"inbetween: warning: {args.file}: {warning}", file=sys.stderr)
     where = out if out != STDOUT else "standard output"
+    extra = [str(f) for f in getattr(result, "files", [])[:-1]]  # a Spine atlas and its page
+    if extra:
+        where = f"{where} (and {', '.join(extra)})"
     if kind == "lottie":
         summary = (f"{result.layers} layers, {result.keys} keys ({result.exact} properties exact, "
                    f"{result.resampled} resampled)")

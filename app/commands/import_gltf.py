@@ -1,9 +1,11 @@
 """``inbetween import IN.gltf|IN.glb -o FILE``: a glTF animation as a document.
 
-Nodes become objects (meshes keep their x/y vertices and triangles), node
-translation / rotation / scale channels become tracks: STEP → constant keys,
-LINEAR → linear keys, CUBICSPLINE → bezier keys with handles at 1/3 (exact).
-See docs/interchange.md.
+Nodes become objects (meshes keep their x/y vertices, triangles, colour and
+texture), skins become armatures with bones and skinned meshes, node translation /
+rotation / scale channels become tracks: STEP → constant keys, LINEAR → linear keys,
+CUBICSPLINE → bezier keys with handles at 1/3 (exact). Textures are written as PNG
+files beside the document. What the document cannot hold is one warning line each
+(``--strict``: an error instead). See docs/interchange.md.
 """
 
 from __future__ import annotations
@@ -18,8 +20,10 @@ def register(subparsers) -> None:
         "import",
         help="import a glTF 2.0 file (.gltf/.glb) as a document",
         description="Read IN (.gltf or .glb) and write an Inbetween document: nodes become "
-        "objects, node translation/rotation/scale channels become tracks. Rotations must "
-        "turn about z (a 2-D scene).",
+        "objects, skins become armatures, node translation/rotation/scale channels become "
+        "tracks, textures become PNG files beside FILE. What a 2-D document cannot hold "
+        "(3-D rotations, morph targets, more than 4 influences, perspective cameras...) is "
+        "reported as one warning line each.",
     )
     parser.add_argument("input", metavar="IN", help="the glTF file (.gltf or .glb)")
     parser.add_argument("-o", "--output", required=True, metavar="FILE",
@@ -27,11 +31,17 @@ def register(subparsers) -> None:
     parser.add_argument("--fps", type=positive_number, default=None, metavar="F",
                         help="frames per second (default: the exporter's if recorded, else 24)")
     parser.add_argument("--tolerance", type=positive_number, default=None, metavar="T",
-                        help="tolerance for resampled cubic rotations, a fraction of the "
-                        "angle range (default 1e-4)")
-    parser.add_argument("--animation", type=non_negative_int, default=0, metavar="N",
-                        help="which animation of the file to import (default 0)")
-    parser.add_argument("--force", action="store_true", help="overwrite FILE if it exists")
+                        help="tolerance of resampled channels (cubic rotations, keys closer "
+                        "than a document keeps them), a fraction of each one's range "
+                        "(default 1e-4)")
+    parser.add_argument("--animation", type=non_negative_int, default=None, metavar="N",
+                        help="import only animation N of the file (default: all of them, "
+                        "merged on one timeline)")
+    parser.add_argument("--strict", action="store_true",
+                        help="exit with status 2 instead of warning when the import would lose "
+                        "anything")
+    parser.add_argument("--force", action="store_true",
+                        help="overwrite FILE (and its texture files) if they exist")
     parser.set_defaults(func=run)
 
 
@@ -60,24 +70,41 @@ def run(args) -> int:
 
     from app.document import dumps
     from app.interchange import DEFAULT_TOLERANCE
-    from app.interchange.gltf_import import import_gltf
+    from app.interchange.gltf_import import import_gltf, texture_prefix_for
     from app.interchange.gltf_io import GltfError
 
     try:
         result = import_gltf(args.input, fps=args.fps, animation=args.animation,
-                             tolerance=args.tolerance or DEFAULT_TOLERANCE)
+                             tolerance=args.tolerance or DEFAULT_TOLERANCE, strict=args.strict,
+                             texture_prefix=None if to_stdout else texture_prefix_for(args.output))
     except GltfError as err:
         return error(str(err))
     data = dumps(result.document).encode("utf-8")
     if len(data) > MAX_DOCUMENT_BYTES:  # it could not be opened again
         return error(f"{args.input}: the document would be {len(data):,} bytes, more than the "
                      f"limit of {MAX_DOCUMENT_BYTES:,} for a document")
-    try:
-        atomic_write_bytes(args.output, data)
-    except OSError as err:  # UnsafeDestinationError's message names the file and says why
-        return error(str(err) if err.strerror is None
-                     else f"{args.output}: cannot write: {err.strerror}")
-    note = f" ({len(result.resampled)} cubic rotations resampled)" if result.resampled else ""
+    # Texture files go beside the document (plain names: never outside its folder),
+    # all checked before anything is written.
+    folder = os.path.dirname(os.path.abspath(args.output)) if not to_stdout else ""
+    images = [(os.path.join(folder, name), png) for name, png in result.images.items()]
+    for path, _ in images:
+        if os.path.lexists(path) and not args.force:
+            return error(f"{path} already exists (use --force to overwrite it)")
+        try:
+            check_destination(path)
+        except OSError as err:
+            return error(str(err))
+    for path, payload in [*images, (args.output, data)]:
+        try:
+            atomic_write_bytes(path, payload)
+        except OSError as err:  # UnsafeDestinationError's message names the file and says why
+            return error(str(err) if err.strerror is None
+                         else f"{path}: cannot write: {err.strerror}")
+    for warning in result.warnings:
+        print(f"inbetween: warning: {args.input}: {warning}", file=sys.stderr)
+    note = f" ({len(result.resampled)} resampled)" if result.resampled else ""
+    note += f", {len(images)} texture files" if images else ""
+    note += f", {len(result.warnings)} warnings" if result.warnings else ""
     # With the document on standard output, the summary goes to standard error.
     print(f"wrote {'standard output' if to_stdout else args.output}: {result.objects} objects, "
           f"{result.tracks} tracks{note}", file=sys.stderr if to_stdout else sys.stdout)

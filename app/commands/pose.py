@@ -105,8 +105,8 @@ def format_json(value, indent: int = 0) -> str:
 def pose_report(evaluator, frame: float, vertices: bool = False) -> dict:
     """The JSON-ready description of ``evaluator``'s document at ``frame``.
 
-    ``{"frame", "objects": {name: {"kind", "matrix", "location", "rotation",
-    "scale", "opacity"}}, "bones": {armature: {bone: {"head", "tail"}}},
+    ``{"frame", "objects": {name: {"kind", "matrix", "location" (the world position
+    of the object's pivot, its anchor), "rotation", "scale", "opacity"}}, "bones": {armature: {bone: {"head", "tail"}}},
     "vertices": {mesh: [[x, y], ...]}}`` (``vertices`` only when asked).
     """
     import numpy as np
@@ -119,11 +119,15 @@ def pose_report(evaluator, frame: float, vertices: bool = False) -> dict:
     meshes = {}
     for obj in evaluator.doc.objects:
         matrix = pose.world[obj.name]
-        location, rotation, scale = decompose(matrix)
+        _, rotation, scale = decompose(matrix)
+        # Where the object's pivot is in the world: its anchor point, which is what
+        # ``location`` places (the matrix's own translation is where (0, 0) of the
+        # shape went, the same point only while the anchor is (0, 0)).
+        pivot = matrix @ np.array([obj.anchor[0], obj.anchor[1], 1.0])
         objects[obj.name] = {
             "kind": obj.kind,
             "matrix": matrix.tolist(),
-            "location": list(location),
+            "location": [float(pivot[0]), float(pivot[1])],
             "rotation": rotation,
             "scale": list(scale),
             "opacity": pose.opacity[obj.name],

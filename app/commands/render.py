@@ -26,6 +26,7 @@ import math
 from pathlib import Path
 
 from app.commands.arguments import image_size, whole_frame_range
+from app.commands.onion_flags import add_onion_flags, apply_onion_flags
 from app.messages import QUOTE_CHARS, quoted
 from app.render.frames import RenderFailed, render_frames
 
@@ -51,6 +52,7 @@ def register(subparsers) -> None:
                         help="image size in pixels (default 1280x720)")
     parser.add_argument("--overlays", type=overlay_list, default=(), metavar="LIST",
                         help="comma-separated overlays: paths, handles, bones, ticks, onion, grid")
+    add_onion_flags(parser)
     parser.add_argument("--gif", metavar="FILE", help="also write a looping animated GIF")
     parser.add_argument("--mp4", metavar="FILE",
                         help="also write an H.264 MP4 (needs the 'video' extra: imageio-ffmpeg)")
@@ -103,6 +105,7 @@ def run(args) -> int:
 
     try:
         doc = load(args.file)
+        apply_onion_flags(args, doc)
         first, last, what = _frame_range(args, doc)
         frame_count(float(first), float(last), 1.0, what)
     except (DocumentError, LimitError) as err:

@@ -37,6 +37,7 @@ from app.editor import (
     menus,
     outliner,
     properties,
+    sound,
 )
 from app.editor import help as help_window
 from app.editor.actions import Actions, View
@@ -257,6 +258,8 @@ class EditorApp:
         self.contain("The status bar", self._draw_status_bar)
         self.contain("The dock space", self._draw_dockspace)
         self._draw_panels()
+        # After the panels: a scrub they made this frame is heard this frame.
+        self.contain("The sound", lambda: sound.follow(self.state))
         if self.view.help:
             self.contain("The Help window", self._draw_help)
         if self.view.metrics:
@@ -555,6 +558,7 @@ class EditorApp:
     def shutdown(self) -> None:
         self.dialogs.cancel_background()
         self.viewport.release()
+        sound.release(self.state)
         self.renderer.release()
         self._release_canvas()
         imgui.destroy_context(self.imgui_ctx)

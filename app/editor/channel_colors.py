@@ -19,6 +19,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from app.editor.state import EditorState
+from app.vocabulary import parse_target
 
 RGB = tuple[float, float, float]
 
@@ -74,7 +75,7 @@ def palette(targets: Sequence[str]) -> list[RGB]:
     handed: list[np.ndarray] = []
     out: list[RGB] = []
     for target in targets:
-        prop = target.rpartition("/")[2]
+        prop = parse_target(target)[2]
         if prop not in candidates:
             cands = candidates[prop] = _variants(prop)
             nearest[prop] = np.full(len(cands), np.inf)

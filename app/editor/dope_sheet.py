@@ -12,6 +12,7 @@ the current frame) and deleted (X). Every edit is undoable.
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -19,11 +20,20 @@ from imgui_bundle import imgui
 
 from app.editor import graph_editor as ge
 from app.editor import key_edit as ke
+from app.editor import (
+    key_types,
+    markers,
+    modal_ops,
+    playback,
+    retime_dialogs,
+    sound,
+    time_scale,
+    timing_menus,
+)
 from app.editor import panel_common as pc
-from app.editor import playback
 from app.editor.channel_colors import channel_colors
 from app.editor.graph_view import GraphView
-from app.editor.panel_common import KEY_SELECTED, editable_keys
+from app.editor.panel_common import editable_keys
 from app.editor.playback import RULER_HEIGHT, rgba
 from app.editor.state import EditorState
 
@@ -32,6 +42,7 @@ ROW_HEIGHT = 20.0
 DIAMOND = 5.5
 PICK_RADIUS = 7.0
 SUMMARY_ID = "__summary__"
+PANEL = "timeline"  # the name modal operators know this panel by
 
 SHEET_BG = rgba(0.205, 0.205, 0.21)
 # Row backgrounds by kind; track rows alternate between two shades.
@@ -64,6 +75,7 @@ class DopeSheetUI(pc.KeyPanelUI):
     rows: list[Row] = field(default_factory=list)
     area: tuple[float, float, float, float] = (0.0, 0.0, 1.0, 1.0)  # key area rect
     collapsed: set[str] = field(default_factory=set)
+    strips: dict = field(default_factory=dict)  # name -> rect of the strips under the rows
 
 
 ui_for = pc.PerEditor(DopeSheetUI)
@@ -124,11 +136,16 @@ def draw(state: EditorState) -> None:
     x0, y0 = origin.x, origin.y
     x1, y1 = x0 + width, y0 + height
     kx0 = x0 + NAME_WIDTH
-    ui.area = (kx0, y0 + RULER_HEIGHT, x1, y1)
+    # Below the rows: the sound's waveform (when there is one) and the marker row.
+    ui.strips = strip_rects(state, kx0, x1, y0, y1)
+    ry1 = min((r[1] for r in ui.strips.values()), default=y1)
+    ui.area = (kx0, y0 + RULER_HEIGHT, x1, ry1)
     state.record_rect("timeline:sheet", x0, y0, x1, y1)
     state.record_rect("timeline:ruler", kx0, y0, x1, y0 + RULER_HEIGHT)
-    state.record_rect("timeline:keys", kx0, y0 + RULER_HEIGHT, x1, y1)
-    ui.view.set_rect(kx0, y0 + RULER_HEIGHT, x1 - kx0, height - RULER_HEIGHT)
+    state.record_rect("timeline:keys", kx0, y0 + RULER_HEIGHT, x1, ry1)
+    for name, rect in ui.strips.items():
+        state.record_rect(f"timeline:{name}", *rect)
+    ui.view.set_rect(kx0, y0 + RULER_HEIGHT, x1 - kx0, ry1 - y0 - RULER_HEIGHT)
     if not ui.framed or (not ui.user_view and ui.fit_width != width):
         frame_range(state)
         ui.framed = True
@@ -140,6 +157,22 @@ def draw(state: EditorState) -> None:
     _clamp_scroll(ui)
     _draw(state, ui, x0, y0, x1, y1)
     _popups(state, ui)
+
+
+def strip_rects(state: EditorState, kx0: float, x1: float, y0: float, y1: float
+                ) -> dict[str, tuple[float, float, float, float]]:
+    """The strips under the rows, bottom up: the markers and the sound, each only when
+    the document has some (as Blender shows its marker row)."""
+    rects = {}
+    top = y1
+    if state.doc.markers:
+        rects["markers"] = (kx0, y1 - markers.ROW_HEIGHT, x1, y1)
+        top -= markers.ROW_HEIGHT
+    if state.doc.sound is not None:
+        # A short panel keeps most of its height for the rows.
+        height = min(sound.STRIP_HEIGHT, max(0.15 * (y1 - y0), 14.0))
+        rects["sound"] = (kx0, top - height, x1, top)
+    return rects
 
 
 def frame_range(state: EditorState) -> None:
@@ -163,6 +196,19 @@ def _toolbar(state: EditorState, ui: DopeSheetUI) -> None:
     state.record_item("timeline:ripple")
     if imgui.is_item_hovered(imgui.HoveredFlags_.delay_short):
         imgui.set_tooltip("Moving keys also shifts every later key of the same channels")
+    for label, name, tip, act in (
+            ("<M", "marker_prev", "Jump to the previous marker",
+             lambda: markers.jump(state, False)),
+            ("M>", "marker_next", "Jump to the next marker", lambda: markers.jump(state, True)),
+            ("Sound", "sound_button", "Attach a sound (waveform, playback, scrubbing)",
+             lambda: sound.open_popup(state))):
+        imgui.same_line()
+        if imgui.small_button(f"{label}##{name}"):
+            act()
+        state.record_item(f"timeline:{name}")
+        if imgui.is_item_hovered(imgui.HoveredFlags_.delay_short):
+            imgui.set_tooltip(tip)
+    sound.popup(state)
 
 
 def _clamp_scroll(ui: DopeSheetUI) -> None:
@@ -271,6 +317,16 @@ def _interact(state: EditorState, ui: DopeSheetUI, hovered: bool) -> None:
     mx, my = io.mouse_pos.x, io.mouse_pos.y
     if ui.drag is not None and ui.grab:
         _grab_frame(state, ui, mx, my)
+        return
+    if modal_ops.step(state, PANEL):
+        return
+    row = ui.strips.get("markers")
+    if ui.press is None and row is not None and markers.row_interact(state, ui.view, row, mx,
+                                                                     my, io):
+        return
+    strip = ui.strips.get("sound")
+    if ui.press is None and strip is not None and sound.strip_interact(state, ui.view, strip,
+                                                                       mx, my):
         return
     if hovered and io.mouse_wheel != 0 and ui.press is None:
         fits = len(ui.rows) * ROW_HEIGHT <= ui.area[3] - ui.area[1]
@@ -386,10 +442,14 @@ def _shortcuts(state: EditorState, ui: DopeSheetUI, mx: float, my: float, io) ->
         paste=lambda: ge.paste(state),
     ):
         return
+    if markers.shortcuts(state, io):
+        return
     if pressed(K.home):
         frame_range(state)
     elif pressed(K.t) and not io.key_ctrl:
         imgui.open_popup("##dope_interp")
+    else:
+        timing_menus.shortcuts(state, PANEL, (mx, my), io, lambda m: begin_scale(state, m))
 
 
 def select_all(state: EditorState) -> None:
@@ -397,6 +457,20 @@ def select_all(state: EditorState) -> None:
         (t, k) for t in range(len(state.doc.tracks)) for k in range(len(state.fcurve(t).keys))
     }
     state.selection.handles = set()
+
+
+def begin_scale(state: EditorState, mouse: tuple[float, float]) -> bool:
+    """S: scale the selected keys' frames about the current frame (handles translated,
+    frames on whole frames as G; see :mod:`app.editor.time_scale`)."""
+    keys = editable_keys(state)
+    if not keys:
+        return False
+    view = ui_for(state).view
+    op = time_scale.ScaleKeys(state, keys, (state.frame, 0.0), "time",
+                              lambda f, v: (float(view.frame_to_x(f)), 0.0), mouse,
+                              snap_frames=True)
+    modal_ops.start(state, PANEL, op, mouse)
+    return True
 
 
 # -- moving -------------------------------------------------------------------------------
@@ -453,6 +527,8 @@ def _grab_frame(state: EditorState, ui: DopeSheetUI, mx: float, my: float) -> No
 # Menus
 # ---------------------------------------------------------------------------
 def _popups(state: EditorState, ui: DopeSheetUI) -> None:
+    timing_menus.popups(state, PANEL)
+    markers.rename_popup(state)
     if imgui.begin_popup("##dope_interp"):
         ge.menu_interpolation(state)
         imgui.end_popup()
@@ -464,6 +540,7 @@ def _popups(state: EditorState, ui: DopeSheetUI) -> None:
         if imgui.begin_menu("Handle Type", has):
             ge.menu_handles(state)
             imgui.end_menu()
+        timing_menus.context_items(state, PANEL)
         imgui.separator()
         if imgui.menu_item("Copy", "Ctrl+C", False, has)[0]:
             ge.copy_selected(state)
@@ -475,6 +552,8 @@ def _popups(state: EditorState, ui: DopeSheetUI) -> None:
                 ui.grab = True
         if imgui.menu_item("Delete Keys", "X", False, has)[0]:
             ge.delete_selected(state)
+        imgui.separator()
+        _marker_items(state)
         imgui.separator()
         if imgui.menu_item("Select All", "A", False)[0]:
             select_all(state)
@@ -528,7 +607,9 @@ def _draw(state: EditorState, ui: DopeSheetUI, x0: float, y0: float, x1: float, 
     dl.add_line((kx0 - 0.5, ky0), (kx0 - 0.5, y1), rgba(0.1, 0.1, 0.11), 1.0)
     dl.push_clip_rect((kx0, ky0), (x1, y1), True)
     playback.draw_out_of_range(dl, view, kx0, ky0, x1, y1, state)
+    markers.draw_lines(dl, state, view, ky0, y1)
     dl.pop_clip_rect()
+    _draw_strips(dl, state, ui, x0)
     # Ruler and the current frame over everything.
     dl.add_rect_filled((x0, y0), (kx0, y0 + RULER_HEIGHT), playback.RULER_BG)
     dl.push_clip_rect((kx0, y0), (x1, y1), True)
@@ -536,7 +617,41 @@ def _draw(state: EditorState, ui: DopeSheetUI, x0: float, y0: float, x1: float, 
     playback.draw_frame_indicator(dl, view, y0, y1, state, kx0, x1)
     pc.draw_box(dl, ui.press)
     dl.pop_clip_rect()
+    modal_ops.draw_header(state, PANEL, kx0 + 6, ky0 + 4)
     dl.pop_clip_rect()
+
+
+def _marker_items(state: EditorState) -> None:
+    if imgui.menu_item("Insert / Remove Time...", "", False)[0]:
+        retime_dialogs.open_time(state)
+    state.record_item("timeline:context:time")
+    if imgui.menu_item("Add Marker", "M", False)[0]:
+        markers.add_marker(state)
+    if imgui.menu_item("Jump to Previous Marker", "", False)[0]:
+        markers.jump(state, False)
+    if imgui.menu_item("Jump to Next Marker", "", False)[0]:
+        markers.jump(state, True)
+    if imgui.menu_item("Delete Markers", "X over markers", False,
+                       bool(markers.ui_for(state).selected))[0]:
+        markers.delete_selected(state)
+
+
+def _draw_strips(dl, state: EditorState, ui: DopeSheetUI, x0: float) -> None:
+    """The sound and marker strips under the rows, named in the name column."""
+    if not ui.strips:
+        return
+    top = min(r[1] for r in ui.strips.values())
+    kx0, _, x1, y1 = ui.area[0], top, ui.area[2], max(r[3] for r in ui.strips.values())
+    dl.add_rect_filled((x0, top), (kx0, y1), ROW_FILLS["object"])
+    ty = (ROW_HEIGHT - imgui.get_text_line_height()) / 2
+    if "sound" in ui.strips:
+        sound.draw_waveform(dl, state, ui.view, *ui.strips["sound"])
+        dl.add_text((x0 + 8, ui.strips["sound"][1] + ty), NAME_TEXT, "Sound")
+    if "markers" in ui.strips:
+        my0 = ui.strips["markers"][1]
+        markers.draw_row(dl, state, ui.view, kx0, my0, x1)
+        dl.add_text((x0 + 8, my0 + ty), NAME_TEXT, "Markers")
+    dl.add_line((x0, top - 0.5), (x1, top - 0.5), rgba(0.1, 0.1, 0.11), 1.0)
 
 
 def _draw_name(dl, state: EditorState, ui: DopeSheetUI, row: Row, x0: float, ry: float,
@@ -570,8 +685,9 @@ def _draw_row_keys(dl, state: EditorState, view: GraphView, row: Row, cy: float,
         if chosen:
             selected[[k for k in chosen if k < len(frames)]] = True
         size, fill = DIAMOND, KEY_FILL
+        types = _key_types(state, t)
     else:
-        frames_all, sel_all = [], []
+        frames_all, sel_all, types_all = [], [], []
         for t in row.tracks:
             fr = pc.key_arrays(state, t)[0]
             chosen = selected_by_track.get(t, set())
@@ -580,14 +696,19 @@ def _draw_row_keys(dl, state: EditorState, view: GraphView, row: Row, cy: float,
                 s[[k for k in chosen if k < len(fr)]] = True
             frames_all.append(fr)
             sel_all.append(s)
+            types_all.append(_key_types(state, t))
         if not frames_all:
             return
         fr = np.round(np.concatenate(frames_all), 6)
         s = np.concatenate(sel_all)
-        frames, inverse = np.unique(fr, return_inverse=True)
+        frames, first, inverse = np.unique(fr, return_index=True, return_inverse=True)
         # A summary diamond is selected when every key it stands for is.
         unselected = np.bincount(inverse, weights=~s, minlength=len(frames))
         selected = unselected == 0
+        # Its type: keyframe if any key there is one (Blender's keylist), else the first's.
+        kinds = np.concatenate(types_all)
+        proper = np.bincount(inverse, weights=kinds == "keyframe", minlength=len(frames)) > 0
+        types = np.where(proper, "keyframe", kinds[first])
         size, fill = DIAMOND + 0.5, KEY_SUMMARY
     if not len(frames):
         return
@@ -602,11 +723,37 @@ def _draw_row_keys(dl, state: EditorState, view: GraphView, row: Row, cy: float,
     # Diamonds closer than their size overlap: one per pixel column, no outline.
     dense = len(xs) > 1 and float(np.min(np.diff(xs))) < 2 * size
     r = size - 2.0 if dense else size
-    for pass_sel in (False, True):
-        mask = vis & (selected == pass_sel)
-        color = KEY_SELECTED if pass_sel else fill
-        column = xs[mask]
-        if dense:
-            column = np.unique(np.round(column))
-        pc.draw_diamonds(dl, [(x, cy) for x in column.tolist()], r, color,
-                         None if dense else KEY_OUTLINE, rim=1.3)
+    _draw_typed_keys(dl, xs, types, vis & ~selected, vis & selected, cy, r, dense, fill)
+
+
+_KEY_TYPES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _key_types(state: EditorState, track: int) -> np.ndarray:
+    """The key types of a track's keys, shape (n,), cached per curve and document revision
+    as pc.key_arrays is (the summary row reads every track's each frame)."""
+    fc = state.fcurve(track)
+    hit = _KEY_TYPES.get(fc)
+    if hit is not None and hit[0] == state.revision and len(hit[1]) == len(fc.keys):
+        return hit[1]
+    types = np.array([key_types.key_type_of(k) for k in fc.keys], dtype=object)
+    types.flags.writeable = False
+    _KEY_TYPES[fc] = (state.revision, types)
+    return types
+
+
+def _draw_typed_keys(dl, xs: np.ndarray, types: np.ndarray, unselected: np.ndarray,
+                     selected: np.ndarray, cy: float, r: float, dense: bool,
+                     keyframe_fill: int) -> None:
+    """Diamonds in their key type's size and colour (Blender's); plain keyframes of a
+    summary row keep the row's own fill."""
+    for kind in sorted(set(types.tolist())):
+        style = key_types.style_of(kind)
+        of_kind = types == kind
+        fill = keyframe_fill if kind == "keyframe" else style.fill
+        for mask, color in ((unselected, fill), (selected, style.fill_selected)):
+            column = xs[mask & of_kind]
+            if dense:
+                column = np.unique(np.round(column))
+            pc.draw_diamonds(dl, [(x, cy) for x in column.tolist()], r * style.size, color,
+                             None if dense else KEY_OUTLINE, rim=1.3)

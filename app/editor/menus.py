@@ -64,7 +64,8 @@ def draw_main_menu(actions: Actions) -> None:
         return
     pos, size = imgui.get_window_pos(), imgui.get_window_size()
     actions.state.record_rect("menubar", pos.x, pos.y, pos.x + size.x, pos.y + size.y)
-    for label, draw in (("File", _file_menu), ("Edit", _edit_menu), ("View", _view_menu),
+    for label, draw in (("File", _file_menu), ("Edit", _edit_menu), ("Add", _add_menu),
+                        ("Object", _object_menu), ("Pose", _pose_menu), ("View", _view_menu),
                         ("Help", _help_menu)):
         if _begin_menu(actions, label):
             draw(actions)
@@ -101,6 +102,24 @@ def _edit_menu(actions: Actions) -> None:
     _item(actions, "Undo History", "history")
     imgui.separator()
     _, state.auto_key = _menu_item(actions, "Auto-Key", keys_for("v_autokey"), state.auto_key)
+
+
+def _add_menu(actions: Actions) -> None:
+    from app.editor import add_menu
+
+    add_menu.draw_items(actions.state, "menu:Add/")
+
+
+def _object_menu(actions: Actions) -> None:
+    from app.editor import object_menu
+
+    object_menu.draw_items(actions.state, "menu:Object/")
+
+
+def _pose_menu(actions: Actions) -> None:
+    from app.editor import ik_panel
+
+    ik_panel.draw_items(actions.state, "menu:Pose/")
 
 
 def _view_menu(actions: Actions) -> None:

@@ -81,6 +81,7 @@ def draw(state: EditorState) -> None:
                                                  | imgui.TreeNodeFlags_.span_avail_width))
     state.record_item("outliner:scene")
     _drop_target(state, None)
+    _add_context(state)
     if scene_open:
         for obj in children.get(None, []):
             _object_row(state, obj, children, base)
@@ -236,6 +237,17 @@ def _drop_target(state: EditorState, parent: str | None) -> None:
                 except edits.EditRefused as exc:
                     _refuse(state, exc)
         imgui.end_drag_drop_target()
+
+
+def _add_context(state: EditorState) -> None:
+    """Right click on "Scene": the Add menu (new objects go to the 2-D cursor)."""
+    from app.editor import add_menu
+
+    if imgui.begin_popup_context_item("##ctxscene"):
+        imgui.text_disabled("Add")
+        imgui.separator()
+        add_menu.draw_items(state, "outliner:add:")
+        imgui.end_popup()
 
 
 def _object_context(state: EditorState, obj) -> None:

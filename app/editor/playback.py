@@ -187,7 +187,24 @@ def frame_fields(state: EditorState) -> None:
     imgui.same_line()
     _document_int(state, "End", "frame_end", 0.2, lambda v: v > doc.frame_start, "timeline:end")
     imgui.same_line()
-    _document_int(state, "FPS", "fps", 0.1, lambda v: 1 <= v <= 240, "timeline:fps")
+    _fps_button(state)
+
+
+def _fps_button(state: EditorState) -> None:
+    """The frame rate: a click asks for the new one and whether the timing in seconds or
+    the frame numbers stay (see :mod:`app.editor.retime_dialogs`, which also draws the
+    Timeline's Insert / Remove Time pop-up)."""
+    from app.editor import retime_dialogs
+
+    imgui.align_text_to_frame_padding()
+    imgui.text_disabled("FPS")
+    imgui.same_line(0, 4)
+    if imgui.button(f"{float(state.doc.fps):g}##fps", (52, 0)):
+        retime_dialogs.open_fps(state)
+    state.record_item("timeline:fps")
+    if imgui.is_item_hovered(imgui.HoveredFlags_.delay_short):
+        imgui.set_tooltip("Change the frame rate (keep timing in seconds or frame numbers)")
+    retime_dialogs.popups(state)
 
 
 def _document_int(state: EditorState, label: str, attr: str, speed: float, valid,

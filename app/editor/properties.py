@@ -13,9 +13,10 @@ from collections.abc import Callable
 from imgui_bundle import imgui
 
 from app.editor import edits as commands
-from app.editor import key_edit
+from app.editor import ik_panel, key_edit, onion_panel, retime_dialogs
 from app.editor.state import EditorState
 from app.validation import JOINT_TYPES
+from app.vocabulary import parse_target
 from spline.vocabulary import (
     AUTO_HANDLE_TYPES,
     AUTO_SMOOTHING,
@@ -174,7 +175,7 @@ def _animatable_row(state: EditorState, target: str, label: str) -> None:
     imgui.table_next_column()
     imgui.set_next_item_width(-1)
     value = commands.current_value(state, target)
-    prop = target.rsplit("/", 1)[-1]
+    prop = parse_target(target)[2]
     fmt = "%.1f°" if prop == "rotation" else "%.3f"
     changed, new = imgui.drag_float(f"##{target}", value, PROPERTY_SPEED.get(prop, 0.01),
                                     0.0, 0.0, fmt)
@@ -220,6 +221,10 @@ def draw(state: EditorState) -> None:
         imgui.text_disabled("Select an object, a bone or a key.")
         imgui.spacing()
     _document_section(state)
+    onion_open = _section("Onion Skins", False)
+    state.record_item("onion:header")
+    if onion_open:
+        onion_panel.fields(state)
     # I with nothing hovered in this panel keys the selection's transform.
     if imgui.is_window_hovered() and not _Ui.hover_used and not imgui.get_io().want_text_input \
             and imgui.is_key_pressed(imgui.Key.i, False):
@@ -418,6 +423,8 @@ def _object_section(state: EditorState, obj) -> None:
                     lambda: commands.set_attribute(state, obj, "color", tuple(color),
                                                    f"Colour of {obj.name}"))
         _shape_rows(state, obj)
+        _pivot_rows(state, obj)
+        _mesh_rows(state, obj)
         imgui.end_table()
     imgui.separator_text("Animation")
     if _begin_table("##objprops", key_column=True):
@@ -463,6 +470,74 @@ def _shape_rows(state: EditorState, obj) -> None:
                         state, obj, name, value, f"{_pretty(name)} of {obj.name}"))
 
 
+def _pivot_rows(state: EditorState, obj) -> None:
+    """The pivot (format ``anchor``): typed or dragged, the shape stays where it is."""
+    from app.editor.pivot_tool import bottom_and_centre, pivot_refusal, set_anchor
+
+    if pivot_refusal(obj) is not None:
+        return
+    for axis, label in enumerate(("Pivot x", "Pivot y")):
+        _row_label(label)
+        changed, value = imgui.drag_float(f"##anchor{axis}", float(obj.anchor[axis]), 0.01,
+                                          0.0, 0.0, "%.3f")
+        state.record_item(f"properties:{obj.name}/anchor.{'xy'[axis]}")
+        new = list(obj.anchor)
+        new[axis] = value
+        _continuous(state, f"Set pivot of {obj.name}", changed,
+                    lambda new=new: _refusing(state, lambda: set_anchor(state, obj.name, new)))
+    _row_label("Pivot to")
+    bottom, centre = bottom_and_centre(state, obj)
+    if imgui.small_button("Bottom##pivot"):
+        _refusing(state, lambda: set_anchor(state, obj.name, bottom,
+                                            f"Pivot of {obj.name} to its bottom"))
+    state.record_item("properties:pivot:bottom")
+    _row_label("")
+    if imgui.small_button("Centre##pivot"):
+        _refusing(state, lambda: set_anchor(state, obj.name, centre,
+                                            f"Pivot of {obj.name} to its centre"))
+    state.record_item("properties:pivot:centre")
+
+
+def _refusing(state: EditorState, edit: Callable[[], None]) -> None:
+    try:
+        edit()
+    except commands.EditRefused as exc:
+        state.notify(str(exc))
+
+
+def _mesh_rows(state: EditorState, obj) -> None:
+    """A mesh's texture and binding (bind from the Object menu or Ctrl+P)."""
+    if obj.kind != "mesh":
+        return
+    from app.editor import skin_ops
+
+    _row_label("Texture")
+    imgui.text(obj.texture or "(none)")
+    _row_label("Vertices")
+    imgui.text(f"{len(obj.vertices)} in {len(obj.triangles)} triangles")
+    _row_label("Bound to")
+    if obj.skin is None:
+        imgui.text_disabled("(nothing: select an armature too, Ctrl+P)")
+        return
+    imgui.text(obj.skin.armature)
+    _row_label("Re-bind")
+    for method, label in zip(skin_ops.METHODS, ("Automatic", "Rigid"), strict=True):
+        if imgui.small_button(f"{label}##rebind"):
+            _refusing(state, lambda m=method: skin_ops.bind(state, obj.name,
+                                                               obj.skin.armature, m))
+        state.record_item(f"properties:rebind:{method}")
+        imgui.same_line()
+    imgui.new_line()
+    _row_label("")
+    if imgui.small_button("Unbind"):
+        _refusing(state, lambda: skin_ops.unbind(state, obj.name))
+    state.record_item("properties:unbind")
+
+
+#: Bone properties whose plain name would not say what they do.
+BONE_LABELS = {"ik_mix": "FK / IK mix", "physics_mix": "Physics mix"}
+
+
 def _bone_section(state: EditorState, armature: str, bone_name: str) -> None:
     try:
         bone = state.doc.object(armature).bone(bone_name)
@@ -475,7 +550,17 @@ def _bone_section(state: EditorState, armature: str, bone_name: str) -> None:
         _name_field(state, "bone", bone.name,
                     lambda new: commands.rename_bone(state, armature, bone.name, new))
         _row_label("Parent")
-        imgui.text(bone.parent or "(none)")
+        _bone_parent_combo(state, armature, bone)
+        for axis, label in enumerate(("Head x", "Head y")):
+            _row_label(label)
+            changed, value = imgui.drag_float(f"##bhead{axis}", float(bone.head[axis]), 0.01,
+                                              0.0, 0.0, "%.3f")
+            head = list(bone.head)
+            head[axis] = value
+            _continuous(state, f"Head of {bone.name}", changed,
+                        lambda head=head: commands.set_attribute(
+                            state, bone, "head", (float(head[0]), float(head[1])),
+                            f"Head of {bone.name}"))
         _row_label("Length")
         changed, length = imgui.drag_float("##blen", bone.length, 0.01, 0.0, 0.0, "%.3f")
         _continuous(state, f"Length of {bone.name}", changed,
@@ -490,8 +575,29 @@ def _bone_section(state: EditorState, armature: str, bone_name: str) -> None:
     imgui.separator_text("Pose")
     if _begin_table("##boneprops", key_column=True):
         for prop in bone.props:
-            _animatable_row(state, f"{armature}/{bone.name}/{prop}", _pretty(prop))
+            _animatable_row(state, f"{armature}/{bone.name}/{prop}",
+                            BONE_LABELS.get(prop, _pretty(prop)))
         imgui.end_table()
+    ik_panel.fields(state, armature, bone.name)
+
+
+def _bone_parent_combo(state: EditorState, armature: str, bone) -> None:
+    """Re-parent keeping the bone where it is (the edit mode's rule)."""
+    from app.editor.armature_edit import reparent_bones
+
+    arm = state.doc.object(armature)
+
+    def options() -> tuple[str, ...]:
+        below = {bone.name}
+        for b in arm.bones:  # parents come first: one pass finds every descendant
+            if b.parent in below:
+                below.add(b.name)
+        return ("(none)", *(b.name for b in arm.bones if b.name not in below))
+
+    picked = _combo("##boneparent", bone.parent or "(none)", options, state, pretty=False)
+    if picked is not None:
+        _refusing(state, lambda: reparent_bones(state, armature, [bone.name],
+                                                None if picked == "(none)" else picked))
 
 
 def _joint_of(path, index: int) -> int | None:
@@ -552,14 +658,18 @@ def _path_section(state: EditorState, path, index: int) -> None:
 
 def _document_section(state: EditorState) -> None:
     doc = state.doc
-    if not _section("Document", False):
+    opened = _section("Document", False)
+    state.record_item("properties:document")
+    if not opened:
         return
     if not _begin_table("##doc"):
         return
     _row_label("FPS")
-    changed, fps = imgui.drag_float("##fps", float(doc.fps), 0.1, 1.0, 240.0, "%.2f")
-    _continuous(state, "Frame rate", changed,
-                lambda: commands.set_attribute(state, doc, "fps", max(fps, 1.0), "Frame rate"))
+    # A new rate asks whether the timing in seconds or the frame numbers stay (the
+    # Timeline's pop-up, app/editor/retime_dialogs.py).
+    if imgui.button(f"{float(doc.fps):g} fps...##fps"):
+        retime_dialogs.open_fps(state)
+    state.record_item("properties:fps")
     _row_label("Frame range")
     changed, rng = imgui.drag_float2("##range", [float(doc.frame_start), float(doc.frame_end)],
                                      0.2, 0.0, 0.0, "%.0f")

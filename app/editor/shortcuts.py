@@ -68,6 +68,49 @@ SHORTCUTS: tuple[Shortcut, ...] = (
     Shortcut("v_deselect", "Alt+A", "Deselect all", "Viewport"),
     Shortcut("v_autokey", "Shift+Alt+K", "Toggle auto-key (not Blender: no record button)",
              "Viewport"),
+    Shortcut("v_pose_copy", "Ctrl+C / Ctrl+V / Ctrl+Shift+V",
+             "Copy the selection's pose / paste it as keys / paste it flipped (.L/.R ...)",
+             "Viewport"),
+    Shortcut("v_trail", "Drag a trail dot / handle",
+             "Move the location keys of that frame / their x and y handles together",
+             "Viewport"),
+    # Viewport: making a shot (app/editor/viewport_keys.py and the tools it starts)
+    Shortcut("v_add", "Shift+A", "Add menu: empty, circle, rectangle, polygon, mesh from image, "
+             "armature, motion path", "Viewport"),
+    Shortcut("v_context", "Right click", "Context menu: Add, and the Object menu's items",
+             "Viewport"),
+    Shortcut("v_cursor", "Shift+right click", "Place the 2-D cursor (where new objects go)",
+             "Viewport"),
+    Shortcut("v_box", "Drag on empty space", "Box select (Shift: add to the selection)",
+             "Viewport"),
+    Shortcut("v_grab", "G / R / S", "Move / rotate / scale the selection (then X / Y: axis, "
+             "a number: exact, Ctrl: snap, Enter: confirm, Esc: cancel)", "Viewport"),
+    Shortcut("v_duplicate", "Shift+D", "Duplicate the selected objects and move them",
+             "Viewport"),
+    Shortcut("v_delete", "X / Delete", "Delete the selected objects (bones in edit mode)",
+             "Viewport"),
+    Shortcut("v_parent", "Ctrl+P", "Parent to the active object keeping the world transform "
+             "(mesh + armature: bind with automatic or rigid weights)", "Viewport"),
+    Shortcut("v_clear_parent", "Alt+P", "Clear the parent keeping the world transform "
+             "(a bound mesh: unbind)", "Viewport"),
+    Shortcut("v_hide", "H / Alt+H", "Hide the selected objects in the Viewport / show all",
+             "Viewport"),
+    Shortcut("v_rename", "F2", "Rename the active object or bone", "Viewport"),
+    Shortcut("v_order", "Page Up / Page Down", "Draw the active object later / earlier",
+             "Viewport"),
+    Shortcut("v_pivot", "Y", "Set Pivot mode (drag; B bottom, C centre, V vertex, T cursor)",
+             "Viewport"),
+    Shortcut("v_edit_mode", "Tab", "Armature edit mode (drag: new bone, E: extrude, drag an "
+             "end: move it)", "Viewport"),
+    Shortcut("v_weight_paint", "Ctrl+Tab", "Weight paint mode on a bound mesh (1/2/3: add / "
+             "subtract / smooth, [ ]: radius, B: next bone)", "Viewport"),
+    Shortcut("v_add_ik", "Shift+I", "Add IK to the active bone (a target empty at its tail: "
+             "drag it or G to pose the chain; Pose menu)", "Viewport"),
+    Shortcut("v_remove_ik", "Ctrl+Alt+I", "Remove the IK of the active bone (or of the "
+             "selected target)", "Viewport"),
+    Shortcut("v_tool_points", "Click / Backspace / Enter / Esc",
+             "Polygon and pen tools: add a point / remove the last / finish / cancel "
+             "(pen: drag pulls handles, Alt-drag a corner)", "Viewport"),
     # Properties
     Shortcut("p_insert", "I over a field", "Insert a key for the hovered property",
              "Properties"),
@@ -100,6 +143,15 @@ SHORTCUTS: tuple[Shortcut, ...] = (
     Shortcut("g_curve", "Click a curve", "Select all its keys and make it the active channel",
              "Graph Editor"),
     Shortcut("g_jump", "Up / Down", "Jump to the next / previous key", "Graph Editor"),
+    Shortcut("g_key_type", "R", "Keyframe type of the selected keys (keyframe, breakdown ...)",
+             "Graph Editor"),
+    Shortcut("g_scale", "S", "Scale selected keys about the pivot (median / 2-D cursor; "
+             "X / Y: frames / values only, a number: exact, Ctrl: steps of 0.1, "
+             "Enter / click: apply, Esc: cancel)", "Graph Editor"),
+    Shortcut("g_slider", "Alt+D", "Blend: Blend to Neighbor, Breakdown, Ease, Push Pull, "
+             "Scale Average ... (drag sideways, a number: percent, Esc: cancel)", "Graph Editor"),
+    Shortcut("g_cleanup", "Alt+S", "Clean Up: Smooth, Decimate, Clean Channels, Bake, "
+             "Angle Filter", "Graph Editor"),
     # Timeline / Dope Sheet
     Shortcut("t_scrub", "Drag in the ruler", "Scrub the current frame", "Timeline"),
     Shortcut("t_select", "Click / drag / B", "Select keys, box select", "Timeline"),
@@ -118,6 +170,19 @@ SHORTCUTS: tuple[Shortcut, ...] = (
     Shortcut("t_free", "Ctrl while moving", "Move keys off whole frames", "Timeline"),
     Shortcut("t_channels", "Click / Shift+click a channel name", "Pick channels to paste into",
              "Timeline"),
+    Shortcut("t_key_type", "R", "Keyframe type of the selected keys (keyframe, breakdown ...)",
+             "Timeline"),
+    Shortcut("t_scale", "S", "Scale selected keys about the current frame (a number: exact, "
+             "Ctrl: steps of 0.1, Enter / click: apply, Esc: cancel)", "Timeline"),
+    Shortcut("t_slider", "Alt+D", "Blend: the slider operators, as in the Graph Editor",
+             "Timeline"),
+    Shortcut("t_cleanup", "Alt+S", "Clean Up: Smooth, Decimate, Clean Channels, Bake, "
+             "Angle Filter", "Timeline"),
+    Shortcut("t_marker_add", "M", "Add a marker at the current frame", "Timeline"),
+    Shortcut("t_marker_edit", "Drag / F2 / double-click / X in the marker row",
+             "Move / rename / rename / delete markers", "Timeline"),
+    Shortcut("t_sound", "Drag the waveform", "Move the sound's offset (whole frames); the "
+             "Sound button attaches or removes one", "Timeline"),
 )
 
 AREAS = ("Global", "Viewport", "Properties", "Graph Editor", "Timeline")

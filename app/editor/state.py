@@ -134,6 +134,11 @@ class EditorState:
         self.ui_rects: dict[str, tuple[float, float, float, float]] = {}
         self.playing = False
         self.loop = True
+        # The Viewport's modal tool (app.editor.viewport_tools: polygon, pen, G/R/S,
+        # pivot, armature edit, weight paint) or None, and the 2-D cursor where new
+        # objects go (world point; None: the camera centre).
+        self.tool: Any = None
+        self.cursor: tuple[float, float] | None = None
         self.revision = 0
         self.geometry_revision = 0
         self._edit_depth = 0
@@ -168,6 +173,8 @@ class EditorState:
         self.channel_visible.clear()
         self.channel_locked.clear()
         self.playing = False
+        self.tool = None
+        self.cursor = None
         self._drag_label = self._drag_before = None
         self._edit_depth = 0
         self._set_document(doc, path)
@@ -301,7 +308,8 @@ class EditorState:
         sel = self.selection
         names = {o.name for o in self.doc.objects}
         sel.objects &= names
-        sel.bones = {b for b in sel.bones if b[0] in names}
+        bones = {(o.name, b.name) for o in self.doc.objects for b in o.bones}
+        sel.bones &= bones  # an undone "Add bone" takes its bone with it
         n_tracks = len(self.doc.tracks)
 
         def key_ok(t: int, k: int) -> bool:
@@ -313,7 +321,7 @@ class EditorState:
             sel.active_track = None
         if sel.active_object not in names:
             sel.active_object = None
-        if sel.active_bone is not None and sel.active_bone[0] not in names:
+        if sel.active_bone is not None and sel.active_bone not in bones:
             sel.active_bone = None
 
     def undo(self) -> bool:

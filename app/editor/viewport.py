@@ -23,12 +23,15 @@ import numpy as np
 from imgui_bundle import imgui
 
 from app.editor import edits as commands
+from app.editor import ik_panel, motion_trails, pose_clipboard, viewport_keys
 from app.editor.state import OVERLAY_NAMES, EditorState
+from app.editor.viewport_tools import BoxSelect, Frame, pose_pivot, u32, v2
 from app.render import geometry
 from app.render.geometry import outline_loops
 from app.render.overlays import SELECTION_COLOR, draw_selection
 from app.render.scene_layer import RenderError
 from app.skinning import skin_vertices
+from app.vocabulary import parse_target
 
 FULL_SAMPLES = 1             # the shaders smooth edges themselves; MSAA costs ~4x on software GL
 DRAG_BUDGET_S = 0.002        # scene render time per frame, spread, during other panels' drags
@@ -94,6 +97,10 @@ class Viewport:
         self._outline_cache: dict = {}
         self._loops_cache: dict = {}
         self._points_cache: dict = {}
+        self.tool_frame: Frame | None = None   # what the active tool saw this frame
+        # Objects hidden in the Viewport (H; Alt+H shows them): not drawn, not picked. A
+        # view setting, as the overlays are, not part of the document.
+        self.hidden: set[str] = set()
 
     # -- coordinates ----------------------------------------------------------
     @property
@@ -115,6 +122,7 @@ class Viewport:
     def reset_view(self) -> None:
         """Back to the document camera's framing (a new or reopened document)."""
         self.center = None
+        self.hidden.clear()
 
     def _fit_document_camera(self, doc) -> None:
         cam = doc.camera
@@ -178,6 +186,9 @@ class Viewport:
             base = state.path.resolve().parent if state.path is not None else None
             # The editor's evaluator, rebuilt by every edit, serves the renderer too.
             self.renderer = Renderer(self.ctx, state.doc, base_dir=base, scene=state.scene)
+            # The spacing ticks change with edits, not frames: a cached layer (playing
+            # and scrubbing then draw none of their thousands of segments).
+            self.renderer.cache_ticks = True
             self._renderer_doc = state.doc
         elif state.geometry_revision != self._seen_geometry:
             self.renderer.invalidate()
@@ -222,6 +233,33 @@ class Viewport:
             dl.add_rect(p0, p1, imgui.color_convert_float4_to_u32(
                 imgui.ImVec4(0.9, 0.25, 0.2, 0.9)), 0.0, 2.0)
         self._draw_hud(state, dl, p0, p1)
+        self._draw_tool(state, dl)
+        viewport_keys.draw_popups(state)
+
+    def _draw_tool(self, state: EditorState, dl) -> None:
+        """The 2-D cursor and the active tool's overlay, over the scene image."""
+        if state.cursor is not None:
+            c = self.world_to_screen(state.cursor)
+            dl.add_circle(v2(c), 7.0, u32((1.0, 1.0, 1.0, 0.8)), 0, 1.5)
+            dl.add_circle(v2(c), 8.5, u32((0.9, 0.25, 0.2, 0.8)), 0, 1.0)
+            for d in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+                dl.add_line(v2(c + np.multiply(d, 4)), v2(c + np.multiply(d, 11)),
+                            u32((1.0, 1.0, 1.0, 0.8)), 1.0)
+        # the pivots of the selected shapes (Blender's origin dots; an empty's cross
+        # marks its own)
+        pose = state.pose
+        for name in state.selection.objects:
+            kind = next((o.kind for o in state.doc.objects if o.name == name), "empty")
+            if name in pose.world and name not in self.hidden and kind != "empty":
+                try:
+                    p = self.world_to_screen(pose_pivot(state, name))
+                except KeyError:
+                    continue
+                # a ring: the shape's own colour stays visible at the pivot itself
+                dl.add_circle(v2(p), 4.0, u32((1.0, 0.62, 0.2, 1.0)), 0, 2.0)
+                dl.add_circle(v2(p), 5.5, u32((0.0, 0.0, 0.0, 0.6)), 0, 1.0)
+        if state.tool is not None and self.tool_frame is not None:
+            state.tool.draw(self.tool_frame, dl)
 
     def _draw_header(self, state: EditorState) -> None:
         # The panel has no background of its own (the image covers it): paint the strip.
@@ -264,7 +302,9 @@ class Viewport:
     def _draw_hud(self, state: EditorState, dl, p0, p1) -> None:
         """Frame number and what is under the mouse, in the canvas corner."""
         text = f"Frame {state.frame:g}"
-        if self.drag is not None and self.drag.refused:
+        if state.tool is not None:
+            text += "   " + state.tool.hint(state)
+        elif self.drag is not None and self.drag.refused:
             text += "   (animated: turn on Auto-key or press I to key it)"
         elif self.hover is not None:
             h = self.hover
@@ -291,6 +331,7 @@ class Viewport:
             id(state.doc), state.revision, state.frame, self.size, float(self.center[0]),
             float(self.center[1]), self.height, tuple(sorted(self._overlay_set(state))),
             tuple(sorted(sel.objects)), tuple(sorted(sel.bones)), tuple(sorted(sel.paths)),
+            tuple(sorted(self.hidden)),
             sel.active_object, sel.active_bone,
             None if self.hover is None else (self.hover.kind, self.hover.name, self.hover.bone,
                                              self.hover.index),
@@ -312,9 +353,12 @@ class Viewport:
         started = time.perf_counter()
         camera = self.camera
         self.renderer.samples = min(samples, self.ctx.max_samples) or 1
+        # A drag edits the document every frame: the ticks (every frame of every moving
+        # object, re-evaluated and redrawn) follow when it ends, not on each step.
+        self.renderer.hold_ticks = state.dragging
         try:
             self.renderer.render(state.frame, self.fbo, self.size, self._overlay_set(state),
-                                 camera=camera, pose=state.pose)
+                                 camera=camera, pose=self._shown_pose(state))
         except RenderError as exc:
             # e.g. a texture file that is missing: say so once per document state and show
             # an empty viewport; the rest of the editor keeps working
@@ -334,6 +378,16 @@ class Viewport:
         self.renders += 1
         self.gui.texture_changed()
 
+    def _shown_pose(self, state: EditorState):
+        """The pose to draw: hidden objects at opacity 0 (the renderer skips those)."""
+        pose = state.pose
+        if not self.hidden:
+            return pose
+        import dataclasses
+
+        opacity = {n: (0.0 if n in self.hidden else v) for n, v in pose.opacity.items()}
+        return dataclasses.replace(pose, opacity=opacity)
+
     def _draw_editor_overlays(self, state: EditorState, camera) -> None:
         lines, markers = self.renderer.lines, self.renderer.markers
         doc = state.doc
@@ -343,6 +397,9 @@ class Viewport:
         frame_rect = np.array([c - half, [c[0] + half[0], c[1] - half[1]], c + half,
                                [c[0] - half[0], c[1] + half[1]], c - half])
         lines.draw([frame_rect], CAMERA_FRAME_COLOR, 1.0, camera=camera)
+        motion_trails.draw(state, lines, markers, camera, self.scale)  # under the selection
+        if state.overlays.get("bones"):
+            ik_panel.draw_links(state, lines, markers, camera)  # dashed: chain end to IK target
         sel = state.selection
         selected, active = [], []
         for name in sorted(sel.objects):
@@ -491,6 +548,12 @@ class Viewport:
             if best is not None:
                 return best[1]
         pose = state.pose
+        # An IK target sits on its chain's end (it is made at the tail): it comes before
+        # the bones, or the bone would always shadow it.
+        for name in ik_panel.target_objects(doc):
+            if name in pose.world and name not in self.hidden and \
+                    np.hypot(*(pose.world[name][:2, 2] - world)) <= tol_world * 1.5:
+                return Hit("object", name)
         if state.overlays.get("bones") or any(o.kind == "armature" for o in doc.objects):
             best = None
             for (arm, bone), bp in pose.bones.items():
@@ -501,6 +564,8 @@ class Viewport:
                 return best[1]
         outlines = self._outlines(state)
         for obj in reversed(doc.draw_order()):
+            if obj.name in self.hidden:
+                continue
             if obj.name in outlines and obj.kind != "armature":
                 if obj.kind == "mesh":
                     if _point_in_mesh(world, obj, pose):
@@ -539,9 +604,27 @@ class Viewport:
             else:
                 self.drag = None
             return
+        frame = Frame(self, state, hovered, px, camera.pixel_to_world(px))
+        self.tool_frame = frame
+        if hovered and io.key_shift and imgui.is_mouse_clicked(imgui.MouseButton_.right):
+            state.cursor = tuple(float(v) for v in frame.world)  # Blender: Shift+right click
+            return
+        if state.tool is not None:
+            frame.keys = not io.want_text_input or state.tool.takes_text
+            if self._run_tool(state, frame):
+                state.tool = None
+            return
         if hovered and not io.want_text_input:
             self._keyboard(state)
+            viewport_keys.handle(frame)
+            if state.tool is not None:
+                return
+        if hovered and self.drag is None and imgui.is_mouse_clicked(imgui.MouseButton_.right):
+            viewport_keys.open_context_menu()
+            return
         if hovered and imgui.is_mouse_clicked(imgui.MouseButton_.left):
+            if motion_trails.press(state, self, frame):  # a trail's key or handle
+                return
             self._press(state, px)
         drag = self.drag
         if drag is None:
@@ -565,11 +648,29 @@ class Viewport:
                 state.end_drag()
             self.drag = None
 
+    @staticmethod
+    def _run_tool(state: EditorState, frame: Frame) -> bool:
+        """One frame of the active tool; True when it is done. An edit the document
+        refuses (a check the tool did not foresee) is a status-bar line, the drag in
+        progress is undone, and the tool ends: nothing half-made stays."""
+        from app.validation import DocumentError
+
+        try:
+            return state.tool.update(frame)
+        except (commands.EditRefused, DocumentError) as exc:
+            state.notify(f"{state.tool.name}: {exc}")
+            if state.dragging:
+                state.cancel_drag()
+            return True
+
     def _keyboard(self, state: EditorState) -> None:
         io = imgui.get_io()
+        if pose_clipboard.shortcuts(state):  # Ctrl+C / Ctrl+V / Ctrl+Shift+V
+            return
         if imgui.is_key_pressed(imgui.Key.home, False):
             self.frame_all(state)
-        if imgui.is_key_pressed(imgui.Key.i, False) and not io.key_ctrl:
+        # Shift+I and Ctrl+Alt+I are Add / Remove IK (app/editor/viewport_keys.py).
+        if imgui.is_key_pressed(imgui.Key.i, False) and not io.key_ctrl and not io.key_shift:
             targets = commands.transform_targets(state)
             if not targets:
                 state.notify("Select an object or a bone to key it")
@@ -592,8 +693,8 @@ class Viewport:
         sel = state.selection
         shift = imgui.get_io().key_shift
         if hit is None:
-            if not shift:
-                sel.clear_scene()
+            # Empty space: a drag draws a selection box (a click is an empty box).
+            state.tool = BoxSelect(start=self.camera.pixel_to_world(px), extend=shift)
             return
         if hit.kind == "object":
             # Pressing on a selected object keeps the selection: the drag moves them all.
@@ -614,9 +715,8 @@ class Viewport:
     @staticmethod
     def _select_tracks_of(state: EditorState, hit: Hit) -> None:
         """Make the clicked thing's first track the active channel (Graph Editor shows it)."""
-        prefix = f"{hit.name}/{hit.bone}/" if hit.bone else f"{hit.name}/"
         for i, track in enumerate(state.doc.tracks):
-            if track.target.startswith(prefix) and (hit.bone or track.target.count("/") == 1):
+            if parse_target(track.target)[:2] == (hit.name, hit.bone or None):
                 state.selection.active_track = i
                 return
 
@@ -642,7 +742,8 @@ class Viewport:
                     # Location is in the parent's space: world deltas map through its inverse.
                     inverse = np.linalg.inv(pose.world[parent][:2, :2])
                 drag.movers[name] = (start, inverse)
-            drag.start_values = drag.movers[hit.name][0]
+            # the grabbed one may ride a selected ancestor (Shift+click on a child)
+            drag.start_values = drag.movers.get(hit.name, ({}, None))[0]
         elif hit.kind == "bone":
             bp = pose.bones[(hit.name, hit.bone)]
             drag.pivot = np.asarray(bp.head, float)
@@ -739,7 +840,7 @@ def _submit_gl_work() -> None:
 
 def _animated_owner(state: EditorState, name: str) -> str:
     """``name``, or its nearest ancestor that has tracks when ``name`` has none."""
-    animated = {t.target.split("/", 1)[0] for t in state.doc.tracks}
+    animated = {parse_target(t.target)[0] for t in state.doc.tracks}
     if name in animated:
         return name
     for ancestor in commands.ancestors(state.doc, name)[1:]:

@@ -46,6 +46,14 @@ def make_current(ctx) -> None:
     moderngl sends every call (object creation included) to whichever context is
     current, and creating or releasing another context (a headless export, a test)
     changes that: whoever owns several contexts calls this before using one.
+
+    Releasing a context does not make it stop being current: EGL only marks a current
+    context for deletion and keeps it current until another is made current. Until
+    then, calls meant for any other context go to the dead one, silently: its objects
+    there (and programs that :func:`app.gl.shaders.load_program` caches for the other
+    context) are names in the wrong context, which draw nothing once that context is
+    current again. Hence :func:`app.render.frames.render_frames` calls this first.
+
     (moderngl's ``with ctx:`` does not reliably restore the previous EGL context on
     exit, so the context simply stays current.)
     """

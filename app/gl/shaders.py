@@ -23,7 +23,10 @@ Usage::
     capture = load_program(ctx, "mesh_skinned", varyings=("v_world",))  # vertex stage only
 
 Programs are cached per context (the same object is returned for the same name,
-defines and varyings), file text once per process.
+defines and varyings), file text once per process. ``ctx`` must be the current
+context when a program is first loaded (see :func:`app.gl.context.make_current`):
+moderngl compiles in whichever context is current, and a program made in another
+one would stay cached for ``ctx`` and draw nothing there.
 """
 
 from __future__ import annotations

@@ -1,14 +1,20 @@
 """Interchange: glTF 2.0 export and import, baked keyframe JSON (see docs/interchange.md).
 
 Modules: :mod:`.gltf_io` (containers, accessors), :mod:`.resample` (error-bounded
-key reduction), :mod:`.gltf_export`, :mod:`.gltf_import`, :mod:`.baked`.
+key reduction), :mod:`.gltf_export` (scene → nodes and channels; the file) with
+:mod:`.gltf_channels` (exact conversion), :mod:`.gltf_resample` (resampling
+plans), :mod:`.gltf_tolerance` (world distance → channel tolerances),
+:mod:`.gltf_angles` (quaternions, continuous angles, the auto-stretch split),
+:mod:`.gltf_meshes`, :mod:`.gltf_writer` (samplers) and :mod:`.gltf_measure`
+(``--verbose``); :mod:`.gltf_import`, :mod:`.baked`.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-#: Default resampling tolerance, as a fraction of each channel's value range.
+#: Default resampling tolerance, as a fraction of each channel's value range (Lottie,
+#: Spine, glTF import; glTF export holds a world distance, see gltf_tolerance).
 DEFAULT_TOLERANCE = 1e-4
 
 

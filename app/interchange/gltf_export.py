@@ -6,13 +6,17 @@ Mapping (docs/interchange.md has the full table): every object is a node
 armature, shapes become triangle meshes with an unlit material of the
 object's colour. Time in seconds is ``(frame − start) / fps``.
 
+This module turns the scene into nodes and :class:`~.gltf_channels.Channel`
+sources and puts the file together; the jobs around it live in their own
+modules: exact conversion of piecewise-cubic tracks (:mod:`.gltf_channels`),
+resampling plans (:mod:`.gltf_resample`, fitted by :mod:`.resample`),
+continuous angles and the auto-stretch node split (:mod:`.gltf_angles`),
+meshes, materials and skins (:mod:`.gltf_meshes`), samplers (:mod:`.gltf_writer`).
+
 Sampling, per channel (one node property, x and y tracks combined):
 
 * written **exactly** when every track feeding it is piecewise cubic in time
-  over the range: bezier segments whose handles sit at 1/3 of the segment in
-  time, linear segments, flat stretches → CUBICSPLINE (keys at the union of
-  the tracks' key frames; a bezier split at another track's key frame is
-  still a 1/3-handle bezier); all linear → LINEAR; all constant → STEP.
+  over the range (CUBICSPLINE / LINEAR / STEP, see :mod:`.gltf_channels`).
   Rotation angles linear in time are exact as LINEAR (slerp about one axis
   is linear in the angle; segments are split below 180°).
 * **resampled** otherwise (easings, other handles, cycles or extrapolation
@@ -20,10 +24,6 @@ Sampling, per channel (one node property, x and y tracks combined):
   are not linear): :func:`app.interchange.resample.fit_many` places as few
   CUBICSPLINE keys as keep every sub-frame sample within the tolerance, for
   all such channels of the document together.
-
-Textures are read through :mod:`app.images` (inside the document's folder or
-the bundled assets only, size-checked before decoding) and embedded as PNG
-encoded again from the decoded pixels, never as the file's own bytes.
 
 Degenerate but valid documents: a shape scaled to 0 (statically or passing
 through 0) is written as the zero scale it is; its auto stretch, which only
@@ -36,53 +36,41 @@ long to resample) is an :class:`ExportError` naming the object and the reason.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from app.interchange import DEFAULT_TOLERANCE, as_document, frame_range
-from app.interchange.gltf_io import (
-    ARRAY_BUFFER,
-    ELEMENT_ARRAY_BUFFER,
-    FLOAT,
-    UNSIGNED_BYTE,
-    UNSIGNED_INT,
-    UNSIGNED_SHORT,
-    GltfBuilder,
-    write_gltf,
+from app.interchange.gltf_angles import (
+    REFERENCE_SAMPLES_PER_FRAME,
+    BranchReference,
+    StretchSplit,
+    VelocityStretch,
+    inverse_2x2,
+    quaternions,
 )
-from app.interchange.resample import FitProblem, Keys, NonFiniteError, fit_many
+from app.interchange.gltf_channels import Channel, Component, ExportError
+from app.interchange.gltf_io import GltfBuilder, write_gltf
+from app.interchange.gltf_meshes import MeshWriter
+from app.interchange.gltf_resample import (
+    INTERPOLATION_MODES,
+    RANGE_SAMPLES_PER_FRAME,
+    Resampling,
+    choose_keys,
+    exact_plan,
+    plan_keys,
+    resampling_plan,
+)
+from app.interchange.gltf_tolerance import (
+    channel_tolerances,
+    default_world_tolerance,
+    lever_frames,
+)
+from app.interchange.gltf_writer import ChannelReport, channel_error, write_animation
+from app.interchange.resample import NonFiniteError, fit_many
 from app.limits import MAX_FRAMES_PER_COMMAND, LimitError, frame_count
-from app.render.geometry import shape_geometry  # numpy only: the renderer's own tessellation
-
-# Handles count as "at 1/3 of the segment" within this many frames per unit of
-# frame magnitude: curves keep handles in float32 (as Blender does), which
-# moves a handle typed at exactly 1/3 by up to ~6e-8 of its frame number.
-THIRD_TOLERANCE = 1e-6
-# Float32 storage: a tolerance below a few units in the last place of the
-# stored values cannot be met, so it is floored there.
-FLOAT32_ULPS = 8 * float(np.finfo(np.float32).eps)
-# Fitting aims at this fraction of the tolerance: the rest covers float32
-# rounding of times, values and tangents and the motion between check samples.
-FIT_SAFETY = 0.8
-# Rotations are never held to less than this (degrees): float32 quaternions
-# resolve angles to ~1e-5 degrees.
-MIN_ANGLE_TOLERANCE = 1e-4
-# A LINEAR rotation segment must turn less than 180° (slerp takes the short
-# way round); longer ones are split into pieces of at most this many degrees.
-MAX_SLERP_DEGREES = 120.0
-# Resampled keys are at least this many frames apart: a document merges keys
-# closer than 0.01 frames (Blender's rule), so closer ones would not survive an
-# import. Only a jump ever needs keys this close (it then ramps over 1/64 frame).
-MIN_KEY_GAP = 1.0 / 64.0
-# Samples per frame used to measure a channel's value range.
-RANGE_SAMPLES_PER_FRAME = 8
-# Fastest rotation resampled: 180° between check samples.
-MAX_TURN_PER_FRAME = 180.0 * 32
-# Check samples per frame of the resampling (fit_keys' grid of 1/4 frame, 8 checks a step).
-RESAMPLE_SAMPLES_PER_FRAME = 32
+from app.vocabulary import parse_target
 
 # Tracks evaluated together by one TrackSet pass (see _Exporter.prefetch).
 PREFETCH_TRACKS = 1024
@@ -90,25 +78,16 @@ PREFETCH_TRACKS = 1024
 MAX_PROBE = MAX_FRAMES_PER_COMMAND // 4
 # World matrices of this many recent sample sets are kept (see _Exporter.world_many).
 WORLD_CACHE_SIZE = 16
+# Calls of an auto-stretch split remembered (its four channels sample the same frames).
+SPLIT_MEMO_SIZE = 8
 
 GENERATOR = "Inbetween"
 
-
-# ----------------------------------------------------------------------------
-# Results
-# ----------------------------------------------------------------------------
-
-
-@dataclass
-class ChannelReport:
-    """How one animation channel was written."""
-
-    node: str
-    path: str  # translation | rotation | scale
-    interpolation: str  # STEP | LINEAR | CUBICSPLINE
-    keys: int
-    exact: bool
-    tolerance: float  # absolute (degrees for rotation); 0 for exact channels
+# Re-exported for the Lottie and Spine exporters, which build on this exporter.
+__all__ = [
+    "BranchReference", "Channel", "ChannelReport", "Component", "ExportError", "ExportResult",
+    "build_gltf", "choose_keys", "export_gltf", "inverse_2x2", "plan_keys",
+]
 
 
 @dataclass
@@ -126,556 +105,52 @@ class ExportResult:
         return int(round(self.frame_end - self.frame_start)) + 1
 
 
-# ----------------------------------------------------------------------------
-# Value sources: what feeds a channel
-# ----------------------------------------------------------------------------
-
-
-@dataclass
-class Component:
-    """``scale · curve(frame) + offset`` (``offset`` alone when there is no curve)."""
-
-    curve: object | None = None
-    scale: float = 1.0
-    offset: float = 0.0
-
-    def evaluate(self, frames: np.ndarray) -> np.ndarray:
-        if self.curve is None:
-            return np.full(len(frames), self.offset)
-        values = np.asarray(self.curve.evaluate(np.asarray(frames, dtype=np.float64)))
-        return self.scale * values + self.offset
-
-
-@dataclass
-class Channel:
-    """One glTF channel to write: its node, property and where its values come from.
-
-    ``components`` is set when the channel is an affine function of tracks
-    (the only case that can be written exactly); ``sample`` always gives the
-    values: frames (n,) → (n, 3) for translation/scale, (n,) degrees for rotation.
-    """
-
-    node: int
-    node_name: str
-    path: str
-    sample: Callable[[np.ndarray], np.ndarray]
-    components: list[Component] | None
-    curves: list = field(default_factory=list)  # every track curve involved (breakpoints)
-
-
-def quaternions(degrees: np.ndarray) -> np.ndarray:
-    """Unit quaternions (x, y, z, w) of rotations about +z, (n,) degrees → (n, 4)."""
-    half = np.radians(np.asarray(degrees, dtype=np.float64)) / 2
-    zeros = np.zeros_like(half)
-    return np.stack([zeros, zeros, np.sin(half), np.cos(half)], axis=-1)
-
-
-def quaternion_angle_error(true: np.ndarray, approx: np.ndarray) -> np.ndarray:
-    """Angle in degrees between rotations about z, as a player shows them (normalised)."""
-    a_true = np.arctan2(true[:, 2], true[:, 3])
-    a_approx = np.arctan2(approx[:, 2], approx[:, 3])
-    diff = np.angle(np.exp(2j * (a_true - a_approx)))  # wrap the full angle to ±π
-    return np.abs(np.degrees(diff))
-
-
-# ----------------------------------------------------------------------------
-# Exact conversion of piecewise-cubic tracks
-# ----------------------------------------------------------------------------
-
-
-def _cycles_active(curve, side: str) -> bool:
-    cycles = getattr(curve, "cycles", None)
-    return bool(cycles) and cycles.get(side, "none") != "none"
-
-
-def _segment_kind(curve, handles: np.ndarray, k: int, end_frame: float) -> str | None:
-    """flat | linear | cubic | step for segment ``k`` of ``curve``; None if not cubic in time."""
-    keys = curve.keys
-    f0, f1 = keys[k].frame, keys[k + 1].frame
-    v0, v1 = keys[k].value, keys[k + 1].value
-    interpolation = keys[k].interpolation
-    if interpolation == "constant":
-        return "step" if v1 != v0 and f1 <= end_frame else "flat"
-    if interpolation == "linear":
-        return "linear" if v1 != v0 else "flat"
-    if interpolation != "bezier":
-        return "flat" if v1 == v0 else None  # an easing is b + c·f(t): flat when c = 0
-    d = f1 - f0
-    right, left = handles[k, 1], handles[k + 1, 0]
-    tol = THIRD_TOLERANCE * max(1.0, abs(f0), abs(f1))
-    if abs(right[0] - f0 - d / 3) > tol or abs(f1 - left[0] - d / 3) > tol:
-        return None
-    if right[1] == v0 and left[1] == v1 and v0 == v1:
-        return "flat"
-    return "cubic"
-
-
-def _segment_slopes(curve, handles: np.ndarray, k: int) -> tuple[float, float]:
-    """d value / d frame at the start and at the end of segment ``k`` (exact kinds only)."""
-    keys = curve.keys
-    f0, f1 = keys[k].frame, keys[k + 1].frame
-    v0, v1 = keys[k].value, keys[k + 1].value
-    interpolation = keys[k].interpolation
-    if interpolation == "linear":
-        slope = (v1 - v0) / (f1 - f0)
-        return slope, slope
-    if interpolation == "bezier":
-        right, left = handles[k, 1], handles[k + 1, 0]
-        return (right[1] - v0) / (right[0] - f0), (v1 - left[1]) / (f1 - left[0])
-    return 0.0, 0.0
-
-
-def _extrapolation_slope(curve, side: str) -> float:
-    if getattr(curve, "extrapolation", "constant") != "linear":
-        return 0.0
-    keys = curve.keys
-    probe = keys[0].frame - 1.0 if side == "before" else keys[-1].frame + 1.0
-    return float(np.asarray(curve.derivative(np.array([probe])))[0])
-
-
-@dataclass
-class _CurveInfo:
-    kinds: set[str]
-    frames: np.ndarray  # key frames inside [start, end]
-    constant_before: bool  # no change between start and its first key
-    constant_after: bool
-
-
-def _analyse(curve, start: float, end: float) -> _CurveInfo | None:
-    """Piece kinds of ``curve`` over ``[start, end]``, or None if it is not exactly cubic."""
-    keys = curve.keys
-    frames = np.array([k.frame for k in keys], dtype=np.float64)
-    handles = np.asarray(curve.handles(), dtype=np.float64)
-    kinds: set[str] = set()
-    for k in range(len(keys) - 1):
-        if frames[k + 1] <= start or frames[k] >= end:
-            continue
-        kind = _segment_kind(curve, handles, k, end)
-        if kind is None:
-            return None
-        kinds.add(kind)
-    before = after = True
-    if start < frames[0]:
-        if _cycles_active(curve, "before"):
-            return None
-        slope = _extrapolation_slope(curve, "before")
-        kinds.add("linear" if slope else "flat")
-        before = slope == 0
-    if end > frames[-1]:
-        if _cycles_active(curve, "after"):
-            return None
-        slope = _extrapolation_slope(curve, "after")
-        kinds.add("linear" if slope else "flat")
-        after = slope == 0
-    if frames[0] < start:
-        before = False
-    if frames[-1] > end:
-        after = False
-    inside = frames[(frames >= start) & (frames <= end)]
-    return _CurveInfo(kinds, inside, before, after)
-
-
-def _one_sided(curve, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Exact left/right derivatives (per frame) of an exactly-cubic curve at ``times``."""
-    keys = curve.keys
-    frames = np.array([k.frame for k in keys], dtype=np.float64)
-    handles = np.asarray(curve.handles(), dtype=np.float64)
-    left = np.asarray(curve.derivative(times), dtype=np.float64).copy()
-    right = left.copy()
-    for i, t in enumerate(times):
-        hit = np.nonzero(frames == t)[0]
-        if len(hit) == 0:
-            continue  # inside a segment or an extrapolated stretch: smooth there
-        k = int(hit[0])
-        left[i] = (
-            _segment_slopes(curve, handles, k - 1)[1] if k > 0
-            else _extrapolation_slope(curve, "before")
-        )
-        right[i] = (
-            _segment_slopes(curve, handles, k)[0] if k < len(keys) - 1
-            else _extrapolation_slope(curve, "after")
-        )
-    return left, right
-
-
-@dataclass
-class SampledKeys:
-    """Keys of one channel in frame units, ready to be written."""
-
-    interpolation: str
-    frames: np.ndarray  # (n,)
-    values: np.ndarray  # (n, d)
-    in_tangents: np.ndarray | None = None  # (n, d) per frame, CUBICSPLINE only
-    out_tangents: np.ndarray | None = None
-    exact: bool = True
-    tolerance: float = 0.0
-
-
-def exact_keys(components: list[Component], start: float, end: float) -> SampledKeys | None:
-    """Keys reproducing ``components`` exactly on ``[start, end]``, or None.
-
-    Returns None when a track is not piecewise cubic in time there, or when
-    the channel does not change at all (then the node's static value suffices).
-    """
-    infos = []
-    for comp in components:
-        if comp.curve is None:
-            continue
-        info = _analyse(comp.curve, start, end)
-        if info is None:
-            return None
-        infos.append((comp, info))
-    kinds = set().union(*(info.kinds for _, info in infos)) if infos else set()
-    if kinds <= {"flat"}:
-        return None
-    if "step" in kinds:
-        if not kinds <= {"flat", "step"}:
-            return None
-        interpolation = "STEP"
-    elif kinds <= {"flat", "linear"}:
-        interpolation = "LINEAR"
-    else:
-        interpolation = "CUBICSPLINE"
-    times = np.unique(np.concatenate([info.frames for _, info in infos] + [np.empty(0)]))
-    if len(times) == 0 or times[0] > start:
-        first = times[0] if len(times) else end
-        if len(times) == 0 or not all(info.constant_before and info.frames.size and
-                                      info.frames[0] >= first for _, info in infos):
-            times = np.concatenate([[start], times])
-    if times[-1] < end:
-        last = times[-1]
-        if not all(info.constant_after and info.frames.size and info.frames[-1] <= last
-                   for _, info in infos):
-            times = np.concatenate([times, [end]])
-    if len(times) > 1 and np.min(np.diff(times)) < 1e-4:
-        return None  # keys closer than float32 seconds can separate: resample instead
-    values = np.stack([c.evaluate(times) for c in components], axis=1)
-    if interpolation != "CUBICSPLINE":
-        return SampledKeys(interpolation, times, values)
-    d_in = np.zeros_like(values)
-    d_out = np.zeros_like(values)
-    for j, comp in enumerate(components):
-        if comp.curve is not None:
-            left, right = _one_sided(comp.curve, times)
-            d_in[:, j], d_out[:, j] = comp.scale * left, comp.scale * right
-    if len(times) < 2:
-        return None
-    return SampledKeys(interpolation, times, values, d_in, d_out)
-
-
-def _split_for_slerp(keys: SampledKeys) -> SampledKeys:
-    """Insert keys so that no LINEAR rotation segment turns by 180° or more."""
-    frames, angles = [keys.frames[0]], [keys.values[0, 0]]
-    for k in range(len(keys.frames) - 1):
-        turn = keys.values[k + 1, 0] - keys.values[k, 0]
-        pieces = max(1, int(np.ceil(abs(turn) / MAX_SLERP_DEGREES)))
-        for p in range(1, pieces + 1):
-            s = p / pieces
-            frames.append(keys.frames[k] + s * (keys.frames[k + 1] - keys.frames[k]))
-            angles.append(keys.values[k, 0] + s * turn)
-    return SampledKeys("LINEAR", np.array(frames), np.array(angles)[:, None])
-
-
-# ----------------------------------------------------------------------------
-# Choosing keys for a channel
-# ----------------------------------------------------------------------------
-
-
-def _breakpoints(curves: list, start: float, end: float) -> np.ndarray:
-    """Key frames of the curves inside the range, repeated over cycles."""
-    points = []
-    for curve in curves:
-        frames = np.array([k.frame for k in curve.keys], dtype=np.float64)
-        points.append(frames)
-        period = frames[-1] - frames[0]
-        cyclic = _cycles_active(curve, "before") or _cycles_active(curve, "after")
-        if cyclic and period > 0:
-            lo = int(np.floor((start - frames[-1]) / period))
-            hi = int(np.ceil((end - frames[0]) / period))
-            for m in range(lo, hi + 1):
-                points.append(frames + m * period)
-    if not points:
-        return np.empty(0)
-    allp = np.concatenate(points)
-    return np.unique(allp[(allp > start) & (allp < end)])
-
-
-@dataclass
-class Resampling:
-    """A channel that has to be resampled: the fit to run and the tolerance it holds."""
-
-    problem: FitProblem
-    tolerance: float  # absolute (degrees for rotation)
-
-    def keys(self, fitted: Keys) -> SampledKeys:
-        return SampledKeys("CUBICSPLINE", fitted.frames, fitted.values, fitted.in_tangents,
-                           fitted.out_tangents, exact=False, tolerance=self.tolerance)
-
-
-def plan_keys(channel: Channel, start: float, end: float, tolerance: float,
-              fps: float = 24.0) -> SampledKeys | Resampling | None:
-    """Exact keys where possible, else the :class:`Resampling` to run; None if constant.
-
-    Resamplings of many channels are run together by :func:`fit_many` (see
-    :meth:`_Exporter.animation`); :func:`choose_keys` runs one at once.
-    """
-    is_rotation = channel.path == "rotation"
-    if channel.components is not None:
-        exact = exact_keys(channel.components, start, end)
-        if exact is not None:
-            if not is_rotation:
-                return exact
-            if exact.interpolation == "STEP":
-                return exact
-            if exact.interpolation == "LINEAR":
-                return _split_for_slerp(exact)
-    # Resampling looks at 32 samples a frame: refuse a range too long for that
-    # before the first sample is taken.
-    frame_count(start, end, 1.0 / RESAMPLE_SAMPLES_PER_FRAME, f"resampling frames "
-                f"{start:g}-{end:g} ({RESAMPLE_SAMPLES_PER_FRAME} samples a frame)")
-    n_range = max(2, int(np.ceil((end - start) * RANGE_SAMPLES_PER_FRAME)) + 1)
-    probe = np.asarray(channel.sample(np.linspace(start, end, n_range)), dtype=np.float64)
-    probe = probe.reshape(n_range, -1)
-    finite = np.isfinite(probe).all(axis=1)
-    if not finite.all():
-        frame = float(np.linspace(start, end, n_range)[int(np.argmin(finite))])
-        raise NonFiniteError(frame)
-    value_range = float(np.max(np.ptp(probe, axis=0)))
-    magnitude = float(np.max(np.abs(probe)))
-    if is_rotation and len(probe) > 1:
-        # Quaternion keys cannot follow a turn of 180° or more between two check
-        # samples (1/32 frame): that is noise to any player, not motion.
-        speed = float(np.max(np.abs(np.diff(probe[:, 0])))) * RANGE_SAMPLES_PER_FRAME
-        if speed >= MAX_TURN_PER_FRAME:
-            raise LimitError(f"turns up to {speed:,.0f}° a frame, faster than glTF keys "
-                             f"can follow (the limit is {MAX_TURN_PER_FRAME:,.0f}° a frame)")
-    if is_rotation:
-        tol = max(tolerance * value_range, MIN_ANGLE_TOLERANCE)
-        if value_range <= MIN_ANGLE_TOLERANCE * 1e-3:
-            return None
-    else:
-        tol = max(tolerance * value_range, FLOAT32_ULPS * magnitude, 1e-12)
-        if value_range <= FLOAT32_ULPS * max(magnitude, 1.0) * 1e-2:
-            return None
-    breakpoints = _breakpoints(channel.curves, start, end)
-    # Keys stay MIN_KEY_GAP apart (documents merge closer keys, so an import could
-    # not hold them) and several float32 units of the latest time in seconds.
-    seconds_ulp = float(np.spacing(np.float32((end - start) / fps)))
-    gap = max(MIN_KEY_GAP, 8.0 * seconds_ulp * fps)
-    if is_rotation:
-        problem = FitProblem(lambda f: quaternions(channel.sample(f)), start, end,
-                             FIT_SAFETY * tol, error=quaternion_angle_error,
-                             breakpoints=breakpoints, min_width=gap)
-    else:
-        problem = FitProblem(channel.sample, start, end, FIT_SAFETY * tol,
-                             breakpoints=breakpoints, min_width=gap)
-    return Resampling(problem, tol)
-
-
-def choose_keys(channel: Channel, start: float, end: float, tolerance: float,
-                fps: float = 24.0) -> SampledKeys | None:
-    """Exact keys where possible, else error-bounded resampled keys; None if constant."""
-    plan = plan_keys(channel, start, end, tolerance, fps)
-    if isinstance(plan, Resampling):
-        return plan.keys(fit_many([plan.problem])[0])
-    return plan
-
-
-# ----------------------------------------------------------------------------
-# Geometry and materials
-# ----------------------------------------------------------------------------
-
-
-def srgb_to_linear(c: np.ndarray) -> np.ndarray:
-    """Document colours are sRGB (drawn as is); glTF's baseColorFactor is linear."""
-    c = np.asarray(c, dtype=np.float64)
-    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
-
-
-# ----------------------------------------------------------------------------
-# The exporter
-# ----------------------------------------------------------------------------
-
-
-# ----------------------------------------------------------------------------
-# Continuous angles from matrices
-# ----------------------------------------------------------------------------
-
-
-def inverse_2x2(m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Inverses of the (n, 2, 2) matrices ``m`` and which of them exist.
-
-    A matrix is singular here when its determinant is below 1e-12 of its
-    squared size (a scale of 0, or nearly): its inverse is returned as the
-    identity, and ``ok`` is False for it, so that callers decide what a
-    collapsed transform means instead of failing on ``Singular matrix``.
-    """
-    a, b, c, d = m[:, 0, 0], m[:, 0, 1], m[:, 1, 0], m[:, 1, 1]
-    det = a * d - b * c
-    size2 = a * a + b * b + c * c + d * d
-    ok = np.abs(det) > 1e-12 * size2
-    safe = np.where(ok, det, 1.0)
-    inv = np.empty_like(m)
-    inv[:, 0, 0], inv[:, 0, 1] = np.where(ok, d / safe, 1.0), np.where(ok, -b / safe, 0.0)
-    inv[:, 1, 0], inv[:, 1, 1] = np.where(ok, -c / safe, 0.0), np.where(ok, a / safe, 1.0)
-    return inv, ok
-
-
-# Samples per frame of the dense references that pick an angle's branch.
-REFERENCE_SAMPLES_PER_FRAME = 16
-
-
-@dataclass
-class BranchReference:
-    """A densely sampled, unwrapped angle that picks the branch (mod ``period``) of
-    angles computed at any frames, so a channel's angle function is continuous
-    however the resampler calls it (quaternions of θ and θ + 360° differ in sign)."""
-
-    frames: np.ndarray
-    angles: np.ndarray
-    period: float
-
-    @classmethod
-    def build(cls, raw: Callable[[np.ndarray], np.ndarray], start: float, end: float,
-              period: float, valid: Callable[[np.ndarray], np.ndarray] | None = None):
-        # Checked before allocating (the range, not the frame either side of it).
-        frame_count(start, end, 1.0 / REFERENCE_SAMPLES_PER_FRAME,
-                    f"the angle reference over frames {start:g}-{end:g}")
-        n = int(np.ceil((end - start + 2) * REFERENCE_SAMPLES_PER_FRAME)) + 1
-        frames = np.linspace(start - 1.0, end + 1.0, n)
-        angles = np.asarray(raw(frames), dtype=np.float64)
-        if valid is not None:
-            # Where the angle means nothing (an isotropic stretch), hold the last good one.
-            ok = np.asarray(valid(frames), dtype=bool)
-            if ok.any():
-                idx = np.where(ok, np.arange(n), 0)
-                idx = np.maximum.accumulate(idx)
-                idx[: int(np.argmax(ok))] = int(np.argmax(ok))
-                angles = angles[idx]
-            else:  # meaningless throughout (a shape scaled to nothing): any angle will do
-                angles = np.zeros(n)
-        return cls(frames, np.unwrap(angles, period=period), period)
-
-    def reference(self, frames: np.ndarray) -> np.ndarray:
-        return np.interp(frames, self.frames, self.angles)
-
-    def align(self, frames: np.ndarray, raw: np.ndarray) -> np.ndarray:
-        ref = self.reference(frames)
-        return raw + self.period * np.round((ref - raw) / self.period)
-
-
-class StretchSplit:
-    """Local matrices with auto stretch (a general 2×2, shear included) as two TRS nodes.
-
-    ``M = R(ω) · K`` (polar decomposition, det > 0) and ``K = R(γ) · diag(k_γ, k_⊥)
-    · R(−γ)``; the outer node gets rotation ω + γ and scale (k_γ, k_⊥), the inner
-    one rotation −γ. γ is continued through isotropic moments (Rellich's
-    choice: eigenvalues keep their eigenvectors rather than their order).
-    """
-
-    def __init__(self, local: Callable[[np.ndarray], np.ndarray], start: float, end: float):
-        self.local = local
-        self.omega_ref = BranchReference.build(lambda f: self._parts(f)[0], start, end, 360.0)
-        self.gamma_ref = BranchReference.build(lambda f: self._parts(f)[1], start, end, 90.0,
-                                               valid=lambda f: self._parts(f)[4])
-
-    def _parts(self, frames: np.ndarray):
-        m = self.local(frames)[:, :2, :2]
-        a, b, c, d = m[:, 0, 0], m[:, 0, 1], m[:, 1, 0], m[:, 1, 1]
-        omega = np.arctan2(c - b, a + d)
-        co, so = np.cos(omega), np.sin(omega)
-        # K = R(−ω) · M, symmetric positive definite for det M > 0.
-        p = co * a + so * c
-        r = 0.5 * ((co * b + so * d) + (-so * a + co * c))
-        q = -so * b + co * d
-        gamma = 0.5 * np.arctan2(2 * r, p - q)
-        mean, radius = 0.5 * (p + q), np.hypot(0.5 * (p - q), r)
-        anisotropic = radius > 1e-9 * np.maximum(np.abs(mean), 1e-300)
-        return np.degrees(omega), np.degrees(gamma), mean + radius, mean - radius, anisotropic
-
-    def __call__(self, frames: np.ndarray):
-        """(outer rotation °, outer scale (n, 3), inner rotation °, inner scale) at ``frames``."""
-        omega, gamma_raw, k_big, k_small, ok = self._parts(frames)
-        omega = self.omega_ref.align(frames, omega)
-        ref = self.gamma_ref.reference(frames)
-        # γ is defined mod 90° once the eigenvalues may swap: an odd number of
-        # quarter turns from the larger eigenvector puts the smaller one along γ.
-        quarter = np.round((ref - gamma_raw) / 90.0)
-        gamma = np.where(ok, gamma_raw + 90.0 * quarter, ref)
-        odd = (np.abs(quarter) % 2 == 1) & ok
-        along = np.where(odd, k_small, k_big)
-        across = np.where(odd, k_big, k_small)
-        scale = np.column_stack([along, across, np.ones(len(frames))])
-        return omega + gamma, scale, -gamma, np.ones((len(frames), 3))
-
-
-class VelocityStretch:
-    """Auto stretch under a parent that only rotates and scales uniformly (or none).
-
-    The world stretch ``S = R(ψ) · diag(a, 1/a) · R(−ψ)`` (a along the velocity)
-    then reads in the parent's frame as the same stretch turned by the parent's
-    angle ρ, so the chain is: outer node rotation ψ − ρ and scale (a, 1/a), inner
-    node rotation θ − (ψ − ρ) and the object's own scale. Every channel stays as
-    smooth as the motion (unlike a polar decomposition, which kinks where the
-    combined matrix is nearly isotropic). ψ is taken from the matrices, not
-    recomputed from velocities, so it is whatever the scene applied.
-    """
-
-    def __init__(self, world, own, start: float, end: float):
-        # frames → (W, P): the object's world matrix as if its own scale were 1 (the
-        # stretch depends only on how its origin moves, and so stays measurable when
-        # the object is scaled to 0), and its parent's; frames → (θ °, scale (n, 3)).
-        self.world, self.own = world, own
-        self.ref = BranchReference.build(lambda f: self._parts(f)[0], start, end, 180.0,
-                                         valid=lambda f: self._parts(f)[3])
-
-    @staticmethod
-    def applies(parent_world: np.ndarray) -> bool:
-        """True when the parent's linear parts (n, 3, 3) are all similarities."""
-        a = parent_world[:, :2, :2]
-        gram = np.einsum("nki,nkj->nij", a, a)
-        scale2 = 0.5 * (gram[:, 0, 0] + gram[:, 1, 1])
-        off = np.abs(gram[:, 0, 1]) + np.abs(gram[:, 0, 0] - gram[:, 1, 1])
-        return bool(np.all(off <= 1e-9 * np.maximum(scale2, 1e-300)))
-
-    def _parts(self, frames: np.ndarray):
-        world, parent = self.world(frames)
-        theta, scale = self.own(frames)
-        r = np.radians(theta)
-        turn = np.zeros((len(frames), 2, 2))
-        turn[:, 0, 0], turn[:, 0, 1] = np.cos(r), -np.sin(r)
-        turn[:, 1, 0], turn[:, 1, 1] = np.sin(r), np.cos(r)
-        inverse, regular = inverse_2x2(parent[:, :2, :2] @ turn)
-        # Under a parent scaled to nothing the object is a point: no stretch shows.
-        stretch = np.where(regular[:, None, None], world[:, :2, :2] @ inverse, np.eye(2))
-        p, q = stretch[:, 0, 0], stretch[:, 1, 1]
-        sym = 0.5 * (stretch[:, 0, 1] + stretch[:, 1, 0])
-        mean, radius = 0.5 * (p + q), np.hypot(0.5 * (p - q), sym)
-        psi = np.degrees(0.5 * np.arctan2(2 * sym, p - q))
-        rho = np.degrees(np.arctan2(parent[:, 1, 0], parent[:, 0, 0]))
-        valid = regular & (radius > 1e-9 * np.maximum(np.abs(mean), 1e-300))
-        return psi - rho, mean + radius, mean - radius, valid, theta, scale
-
-    def __call__(self, frames: np.ndarray):
-        """(outer rotation °, outer scale (n, 3), inner rotation °, inner scale (n, 3))."""
-        phi_raw, along, across, valid, theta, scale = self._parts(frames)
-        ref = self.ref.reference(frames)
-        phi = np.where(valid, self.ref.align(frames, phi_raw), ref)
-        outer_scale = np.column_stack([along, across, np.ones(len(frames))])
-        return phi, outer_scale, theta - phi, scale
-
-
-class ExportError(ValueError):
-    """The document cannot be exported (e.g. a missing texture)."""
+def solved_bones(arm) -> set[str]:
+    """Bones whose local transform the scene solves (an IK chain, physics), not the tracks."""
+    parents = {b.name: b.parent for b in arm.bones}
+    solved = set()
+    for bone in arm.bones:
+        if getattr(bone, "physics", None) is not None:
+            solved.add(bone.name)
+        ik = getattr(bone, "ik", None)
+        name = bone.name
+        for _ in range(ik.chain if ik is not None else 0):
+            if name is None:
+                break
+            solved.add(name)
+            name = parents[name]
+    return solved
+
+
+def remembered(split):
+    """``split`` (frames → tuple of arrays) remembering its last few calls by frames."""
+    memo: dict[bytes, tuple] = {}
+
+    def call(frames):
+        frames = np.asarray(frames, dtype=np.float64)
+        key = frames.tobytes()
+        if key not in memo:
+            if len(memo) >= SPLIT_MEMO_SIZE:
+                memo.pop(next(iter(memo)))
+            memo[key] = split(frames)
+        return memo[key]
+
+    return call
 
 
 class _Exporter:
-    def __init__(self, doc, start: float, end: float, tolerance: float, base_dir: Path | None):
+    def __init__(self, doc, start: float, end: float, tolerance: float, base_dir: Path | None,
+                 *, world: float | None = None, interpolation: str = "auto",
+                 measure: bool = False):
+        """``tolerance``: a fraction of each channel's range, unless ``world`` gives
+        the largest world distance any drawn point may be off (then each channel's
+        tolerance follows from it, see :mod:`.gltf_tolerance`)."""
         from app.scene import MIN_SQUASH, SceneEvaluator
 
         self.doc = doc
         self.start, self.end = start, end
-        self.tolerance = tolerance
+        self.tolerance, self.world, self.interpolation = tolerance, world, interpolation
+        self.measure = measure
         self.base_dir = base_dir
         self.fps = float(doc.fps)
         self.min_squash = MIN_SQUASH
@@ -689,15 +164,14 @@ class _Exporter:
         self.objects = {o.name: o for o in doc.objects}
         self.node_of: dict[str, int] = {}  # object name → node carrying its children
         self.bone_node: dict[tuple[str, str], int] = {}
+        self.points: dict[int, np.ndarray] = {}  # what each node draws (gltf_tolerance)
         self.roots: list[int] = []
-        self.textures: dict[Path, int] = {}
-        self.geometry_accessors: dict[tuple, int] = {}
         self.channels: list[Channel] = []
         self.reports: list[ChannelReport] = []
-        self.used_unlit = False
         self.references: dict[tuple[str, str], BranchReference] = {}
         self.world_cache: dict[tuple[str, str, bytes], dict[str, np.ndarray]] = {}
         self.chain_evaluators: dict[tuple[str, str], object] = {}
+        self.bone_worlds: dict[tuple[str, bytes], dict] = {}  # (armature, frames) → worlds
 
     # -- values ----------------------------------------------------------------
 
@@ -769,6 +243,13 @@ class _Exporter:
             obj = self.objects[name]
             parent = self.node_of[obj.parent] if obj.parent else None
             node = self.add_object_node(obj, parent)
+            anchor = tuple(float(a) for a in getattr(obj, "anchor", (0.0, 0.0)))
+            if anchor != (0.0, 0.0):
+                # The node's TRS is location / rotation / scale; the shape and the
+                # children hang off the pivot: T(−anchor) in a node of its own.
+                node = self.add_node(f"{name}.anchor", node,
+                                     ((-anchor[0], -anchor[1]), 0.0, (1.0, 1.0)),
+                                     {"inbetween": {"anchor_of": name}})
             self.node_of[name] = node
             if obj.kind == "armature":
                 self.bone_nodes(obj, node)
@@ -843,12 +324,21 @@ class _Exporter:
                 return unscaled, parent_world
 
             def own(f, o=obj):
-                return self.object_rotation(o, f), self.object_scale(o, f)
+                q = self.clamp_squash(self.values(f"{o.name}/squash", o.props["squash"], f))
+                return self.object_rotation(o, f), self.object_scale(o, f), q
 
             split = VelocityStretch(world, own, self.start, self.end)
+            # The inner scale is the object's own (squash included): no world chain.
+            own_scale = lambda f, o=obj: self.object_scale(o, f)  # noqa: E731
         else:
             split = StretchSplit(lambda f, o=obj: self.stretched_local(o, f), self.start,
                                  self.end)
+            own_scale = None
+        # The four channels of the pair are bisected on the same intervals.
+        split_kind = type(split)
+        split = remembered(split)
+        if own_scale is None:
+            own_scale = lambda f: split(f)[3]  # noqa: E731
         f0 = np.array([self.start])
         outer_rot, outer_scale, inner_rot, inner_scale = split(f0)
         x, y = self.object_translation(obj, f0)[0, :2]
@@ -870,11 +360,18 @@ class _Exporter:
                                      curves))
         if self.evaluator.is_moving(name):
             inner_name = f"{name}.stretch"
+            outer_rotation = Channel(outer, name, "rotation", lambda f: split(f)[0], None,
+                                     curves)
+            # Under a VelocityStretch the inner rotation is θ − ψ: with θ constant it
+            # mirrors the outer one exactly.
+            steady = (split_kind is VelocityStretch and not self.animated(base + "rotation")
+                      and not (obj.follow_path is not None and obj.follow_path.orient))
             self.channels += [
-                Channel(outer, name, "rotation", lambda f: split(f)[0], None, curves),
+                outer_rotation,
                 Channel(outer, name, "scale", lambda f: split(f)[1], None, curves),
-                Channel(inner, inner_name, "rotation", lambda f: split(f)[2], None, curves),
-                Channel(inner, inner_name, "scale", lambda f: split(f)[3], None, curves),
+                Channel(inner, inner_name, "rotation", lambda f: split(f)[2], None, curves,
+                        mirrors=outer_rotation if steady else None),
+                Channel(inner, inner_name, "scale", own_scale, None, curves),
             ]
         return inner
 
@@ -906,9 +403,9 @@ class _Exporter:
         for it thousands of times (every bisection of a stretch channel): over
         the chain alone, each ask costs one object's work instead of the scene's.
 
-        ``variant`` ``"unscaled"``: the object's own scale and squash are 1 (its auto
-        stretch, which depends only on how its origin moves, can then be read off
-        even while it is scaled to 0); ``"rooted"``: the object alone, without
+        ``variant`` ``"unscaled"``: the object's own scale is 1 (its auto stretch,
+        which depends only on how its anchor moves and on its squash, can then be
+        read off even while it is scaled to 0); ``"rooted"``: the object alone, without
         parent or auto stretch, so that its world matrix is its matrix relative to
         its parent (a path rider's), found without inverting a parent that may
         be scaled to 0.
@@ -924,7 +421,8 @@ class _Exporter:
                 chain.add(parent)
                 parent = self.objects[parent].parent
             chain.add(name)
-            dropped = {"scale.x", "scale.y", "squash"} if variant == "unscaled" else set()
+            # (The squash stays: the scene fades the auto stretch where it acts.)
+            dropped = {"scale.x", "scale.y"} if variant == "unscaled" else set()
             objects = []
             for o in self.doc.objects:
                 if o.name not in chain:
@@ -936,10 +434,11 @@ class _Exporter:
                 if variant == "rooted":
                     o = replace(o, parent=None, auto_stretch=0.0)
                 objects.append(o)
-            tracks = [t for t in self.doc.tracks if t.target.count("/") == 1
-                      and t.target.split("/")[0] in chain
-                      and not (t.target.startswith(name + "/")
-                               and t.target.split("/")[1] in dropped)]
+            tracks = []
+            for t in self.doc.tracks:
+                owner, bone, prop = parse_target(t.target)
+                if bone is None and owner in chain and not (owner == name and prop in dropped):
+                    tracks.append(t)  # object tracks of the chain (not the dropped scales)
             evaluator = SceneEvaluator(replace(self.doc, objects=objects, tracks=tracks))
             self.chain_evaluators[(name, variant)] = evaluator
         return evaluator
@@ -980,7 +479,9 @@ class _Exporter:
     def object_translation(self, obj, frames: np.ndarray) -> np.ndarray:
         base, p = f"{obj.name}/", obj.props
         if obj.follow_path is not None:
-            xy = self.local_matrices(obj, frames)[:, :2, 2]
+            # The rider's matrix ends in T(−anchor): its anchor point is the location.
+            anchor = np.array([*getattr(obj, "anchor", (0.0, 0.0)), 1.0])
+            xy = (self.local_matrices(obj, frames) @ anchor)[:, :2]
         else:
             xy = np.stack([self.values(base + "location.x", p["location.x"], frames),
                            self.values(base + "location.y", p["location.y"], frames)], axis=1)
@@ -1023,6 +524,7 @@ class _Exporter:
         return np.column_stack([sx, sy, np.ones(len(frames))])
 
     def bone_nodes(self, arm, arm_node: int) -> None:
+        driven = solved_bones(arm)
         for bone in arm.bones:  # parent-before-child order
             parent = arm_node if bone.parent is None else self.bone_node[(arm.name, bone.parent)]
             base = f"{arm.name}/{bone.name}/"
@@ -1030,6 +532,9 @@ class _Exporter:
             hx, hy = bone.head
             rest = float(bone.rest_rotation)
             f0 = np.array([self.start])
+            if bone.name in driven:
+                self.solved_bone_node(arm, bone, parent)
+                continue
             trs = ((hx + self.values(base + "location.x", p["location.x"], f0)[0],
                     hy + self.values(base + "location.y", p["location.y"], f0)[0]),
                    rest + self.values(base + "rotation", p["rotation"], f0)[0],
@@ -1037,8 +542,10 @@ class _Exporter:
                     self.values(base + "scale.y", p["scale.y"], f0)[0]))
             name = f"{arm.name}/{bone.name}"
             node = self.add_node(name, parent, trs,
-                                 {"inbetween": {"armature": arm.name, "bone": bone.name}})
+                                 {"inbetween": {"armature": arm.name, "bone": bone.name,
+                                                "length": float(bone.length)}})
             self.bone_node[(arm.name, bone.name)] = node
+            self.points[node] = np.array([[0.0, 0.0], [float(bone.length), 0.0]])  # head, tail
             specs = {
                 "translation": ([base + "location.x", base + "location.y"],
                                 [self.component(base + "location.x", p["location.x"], 1.0, hx),
@@ -1062,184 +569,95 @@ class _Exporter:
                 self.channels.append(Channel(node, name, path, sample, comps,
                                              [self.curves[t] for t in targets if t in self.curves]))
 
-    # -- meshes, materials, skins ---------------------------------------------
+    def solved_bone_node(self, arm, bone, parent: int) -> None:
+        """A bone that IK or physics moves: its node's channels are the scene's
+        solved local transform (relative to its parent bone or the armature)."""
+        name = f"{arm.name}/{bone.name}"
+        f0 = np.array([self.start])
+        t, angle, scale = self.bone_local(arm, bone, f0)
+        node = self.add_node(name, parent, (tuple(t[0, :2]), float(angle[0]), tuple(scale[0, :2])),
+                             {"inbetween": {"armature": arm.name, "bone": bone.name,
+                                            "length": float(bone.length)}})
+        self.bone_node[(arm.name, bone.name)] = node
+        self.points[node] = np.array([[0.0, 0.0], [float(bone.length), 0.0]])
+        curves = [t.fcurve for t in self.doc.tracks]  # any track may drive a solve
+        for k, path in enumerate(("translation", "rotation", "scale")):
+            self.channels.append(Channel(
+                node, name, path, lambda f, k=k, b=bone: self.bone_local(arm, b, f)[k],
+                None, curves))
 
-    def meshes(self) -> None:
-        shapes: dict[tuple, tuple | None] = {}  # circles and rectangles by their sizes
-        for obj in self.doc.objects:
-            key = {"circle": (obj.radius,), "rectangle": (obj.width, obj.height)}.get(obj.kind)
-            if key is not None and (obj.kind, *key) in shapes:
-                geometry = shapes[(obj.kind, *key)]
-            else:
-                geometry = shape_geometry(obj)
-                if geometry is not None:
-                    vertices, triangles, uvs = geometry
-                    triangles = triangles[self.non_degenerate(vertices, triangles)]
-                    geometry = (vertices, triangles, uvs) if len(triangles) else None
-                if key is not None:
-                    shapes[(obj.kind, *key)] = geometry
-            if geometry is None:
-                continue
-            vertices, triangles, uvs = geometry
-            skin = getattr(obj, "skin", None) if obj.kind == "mesh" else None
-            mesh = self.add_mesh(obj, vertices, triangles, uvs, skin)
-            if skin is None:
-                self.b.gltf["nodes"][self.node_of[obj.name]]["mesh"] = mesh
-            else:
-                # A skinned mesh node's own transform is ignored by glTF (and must
-                # sit at the root): its vertices are posed by the joints alone.
-                node = self.add_node(f"{obj.name}.skinned", None, ((0, 0), 0.0, (1, 1)),
-                                     {"inbetween": {"skinned_mesh": obj.name}})
-                self.b.gltf["nodes"][node]["mesh"] = mesh
-                self.b.gltf["nodes"][node]["skin"] = self.add_skin(obj, skin)
+    def bone_local(self, arm, bone, frames: np.ndarray):
+        """(translation (n, 3), rotation °, scale (n, 3)) of a bone relative to its
+        parent as the scene solves it (IK, physics), continuous in angle."""
+        t, raw, scale = self.solved_parts(arm, bone, frames)
+        ref = self.references.get(("bone", arm.name, bone.name))
+        if ref is None:
+            ref = self.references[("bone", arm.name, bone.name)] = BranchReference.build(
+                lambda f: self.solved_parts(arm, bone, f)[1], self.start, self.end, 360.0)
+        return t, ref.align(np.asarray(frames, dtype=np.float64), raw), scale
 
-    @staticmethod
-    def non_degenerate(vertices: np.ndarray, triangles: np.ndarray) -> np.ndarray:
-        p = vertices[triangles]
-        cross = ((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
-                 - (p[:, 1, 1] - p[:, 0, 1]) * (p[:, 2, 0] - p[:, 0, 0]))
-        scale = float(np.ptp(vertices, axis=0).max()) or 1.0
-        distinct = ((triangles[:, 0] != triangles[:, 1]) & (triangles[:, 1] != triangles[:, 2])
-                    & (triangles[:, 0] != triangles[:, 2]))
-        return distinct & (np.abs(cross) > 1e-12 * scale * scale)
-
-    def add_mesh(self, obj, vertices, triangles, uvs, skin) -> int:
-        positions = np.column_stack([vertices, np.zeros(len(vertices))])
-        attributes = {"POSITION": self.accessor(positions, FLOAT, "VEC3",
-                                                target=ARRAY_BUFFER, bounds=True)}
-        texture = self.add_texture(obj) if obj.kind == "mesh" and obj.texture else None
-        if texture is not None and uvs is None:
-            raise ExportError(f"object {obj.name!r}: a texture needs 'uvs'")
-        if texture is not None:
-            # Document UVs have v = 0 at the bottom of the image, glTF at the top.
-            tex = np.column_stack([uvs[:, 0], 1.0 - uvs[:, 1]])
-            attributes["TEXCOORD_0"] = self.accessor(tex, FLOAT, "VEC2", target=ARRAY_BUFFER)
-        if skin is not None:
-            joints, weights = self.skin_attributes(skin)
-            ctype = UNSIGNED_BYTE if joints.max(initial=0) < 256 else UNSIGNED_SHORT
-            attributes["JOINTS_0"] = self.accessor(joints, ctype, "VEC4", target=ARRAY_BUFFER)
-            attributes["WEIGHTS_0"] = self.accessor(weights, FLOAT, "VEC4", target=ARRAY_BUFFER)
-        index_type = UNSIGNED_SHORT if len(vertices) < 65535 else UNSIGNED_INT
-        indices = self.accessor(triangles.reshape(-1), index_type, "SCALAR",
-                                target=ELEMENT_ARRAY_BUFFER)
-        material = self.add_material(obj, texture)
-        return self.b.append("meshes", {
-            "name": obj.name,
-            "primitives": [{"attributes": attributes, "indices": indices,
-                            "material": material, "mode": 4}],
-        })
-
-    def accessor(self, values: np.ndarray, component_type: int, accessor_type: str,
-                 **options) -> int:
-        """A geometry accessor, shared by every mesh with the same data: ten thousand
-        circles of one radius store their vertices once (meshes differ only in
-        their materials)."""
-        values = np.ascontiguousarray(values)
-        key = (values.tobytes(), values.dtype.str, values.shape, component_type, accessor_type,
-               tuple(sorted(options.items())))
-        index = self.geometry_accessors.get(key)
-        if index is None:
-            index = self.b.add_accessor(values, component_type, accessor_type, **options)
-            self.geometry_accessors[key] = index
-        return index
-
-    @staticmethod
-    def skin_attributes(skin) -> tuple[np.ndarray, np.ndarray]:
-        """JOINTS_0 / WEIGHTS_0: duplicate joints merged, unused slots zeroed, sums of 1."""
-        joints = np.asarray(skin.joints, dtype=np.int64).reshape(-1, 4).copy()
-        weights = np.asarray(skin.weights, dtype=np.float64).reshape(-1, 4).copy()
-        for slot in range(1, 4):
-            for other in range(slot):
-                same = (joints[:, slot] == joints[:, other]) & (weights[:, other] > 0)
-                weights[same, other] += weights[same, slot]
-                weights[same, slot] = 0.0
-        weights[weights < 0] = 0.0
-        joints[weights == 0] = 0
-        total = weights.sum(axis=1, keepdims=True)
-        weights = np.where(total > 0, weights / np.where(total > 0, total, 1.0), [1.0, 0, 0, 0])
-        w32 = weights.astype(np.float32)
-        # Put the float32 rounding residue on the largest weight so each row sums to 1.
-        big = np.argmax(w32, axis=1)
-        rows = np.arange(len(w32))
-        w32[rows, big] += np.float32(1.0) - w32.sum(axis=1, dtype=np.float32)
-        return joints, w32
-
-    def add_skin(self, obj, skin) -> int:
-        from app.scene import trs_matrices
-
-        arm = self.objects[skin.armature]
-        rest = np.zeros((len(arm.bones), 3, 3))
-        index = {b.name: i for i, b in enumerate(arm.bones)}
-        for i, bone in enumerate(arm.bones):
-            local = trs_matrices(bone.head[0], bone.head[1], bone.rest_rotation, 1.0, 1.0)
-            rest[i] = local if bone.parent is None else rest[index[bone.parent]] @ local
-        inverse = np.linalg.inv(rest)
-        ibm = np.zeros((len(arm.bones), 4, 4))
-        ibm[:, :2, :2] = inverse[:, :2, :2]
-        ibm[:, :2, 3] = inverse[:, :2, 2]
-        ibm[:, 2, 2] = ibm[:, 3, 3] = 1.0
-        columns = np.transpose(ibm, (0, 2, 1)).reshape(len(arm.bones), 16)  # column-major
-        accessor = self.b.add_accessor(columns, FLOAT, "MAT4")
-        joints = [self.bone_node[(arm.name, b.name)] for b in arm.bones]
-        return self.b.append("skins", {
-            "name": obj.name,
-            "joints": joints,
-            "inverseBindMatrices": accessor,
-            "skeleton": self.node_of[arm.name],
-        })
-
-    def add_texture(self, obj) -> int:
-        from app.images import TextureError, decode_image, encode_png, texture_path
-
-        try:
-            path = texture_path(obj.texture, self.base_dir, obj.name)
-            if path not in self.textures:
-                # Decoded, checked and encoded again: only pixels leave in the file,
-                # never the bytes of whatever the name pointed at.
-                rgba = decode_image(path, f"object {obj.name!r}: texture {obj.texture!r}")
-                image = self.b.add_image(encode_png(rgba), "image/png")
-                self.textures[path] = self.b.append("textures", {"source": image})
-        except TextureError as err:
-            raise ExportError(str(err)) from None
-        return self.textures[path]
-
-    def add_material(self, obj, texture: int | None) -> int:
-        self.used_unlit = True
-        opacity = float(self.pose.opacity.get(obj.name, 1.0))
-        color = [float(c) for c in srgb_to_linear(obj.color)] + [opacity]
-        pbr: dict = {"baseColorFactor": color, "metallicFactor": 0.0, "roughnessFactor": 1.0}
-        if texture is not None:
-            pbr["baseColorTexture"] = {"index": texture}
-        material = {
-            "name": obj.name,
-            "pbrMetallicRoughness": pbr,
-            "doubleSided": True,
-            "extensions": {"KHR_materials_unlit": {}},
-        }
-        if opacity < 1.0 or texture is not None:
-            material["alphaMode"] = "BLEND"
-        return self.b.append("materials", material)
+    def solved_parts(self, arm, bone, frames: np.ndarray):
+        """:meth:`bone_local` with the angle in (−180°, 180°]."""
+        frames = np.asarray(frames, dtype=np.float64)
+        key = (arm.name, frames.tobytes())
+        worlds = self.bone_worlds.get(key)
+        if worlds is None:
+            # (The batch, not evaluate_poses: building a Pose per sample costs 8 times
+            # the evaluation. The scene owner is asked for a public bone_worlds_many.)
+            batch = self.evaluator._evaluate_batch(frames)
+            bones = batch.bones[arm.name]  # (bones, frames, 3, 3), skin-index order
+            worlds = {b.name: bones[j] for j, b in enumerate(arm.bones)}
+            order = [plan.name for plan in self.evaluator._plans]
+            worlds[None] = batch.world[order.index(arm.name)]
+            if len(self.bone_worlds) >= WORLD_CACHE_SIZE:
+                self.bone_worlds.pop(next(iter(self.bone_worlds)))
+            self.bone_worlds[key] = worlds
+        parent = worlds[bone.parent]
+        inverse, _ = inverse_2x2(parent[:, :2, :2])
+        own = worlds[bone.name]
+        lin = inverse @ own[:, :2, :2]
+        t = np.einsum("nij,nj->ni", inverse, own[:, :2, 2] - parent[:, :2, 2])
+        raw = np.degrees(np.arctan2(lin[:, 1, 0], lin[:, 0, 0]))
+        sx = np.hypot(lin[:, 0, 0], lin[:, 1, 0])
+        det = lin[:, 0, 0] * lin[:, 1, 1] - lin[:, 0, 1] * lin[:, 1, 0]
+        sy = np.where(sx > 0, det / np.where(sx > 0, sx, 1.0), np.hypot(lin[:, 0, 1],
+                                                                       lin[:, 1, 1]))
+        ones = np.ones(len(frames))
+        return (np.column_stack([t, np.zeros(len(frames))]), raw,
+                np.column_stack([sx, sy, ones]))
 
     # -- animation ---------------------------------------------------------------
 
-    def animation(self) -> None:
-        samplers, channels = [], []
-        input_cache: dict[bytes, int] = {}
-        # Exact keys, or what to resample; the range probes of a block of channels
-        # share their frames, so their tracks are evaluated in one pass first.
+    def plan_animation(self) -> list:
+        """Every channel's keys (None where it is constant): exact ones, then every
+        resampling of the document fitted together (one sweep for thousands)."""
+        exact = [self.guarded(ch, exact_plan, ch, self.start, self.end, self.interpolation)
+                 for ch in self.channels]
+        # The range probes of a block of channels share their frames, so their
+        # tracks are evaluated in one pass first.
         n_range = max(2, int(np.ceil((self.end - self.start) * RANGE_SAMPLES_PER_FRAME)) + 1)
-        # (A range too long to resample is refused by plan_keys, channel by channel.)
+        # (A range too long to resample is refused by resampling_plan, channel by channel.)
         probe = np.linspace(self.start, self.end, n_range) if n_range <= MAX_PROBE else None
-        plans = []
-        for begin in range(0, len(self.channels), PREFETCH_TRACKS):
-            block = self.channels[begin:begin + PREFETCH_TRACKS]
+        plans = list(exact)
+        pending = [k for k, keys in enumerate(exact) if keys is None]
+        for begin in range(0, len(pending), PREFETCH_TRACKS):
+            block = pending[begin:begin + PREFETCH_TRACKS]
             if probe is not None:
-                self.prefetch(probe, self.channel_targets(block))
-            plans += [self.guarded(channel, plan_keys, channel, self.start, self.end,
-                                   self.tolerance, self.fps) for channel in block]
+                self.prefetch(probe, self.channel_targets([self.channels[k] for k in block]))
+            for k in block:
+                plans[k] = self.guarded(self.channels[k], resampling_plan, self.channels[k],
+                                        self.start, self.end, self.tolerance, self.fps,
+                                        self.interpolation)
             self.prefetched.clear()
-        # Every channel to resample, fitted together (one sweep for thousands of them).
         jobs = [k for k, plan in enumerate(plans) if isinstance(plan, Resampling)]
+        if self.world is not None and jobs:
+            # The channels that do move share the world distance (constant ones not).
+            frames = lever_frames(self.start, self.end, len(self.b.gltf["nodes"]))
+            absolute = channel_tolerances(self.b.gltf["nodes"], self.roots, self.channels,
+                                          jobs, self.points, frames, self.world,
+                                          float(self.doc.camera.height))
+            for k in jobs:
+                plans[k].hold(absolute[k])
 
         def prepare(window: list[tuple[int, np.ndarray]]) -> None:
             self.prefetched.clear()
@@ -1253,67 +671,19 @@ class _Exporter:
         try:
             fitted = fit_many([plans[k].problem for k in jobs], prepare)
         except NonFiniteError as err:
-            raise self.channel_error(self.channels[jobs[err.problem]], err) from None
+            raise channel_error(self.channels[jobs[err.problem]], err) from None
         finally:
             self.prefetched.clear()
         for k, keys in zip(jobs, fitted, strict=True):
             plans[k] = plans[k].keys(keys)
-        for channel, keys in zip(self.channels, plans, strict=True):
-            if keys is None:
-                continue
-            seconds = ((keys.frames - self.start) / self.fps).astype(np.float32)
-            if np.any(np.diff(seconds) <= 0):
-                k = int(np.argmax(np.diff(seconds) <= 0))
-                raise self.channel_error(
-                    channel, f"keys at frames {keys.frames[k]:g} and {keys.frames[k + 1]:g} are "
-                    f"the same time in glTF's float32 seconds ({seconds[k]:g} s); export a "
-                    "shorter range (--frames) or fewer frames per second")
-            key = seconds.tobytes()
-            if key not in input_cache:
-                input_cache[key] = self.b.add_accessor(seconds, FLOAT, "SCALAR", bounds=True)
-            output = self.output_values(channel, keys)
-            with np.errstate(over="ignore", invalid="ignore"):
-                stored = output.astype(np.float32)
-            if not np.isfinite(stored).all():
-                raise self.channel_error(channel, "has values beyond float32 (glTF's numbers)")
-            out_type = "VEC4" if channel.path == "rotation" else "VEC3"
-            samplers.append({
-                "input": input_cache[key],
-                "output": self.b.add_accessor(output, FLOAT, out_type),
-                "interpolation": keys.interpolation,
-            })
-            channels.append({"sampler": len(samplers) - 1,
-                             "target": {"node": channel.node, "path": channel.path}})
-            self.reports.append(ChannelReport(channel.node_name, channel.path,
-                                              keys.interpolation, len(keys.frames), keys.exact,
-                                              keys.tolerance))
-        if channels:
-            self.b.append("animations", {"name": "animation", "samplers": samplers,
-                                         "channels": channels})
-
-    @staticmethod
-    def channel_error(channel: Channel, reason) -> ExportError:
-        what = "bone" if "/" in channel.node_name else "object"  # object names have no "/"
-        return ExportError(f"{what} {channel.node_name!r}: {channel.path}: {reason}")
+        return plans
 
     def guarded(self, channel: Channel, fn, *args):
         """``fn(*args)`` with what goes wrong said as one line about ``channel``."""
         try:
             return fn(*args)
         except (NonFiniteError, LimitError) as err:
-            raise self.channel_error(channel, err) from None
-
-    def output_values(self, channel: Channel, keys: SampledKeys) -> np.ndarray:
-        values = keys.values
-        if channel.path == "rotation" and values.shape[1] == 1:
-            return quaternions(values[:, 0])  # exact STEP / LINEAR angles (cubic ones are
-            # fitted on quaternions and arrive with four components)
-        if keys.interpolation != "CUBICSPLINE":
-            return values
-        # Tangents are per second in glTF: d/dt = fps · d/dframe.
-        a = keys.in_tangents * self.fps
-        b = keys.out_tangents * self.fps
-        return np.stack([a, values, b], axis=1).reshape(-1, values.shape[1])
+            raise channel_error(channel, err) from None
 
     # -- the camera and the scene ----------------------------------------------------
 
@@ -1336,13 +706,23 @@ class _Exporter:
         self.prefetch(np.array([self.start]), list(self.curves))
         self.object_nodes()
         self.prefetched.clear()
-        self.meshes()
+        meshes = MeshWriter(self.b, self.doc, self.base_dir, self.pose.opacity, self.node_of,
+                            self.bone_node, self.add_node)
+        meshes.meshes()
+        for node, corners in meshes.points.items():
+            known = self.points.get(node)
+            self.points[node] = corners if known is None else np.vstack([known, corners])
         self.camera()
         if self.end > self.start:
-            self.animation()
-        if self.used_unlit:
+            self.reports = write_animation(self.b, self.channels, self.plan_animation(),
+                                           self.start, self.end, self.fps, self.measure)
+        if meshes.used_unlit:
             self.b.gltf["extensionsUsed"] = ["KHR_materials_unlit"]
-        self.b.gltf["scenes"] = [{"name": "scene", "nodes": self.roots}]
+        cam = self.doc.camera
+        self.b.gltf["scenes"] = [{"name": "scene", "nodes": self.roots, "extras": {"inbetween": {
+            "camera": {"center": [float(c) for c in cam.center], "height": float(cam.height)},
+            "background": [float(c) for c in self.doc.background],
+            "fps": self.fps, "frame_start": self.start, "frame_end": self.end}}}]
         self.b.gltf["scene"] = 0
         # Lets an import restore the timing: time 0 s is frame_start.
         self.b.gltf["asset"]["extras"] = {"inbetween": {
@@ -1351,27 +731,34 @@ class _Exporter:
 
 
 def build_gltf(
-    doc, *, tolerance: float = DEFAULT_TOLERANCE,
+    doc, *, tolerance: float | None = None, interpolation: str = "auto",
     frames: tuple[float, float] | None = None, base_dir: str | Path | None = None,
+    measure: bool = False,
 ) -> tuple[GltfBuilder, list[ChannelReport], tuple[float, float]]:
     """Build the glTF asset of ``doc`` in memory (see :func:`export_gltf`)."""
     doc = as_document(doc)
     start, end = frame_range(doc, frames)
-    if not tolerance > 0:
+    world = default_world_tolerance(doc, interpolation) if tolerance is None else tolerance
+    if not world > 0:
         raise ValueError(f"tolerance must be > 0 (got {tolerance!r})")
+    if interpolation not in INTERPOLATION_MODES:
+        raise ValueError(f"interpolation must be one of {', '.join(INTERPOLATION_MODES)} "
+                         f"(got {interpolation!r})")
     # Degenerate documents (scales of 0, overflowing hierarchies) make numpy warn on
     # stderr; every value written is checked for being finite instead, and what is
     # not is reported as one line naming the object.
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        exporter = _Exporter(doc, start, end, float(tolerance),
-                             None if base_dir is None else Path(base_dir))
+        exporter = _Exporter(doc, start, end, DEFAULT_TOLERANCE,
+                             None if base_dir is None else Path(base_dir),
+                             world=float(world), interpolation=interpolation,
+                             measure=measure)
         return exporter.build(), exporter.reports, (start, end)
 
 
 def export_gltf(
-    doc, out: str | Path, *, tolerance: float = DEFAULT_TOLERANCE,
+    doc, out: str | Path, *, tolerance: float | None = None, interpolation: str = "auto",
     frames: tuple[float, float] | None = None, separate_bin: bool = False,
-    base_dir: str | Path | None = None,
+    base_dir: str | Path | None = None, measure: bool = False,
 ) -> ExportResult:
     """Write ``doc`` as ``out`` (``.gltf`` or ``.glb``).
 
@@ -1380,14 +767,25 @@ def export_gltf(
     doc : Document or document dict
     out : path ending in ``.gltf`` (buffer embedded as a data URI, or in
         ``<stem>.bin`` with ``separate_bin``) or ``.glb``
-    tolerance : float
-        Resampled channels stay within ``tolerance × value range`` of the
-        document at every sub-frame sample (rotations: of the angle range).
+    tolerance : float, optional
+        The largest world distance (scene units) any drawn point of a resampled
+        channel may be off the document, at every sub-frame; default 1e-5 of
+        the camera height, 1e-4 with ``interpolation="linear"``
+        (:func:`.gltf_tolerance.default_world_tolerance`).
+    interpolation : {"auto", "linear"}
+        ``"auto"``: exact CUBICSPLINE / LINEAR / STEP where the tracks allow,
+        CUBICSPLINE resampling elsewhere. ``"linear"``: LINEAR samplers only
+        (STEP where constant), keyed so that slerp and nlerp playback of
+        rotations both hold the tolerance (for importers that drop
+        CUBICSPLINE tangents, such as Blender's).
     frames : (start, end), optional
         Frame range; default the document's. Time 0 s is ``start``.
     base_dir : directory where textures are looked up first (the document's)
+    measure : bool
+        Also measure each written channel's worst error (``ChannelReport.worst``).
     """
     builder, reports, (start, end) = build_gltf(doc, tolerance=tolerance, frames=frames,
-                                                base_dir=base_dir)
+                                                base_dir=base_dir, interpolation=interpolation,
+                                                measure=measure)
     files = write_gltf(builder, out, separate_bin=separate_bin)
     return ExportResult(files, reports, start, end, float(as_document(doc).fps))

@@ -45,6 +45,8 @@ from app.interchange.lottie_layers import LayerBuilder
 
 #: Lottie version string written (lottie-web treats older ones with legacy fixes).
 BODYMOVIN_VERSION = "5.12.0"
+#: The output suffix that selects a dotLottie archive instead of plain JSON.
+DOTLOTTIE_SUFFIX = ".lottie"
 #: Default composition size: the renderer's default (``inbetween render``).
 DEFAULT_SIZE = (1280, 720)
 # Samples per frame when checking that an opacity curve stays inside 0..1
@@ -90,7 +92,7 @@ def build_lottie(doc, *, base_dir: Path | None = None, strict: bool = False,
     LottieError
         when the document cannot be exported, or (``strict``) would lose anything.
     """
-    from app.interchange.gltf_export import ExportError
+    from app.interchange.gltf_channels import ExportError
     from app.interchange.resample import NonFiniteError
     from app.limits import LimitError
 
@@ -103,13 +105,18 @@ def build_lottie(doc, *, base_dir: Path | None = None, strict: bool = False,
         _fit(props)
     except (ExportError, LimitError, NonFiniteError) as err:
         raise LottieError(str(err)) from None
-    keys, exact, resampled = builder.baked_keys, 0, 0
+    keys, exact, resampled = builder.baked_keys + builder.spatial_keys, builder.spatial_props, 0
     for prop in props:
         keys += _write(prop, start)
         if prop.resampling is not None:
             resampled += 1
         elif prop.points is not None:
             exact += 1
+    markers = timeline_markers(doc, start, end)
+    if getattr(doc, "sound", None) is not None:
+        builder.warnings.append(f"sound {doc.sound.path!r}: not exported (Lottie players "
+                                "play no audio; play it beside the animation from frame "
+                                f"{doc.sound.offset:g})")
     if strict and builder.warnings:
         more = len(builder.warnings) - 1
         raise LottieError(builder.warnings[0] + (f" (and {more} more)" if more else ""))
@@ -118,7 +125,7 @@ def build_lottie(doc, *, base_dir: Path | None = None, strict: bool = False,
         "v": BODYMOVIN_VERSION, "nm": "Inbetween", "ddd": 0,
         "fr": float(doc.fps), "ip": 0, "op": _num(op),
         "w": int(size[0]), "h": int(size[1]),
-        "assets": builder.assets, "layers": builder.layers, "markers": [],
+        "assets": builder.assets, "layers": builder.layers, "markers": markers,
     }
     for layer in builder.layers:
         layer["op"] = _num(op)
@@ -129,21 +136,34 @@ def build_lottie(doc, *, base_dir: Path | None = None, strict: bool = False,
 def export_lottie(doc, out, *, base_dir: Path | None = None, strict: bool = False,
                   size: tuple[int, int] = DEFAULT_SIZE, tolerance: float = DEFAULT_TOLERANCE,
                   frames: tuple[float, float] | None = None) -> LottieResult:
-    """Write ``doc`` as Lottie JSON to ``out`` (``-`` for standard output), atomically.
+    """Write ``doc`` as Lottie JSON to ``out`` (``-`` for standard output), atomically;
+    an ``out`` ending in ``.lottie`` gets a dotLottie archive (:mod:`.dotlottie`).
 
     ``base_dir`` is the document's folder (textures are looked up only there
     and in the bundled assets). See :func:`build_lottie` for the rest.
     """
-    from app.atomic import atomic_write_text
+    from app.atomic import STDOUT, atomic_write_text
+    from app.interchange.dotlottie import write_dotlottie
 
     result = build_lottie(doc, base_dir=base_dir, strict=strict, size=size,
                           tolerance=tolerance, frames=frames)
+    dotlottie = out != STDOUT and Path(out).suffix.lower() == DOTLOTTIE_SUFFIX
     try:
+        if dotlottie:
+            write_dotlottie(result.animation, out)
+            return result
         text = json.dumps(result.animation, separators=(",", ":"), allow_nan=False)
     except ValueError:
         raise LottieError("a value is not a finite number (the transforms overflow)") from None
     atomic_write_text(out, text)
     return result
+
+
+def timeline_markers(doc, start: float, end: float) -> list[dict]:
+    """The document's markers inside the exported frames as Lottie markers (``tm`` in
+    composition frames, ``cm`` the name, ``dr`` 0: a marker names a frame, not a span)."""
+    return [{"tm": _num(m.frame - start), "cm": m.name, "dr": 0}
+            for m in getattr(doc, "markers", []) if start <= m.frame <= end]
 
 
 def image_data_url(png: bytes) -> str:
@@ -158,7 +178,8 @@ def image_data_url(png: bytes) -> str:
 
 def _plan(builder, spec, start: float, end: float, tolerance: float) -> _Prop:
     """Exact points for a property where its curves allow, else its resampling."""
-    from app.interchange.gltf_export import Channel, plan_keys
+    from app.interchange.gltf_channels import Channel
+    from app.interchange.gltf_resample import plan_keys
 
     prop = _Prop(spec.slot, np.asarray(spec.scale, dtype=np.float64),
                  np.asarray(spec.offset, dtype=np.float64))

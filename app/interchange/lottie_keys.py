@@ -300,13 +300,26 @@ def lottie_keys(points: list[Point], frame_start: float, scale, offset) -> list[
     scale = np.broadcast_to(np.asarray(scale, dtype=np.float64), points[0].values.shape)
     offset = np.broadcast_to(np.asarray(offset, dtype=np.float64), points[0].values.shape)
     out = []
-    for pt in points:
+    for n, pt in enumerate(points):
         key: dict = {"t": float(pt.frame - frame_start),
                      "s": [float(v) for v in scale * pt.values + offset]}
         if pt.ease == HOLD:
             key["h"] = 1
         elif pt.ease is not None:
-            key["o"] = {"x": [float(e[0]) for e in pt.ease], "y": [float(e[1]) for e in pt.ease]}
-            key["i"] = {"x": [float(e[2]) for e in pt.ease], "y": [float(e[3]) for e in pt.ease]}
+            ease = _shared_where_still(pt.ease, pt.values, points[n + 1].values)
+            key["o"] = {"x": [float(e[0]) for e in ease], "y": [float(e[1]) for e in ease]}
+            key["i"] = {"x": [float(e[2]) for e in ease], "y": [float(e[3]) for e in ease]}
         out.append(key)
     return out
+
+
+def _shared_where_still(ease: list, v0: np.ndarray, v1: np.ndarray) -> list:
+    """The per-dimension eases with every dimension that does not change on the segment
+    given the ease of the first one that does: its ease cannot matter to its value,
+    and rlottie eases every dimension with the first one's (it reads ``[0]`` only),
+    so a scale animated in y alone plays right there too."""
+    moving = [j for j in range(len(ease)) if v1[j] != v0[j]]
+    if not moving or len(moving) == len(ease):
+        return ease
+    first = ease[moving[0]]
+    return [ease[j] if j in moving else first for j in range(len(ease))]

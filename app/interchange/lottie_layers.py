@@ -72,6 +72,7 @@ class LayerBuilder:
         self.animated: list[PropSpec] = []
         self.images: dict[Path, str] = {}
         self.baked_keys = 0  # keys of baked shapes (skinned meshes)
+        self.spatial_keys = self.spatial_props = 0  # follow paths written exactly
         self.poses = None  # the scene at every frame, for baking
 
     # -- the tree ------------------------------------------------------------
@@ -89,16 +90,30 @@ class LayerBuilder:
         camera = self.camera_layer()
         drawn: dict[str, list[dict]] = {}
         nulls: list[dict] = []
+        # An object's pivot is a static node of its own in the glTF tree (T(−anchor)
+        # under the object's node); a Lottie layer's transform ends in T(−a) itself, so
+        # the pivot folds into the anchor of its parent's layer (see :meth:`anchor`).
+        folded = {n: parent_of[n] for n, node in enumerate(nodes)
+                  if "anchor_of" in node.get("extras", {}).get("inbetween", {})}
+
+        def owner(n: int) -> int:
+            while n in folded:
+                n = folded[n]
+            return n
+
         for n, node in enumerate(nodes):
             info = node.get("extras", {}).get("inbetween", {})
-            if "bone" in info:
+            if "bone" in info or n in folded:
                 continue  # bones: Lottie has none (skinned meshes are baked per frame)
             name = info.get("object") or info.get("stretch_of")
             obj = objects[name]
-            draws = src.node_of[name] == n
-            layer = self.node_layer(n, node, channels.get(n, {}))
+            draws = owner(src.node_of[name]) == n
+            layer = self.node_layer(n, node, channels.get(n, {}), self.spatial(obj, info),
+                                    self.simulated_position(obj, info))
+            for pivot in (m for m, up in folded.items() if up == n):
+                self.anchor(nodes[pivot], layer)
             parent = parent_of.get(n)
-            layer["parent"] = camera["ind"] if parent is None else parent + 2
+            layer["parent"] = camera["ind"] if parent is None else owner(parent) + 2
             if draws:
                 own = self.object_drawing(obj, layer)
                 drawn[name] = own
@@ -113,6 +128,15 @@ class LayerBuilder:
                 self.warnings.append(
                     f"armature {obj.name!r}: its {len(obj.bones)} bones have no Lottie "
                     "layers (Lottie has no bones; only skinned meshes follow them)")
+
+    @staticmethod
+    def anchor(pivot: dict, layer: dict) -> None:
+        """A pivot node (translation ``−anchor``) as the anchor ``a`` of the layer that
+        holds the object's shape and children: the document's local matrix ends in
+        ``T(−anchor)`` as Lottie's does, so the layer's position (the location) places
+        the anchor and rotation and scale turn about it (y flipped into layer space)."""
+        t = pivot.get("translation", [0.0, 0.0, 0.0])
+        layer["ks"]["a"] = static_prop([-float(t[0]), float(t[1])])
 
     def camera_layer(self) -> dict:
         cam = self.camera
@@ -130,8 +154,50 @@ class LayerBuilder:
 
     # -- transforms ----------------------------------------------------------
 
-    def node_layer(self, n: int, node: dict, channels: dict) -> dict:
-        """A null layer for glTF node ``n`` with its transform (y flipped)."""
+    def spatial(self, obj, info: dict) -> list[dict] | None:
+        """Position keys with spatial tangents for the node that carries an object's
+        follow-path location (:mod:`.lottie_path`), or None (then resampled)."""
+        from app.interchange.lottie_path import follow_path_keys
+        from app.interchange.spine_curves import track_pieces
+
+        if obj.follow_path is None or info.get("object") != obj.name:
+            return None
+        curve = self.source.curves.get(f"{obj.name}/path_offset")
+        path = next((p for p in self.doc.paths if p.name == obj.follow_path.path), None)
+        if curve is None or path is None or not self.end > self.start:
+            return None
+        pieces = track_pieces(curve, self.start, self.end)
+        keys = None if pieces is None else follow_path_keys(path.to_path2d(), pieces,
+                                                            self.start)
+        if keys is not None:
+            self.spatial_keys += len(keys)
+            self.spatial_props += 1
+        return keys
+
+    def simulated_position(self, obj, info: dict):
+        """For the node carrying the location of an object with physics: its location
+        as the scene shows it, lag included (the anchor point in the parent's frame),
+        ``frames → (n, 2)``, to be resampled; else None. The glTF node tree keys the
+        location from its tracks, which the simulation moves away from."""
+        if getattr(obj, "physics", None) is None or info.get("object") != obj.name:
+            return None
+        src = self.source
+        anchor = np.array([*obj.anchor, 1.0])
+
+        def sample(frames: np.ndarray, o=obj) -> np.ndarray:
+            worlds = src.world_many(np.asarray(frames, dtype=np.float64), o.name)
+            point = worlds[o.name] @ anchor  # (n, 3)
+            if o.parent is not None:
+                point = np.einsum("nij,nj->ni", np.linalg.inv(worlds[o.parent]), point)
+            return point[:, :2]
+
+        return sample
+
+    def node_layer(self, n: int, node: dict, channels: dict,
+                   spatial: list[dict] | None = None, simulated=None) -> dict:
+        """A null layer for glTF node ``n`` with its transform (y flipped); ``spatial``:
+        its position as keys with spatial tangents instead of split x / y; ``simulated``:
+        its position sampled from the scene (physics) instead of the node's channel."""
         t = node.get("translation", [0.0, 0.0, 0.0])
         angle = _angle_of(node["rotation"]) if "rotation" in node else 0.0
         s = node.get("scale", [1.0, 1.0, 1.0])
@@ -141,7 +207,16 @@ class LayerBuilder:
         ks["p"] = position
         ks["r"] = static_prop(-angle)
         ks["s"] = static_prop([100.0 * s[0], 100.0 * s[1]])
-        if "translation" in channels:
+        if simulated is not None:
+            curves = [c.curves for c in channels.values()]
+            for j, (axis, sign) in enumerate((("x", 1.0), ("y", -1.0))):
+                self.animated.append(PropSpec(
+                    f"{name} position {axis}", (position, axis),
+                    lambda f, j=j: simulated(f)[:, j], None,
+                    curves[0] if curves else [], sign, 0.0, [False]))
+        elif spatial is not None and "translation" in channels:
+            ks["p"] = {"a": 1, "k": spatial}
+        elif "translation" in channels:
             ch = channels["translation"]
             comps = ch.components
             for j, (axis, sign) in enumerate((("x", 1.0), ("y", -1.0))):
@@ -168,7 +243,7 @@ class LayerBuilder:
         """The effective opacity (the scene multiplies it down the hierarchy; Lottie
         players inherit only the matrix): exact when only the object's own track
         animates it and stays within 0..1 (the scene clips it), else resampled."""
-        from app.interchange.gltf_export import Component
+        from app.interchange.gltf_channels import Component
 
         src = self.source
         chain, o = [], obj

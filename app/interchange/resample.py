@@ -70,6 +70,11 @@ DERIVATIVE_STEP = 1.0 / 64.0
 # not worth reweighting.
 LAWSON_ITERATIONS = 6
 LAWSON_HOPELESS = 2.0
+# A smooth grid step that no segment meets is swept again on this many sub-steps.
+SUB_STEPS = 8
+# A failing segment is split at its sharpest bend when that bend is this many times
+# the median one (a kink or jump nearby), else in half.
+KINK_CONCENTRATION = 8.0
 # Bisected segments are checked this many times more densely than grid steps.
 BISECTION_CHECKS = 4
 # Zooms locating a kink: each narrows the bracket to 4 sample spacings of 32.
@@ -465,7 +470,13 @@ class _Fitter:
         else:
             seg = self.segment(t, true, tol=tol)
         bend = np.max(np.abs(true[2:] - 2 * true[1:-1] + true[:-2]), axis=1)
-        return seg, float(t[1 + int(np.argmax(bend))])
+        peak = int(np.argmax(bend))
+        if bend[peak] <= KINK_CONCENTRATION * np.median(bend):
+            # No sample bends much more than the others: a smooth but fast stretch,
+            # which halves fit soonest (splitting at the largest bend would peel
+            # off thin slivers one at a time).
+            return seg, 0.5 * (t0 + t1)
+        return seg, float(t[1 + peak])
 
     def forced_segment(self, t0: float, t1: float) -> _Segment:
         """The segment from t0 to t1 through the true end values, whatever its error
@@ -490,10 +501,33 @@ class _Fitter:
             best = self.jump_split(t0, t1)
         if best is not None:
             return best
+        if split == 0.5 * (t0 + t1):  # no sharp bend: a fast but smooth stretch
+            return self.sweep_within(t0, t1)
         lo, hi = t0 + self.min_width, t1 - self.min_width
         if not lo <= split <= hi:
             split = 0.5 * (t0 + t1)
         return self.bisect(t0, split) + self.bisect(split, t1)
+
+    def sweep_within(self, t0: float, t1: float) -> list[_Segment]:
+        """Segments covering a smooth ``[t0, t1]`` that no single segment meets: the
+        greedy reach again, on :data:`SUB_STEPS` sub-steps (halving instead leaves
+        each half far inside the tolerance, so about twice the keys)."""
+        points = np.linspace(t0, t1, SUB_STEPS + 1)
+        segments: list[_Segment] = []
+        i = 0
+        while i < SUB_STEPS:
+            for j in range(SUB_STEPS, i, -1):
+                if i == 0 and j == SUB_STEPS:
+                    continue  # the whole step is known to fail
+                seg, _ = self.free_segment(float(points[i]), float(points[j]))
+                if seg is not None:
+                    segments.append(seg)
+                    i = j
+                    break
+            else:
+                segments += self.bisect(float(points[i]), float(points[i + 1]))
+                i += 1
+        return segments
 
     def kink_split(self, t0: float, t1: float) -> list[_Segment] | None:
         """Two segments meeting at a kink of ``f`` inside ``(t0, t1)``, if both then fit.

@@ -37,7 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from app.interchange import DEFAULT_TOLERANCE, as_document, frame_range
-from app.interchange.gltf_export import BranchReference, inverse_2x2
+from app.interchange.gltf_angles import BranchReference, inverse_2x2
 from app.interchange.resample import FitProblem, NonFiniteError, fit_many
 from app.interchange.spine_curves import (
     hermite_bezier,
@@ -48,6 +48,7 @@ from app.interchange.spine_curves import (
 )
 from app.limits import LimitError
 from app.render.geometry import shape_geometry
+from app.vocabulary import parse_target
 
 #: The format written: Spine 4.2 (spine-cpp checks the major.minor prefix).
 SPINE_VERSION = "4.2.22"
@@ -60,6 +61,8 @@ FIT_SHARE = 0.5
 PLAY_SHARE = 0.45
 # An exact Bézier has only the polyline to account for.
 EXACT_PLAY_SHARE = 0.9
+# Scene poses evaluated at once when sampling a bone's physics at its substeps.
+POSE_BATCH = 4096
 # Channels that together move one point: translation x and y, rotation, two
 # scales, shear; each gets this share of the position budget.
 CHANNEL_SHARE = 1.0 / 6.0
@@ -85,6 +88,8 @@ class SpineResult:
     frame_start: float = 0.0
     frame_end: float = 0.0
     fps: float = 24.0
+    atlas_images: list = field(default_factory=list)  # (region name, RGBA) with ``atlas``
+    files: list[Path] = field(default_factory=list)  # every file written
 
 
 # Reaches are measured at every frame and grown by this margin for the motion
@@ -141,8 +146,8 @@ def measure_reaches(doc, evaluator, frames: np.ndarray) -> tuple[dict, dict]:
             name = parent[name]
 
     poses = evaluator.evaluate_poses(frames)
-    matrix = {name: np.array([p.world[name] for p in poses]) for name in
-              (o.name for o in doc.objects)}
+    matrix = {o.name: anchor_frame(np.array([p.world[o.name] for p in poses]), o.anchor)
+              for o in doc.objects}
     for obj in doc.objects:
         for bone in obj.bones:
             matrix[f"{obj.name}/{bone.name}"] = np.array(
@@ -176,6 +181,7 @@ def measure_reaches(doc, evaluator, frames: np.ndarray) -> tuple[dict, dict]:
                 touch(world[:, rows], chain(f"{obj.skin.armature}/{names[j]}"))
         else:
             m = matrix[obj.name]
+            local = local - np.asarray(obj.anchor, dtype=np.float64)
             touch(local @ m[:, :2, :2].transpose(0, 2, 1) + m[:, None, :2, 2], chain(obj.name))
     gain = {}
     for name, up in parent.items():
@@ -184,6 +190,18 @@ def measure_reaches(doc, evaluator, frames: np.ndarray) -> tuple[dict, dict]:
         else:
             gain[name] = float(np.max(np.linalg.svd(matrix[up][:, :2, :2], compute_uv=False)))
     return reach, gain
+
+
+def anchor_frame(world: np.ndarray, anchor) -> np.ndarray:
+    """An object's world matrices (..., 3, 3) with its ``T(−anchor)`` undone: the frame of
+    its Spine bone, whose origin is the anchor (``location`` places it) and whose
+    rotation and scale are the object's. Attachments are offset by ``−anchor`` in it,
+    and children's bones by their parent's ``−anchor``."""
+    out = np.array(world, dtype=np.float64)
+    a = np.asarray(anchor, dtype=np.float64)
+    if a.any():
+        out[..., :2, 2] += out[..., :2, :2] @ a
+    return out
 
 
 def _ratio(value: float, base: float) -> float:
@@ -197,13 +215,17 @@ def _hex(rgb, alpha: float) -> str:
 
 class _Exporter:
     def __init__(self, doc, start: float, end: float, tolerance: float, strict: bool,
-                 base_dir: Path | None):
+                 base_dir: Path | None, atlas: bool = False):
         from app.scene import SceneEvaluator
 
         self.doc, self.start, self.end = doc, start, end
         self.fps = float(doc.fps)
         self.strict = strict
-        self.base_dir = base_dir  # (textures are named in the file, never read)
+        self.base_dir = base_dir  # where textures are read (with ``atlas``)
+        # With ``atlas`` the textures are read and packed (see spine_atlas): texture
+        # file → (region name, pixels); without, each is only named in a warning.
+        self.atlas = atlas
+        self.textures: dict[Path, tuple[str, np.ndarray]] = {}
         self.evaluator = SceneEvaluator(doc)
         size = float(doc.camera.height)
         self.size = size if size > 0 else 1.0
@@ -221,6 +243,7 @@ class _Exporter:
         self.bone_index: dict[str, int] = {}
         self.timelines: dict[str, dict[str, list]] = {}  # bone → kind → keys
         self.slot_timelines: dict[str, dict[str, list]] = {}
+        self.ik_mix: dict[str, dict[str, list]] = {}  # IK constraint → {"mix": value keys}
         # resamplings, fitted together: (problem, timeline table, owner, kinds, tolerances)
         self.jobs: list[tuple] = []
         self.world_memo: dict[tuple, dict[str, np.ndarray]] = {}
@@ -263,9 +286,78 @@ class _Exporter:
                     self.armature_bone(obj, bone)
 
     def derived(self, obj) -> bool:
-        """Whether the bone's local transform is not an affine map of single tracks."""
+        """Whether the bone's local transform is not an affine map of single tracks
+        (physics: the simulated lag of the location is sampled from the scene too)."""
         squash_moves = f"{obj.name}/squash" in self.curves
-        return obj.follow_path is not None or obj.auto_stretch > 0 or squash_moves
+        return (obj.follow_path is not None or obj.auto_stretch > 0 or squash_moves
+                or getattr(obj, "physics", None) is not None)
+
+    def in_ik_chain(self, arm, bone) -> bool:
+        from app.interchange.spine_ik import chain_bones
+
+        return any(b.ik is not None and bone.name in chain_bones(arm, b) for b in arm.bones)
+
+    def simulated(self, arm, bone) -> bool:
+        """A bone whose physics the rotate timeline samples from the scene (not inside
+        an IK chain: Spine's IK would act on the simulated pose again)."""
+        return getattr(bone, "physics", None) is not None and not self.in_ik_chain(arm, bone)
+
+    def physics_warnings(self) -> None:
+        """Physics of a bone inside an IK chain is not exported: named, never dropped."""
+        for obj in self.doc.objects:
+            for bone in obj.bones:
+                if getattr(bone, "physics", None) is not None and not self.simulated(obj, bone):
+                    self.warn(f"armature {obj.name!r}: bone {bone.name!r}: its physics inside "
+                              "an IK chain is not exported (Spine physics constraints are not "
+                              "written yet); the runtime shows the chain without the lag")
+
+    def physics_rotation(self, arm, bone, setup: float) -> None:
+        """The rotate timeline of a bone with physics (:mod:`.spine_physics`): its
+        rotation relative to its parent bone (or the armature) from the scene at every
+        substep, exact as the track plus the offset's lines where the track and a static
+        ``physics_mix`` allow, else lines through the substep values."""
+        from app.interchange.spine_physics import substep_frames, with_offsets
+
+        if not self.end > self.start:
+            return
+        prefix = f"{arm.name}/{bone.name}"
+        curve = self.curves.get(f"{prefix}/rotation")
+        knots = substep_frames(self.evaluator, self.start, self.end)
+        local = np.empty(len(knots))
+        for first in range(0, len(knots), POSE_BATCH):  # poses a batch at a time
+            poses = self.evaluator.evaluate_poses(knots[first:first + POSE_BATCH])
+            for k, pose in enumerate(poses, first):
+                m = pose.bones[(arm.name, bone.name)].matrix
+                up = (pose.world[arm.name] if bone.parent is None
+                      else pose.bones[(arm.name, bone.parent)].matrix)
+                rel = np.linalg.solve(up, m)
+                local[k] = np.degrees(np.arctan2(rel[1, 0], rel[0, 0]))
+        rest = float(bone.rest_rotation)
+        if curve is not None:
+            pieces = track_pieces(curve, self.start, self.end)
+            track = rest + np.asarray(curve.evaluate(knots), dtype=np.float64)
+        else:
+            value = rest + float(bone.props.get("rotation", 0.0))
+            pieces = [("linear", self.start, value, self.end, value)]
+            track = np.full(len(knots), value)
+        # the offset turns less than half a turn: keep the track's branch
+        residual = (local - track + 180.0) % 360.0 - 180.0
+        mix_animated = f"{prefix}/physics_mix" in self.curves
+        if pieces is not None and curve is not None:  # the track's pieces, plus the rest
+            pieces = [("bezier", np.column_stack([p[1][:, 0], p[1][:, 1] + rest]))
+                      if p[0] == "bezier" else (p[0], p[1], p[2] + rest, p[3], p[4] + rest)
+                      for p in pieces]
+        exact = None if pieces is None or mix_animated else with_offsets(pieces, knots,
+                                                                          residual)
+        if exact is None:
+            values = track + residual
+            exact_flag, played = False, [("linear", knots[k], values[k], knots[k + 1],
+                                           values[k + 1]) for k in range(len(knots) - 1)]
+        else:
+            exact_flag = True
+            played = refine(exact, EXACT_PLAY_SHARE * self.budget.of(prefix, "rotate"))
+        self.put(self.timelines, prefix, "rotate",
+                 spine_keys(played, self.start, self.fps, 1.0, -setup), exact=exact_flag)
 
     def plain_bone(self, obj, parent: str) -> None:
         from app.scene import MIN_SQUASH
@@ -276,7 +368,9 @@ class _Exporter:
         x, y, r = (self.value(f"{n}/{p}") for p in ("location.x", "location.y", "rotation"))
         base_x = self.scale_base(self.value(f"{n}/scale.x") / q, f"{n}/scale.x")
         base_y = self.scale_base(self.value(f"{n}/scale.y") * q, f"{n}/scale.y")
-        self.add_bone({"name": n, "parent": parent, "x": x, "y": y, "rotation": r,
+        # (the translate keys add to the setup: they stay location − its start value)
+        ax, ay = self.parent_anchor(obj)
+        self.add_bone({"name": n, "parent": parent, "x": x - ax, "y": y - ay, "rotation": r,
                        "scaleX": base_x, "scaleY": base_y})
         self.track_channel(n, "translatex", f"{n}/location.x", 1.0, -x)
         self.track_channel(n, "translatey", f"{n}/location.y", 1.0, -y)
@@ -292,15 +386,28 @@ class _Exporter:
         base = [self.scale_base(self.value(f"{prefix}/scale.{c}"), f"{prefix}/scale.{c}")
                 for c in "xy"]
         parent = arm.name if bone.parent is None else f"{arm.name}/{bone.parent}"
+        # root bones live in the armature's own coordinates: its bone's frame less the anchor
+        ax, ay = (float(v) for v in arm.anchor) if bone.parent is None else (0.0, 0.0)
         self.add_bone({"name": prefix, "parent": parent, "length": float(bone.length),
-                       "x": float(bone.head[0]) + loc[0], "y": float(bone.head[1]) + loc[1],
+                       "x": float(bone.head[0]) + loc[0] - ax,
+                       "y": float(bone.head[1]) + loc[1] - ay,
                        "rotation": float(bone.rest_rotation) + r,
                        "scaleX": base[0], "scaleY": base[1]})
         self.track_channel(prefix, "translatex", f"{prefix}/location.x", 1.0, -loc[0])
         self.track_channel(prefix, "translatey", f"{prefix}/location.y", 1.0, -loc[1])
-        self.track_channel(prefix, "rotate", f"{prefix}/rotation", 1.0, -r)
+        if self.simulated(arm, bone):
+            self.physics_rotation(arm, bone, float(bone.rest_rotation) + r)
+        else:
+            self.track_channel(prefix, "rotate", f"{prefix}/rotation", 1.0, -r)
         self.track_channel(prefix, "scalex", f"{prefix}/scale.x", _ratio(1.0, base[0]), 0.0)
         self.track_channel(prefix, "scaley", f"{prefix}/scale.y", _ratio(1.0, base[1]), 0.0)
+
+    def parent_anchor(self, obj) -> tuple[float, float]:
+        """The anchor of the object's parent object ((0, 0) under the root)."""
+        if obj.parent is None:
+            return 0.0, 0.0
+        a = self.objects[obj.parent].anchor
+        return float(a[0]), float(a[1])
 
     def scale_base(self, setup: float, target: str) -> float:
         """The setup scale: Spine's scale keys multiply it, so an animated scale that
@@ -335,7 +442,7 @@ class _Exporter:
                            np.array([tol]), curve)
 
     def resample_many(self, table: dict, owner: str, kinds: list, sample, tols: np.ndarray,
-                      curve=None) -> None:
+                      curve=None, breakpoints: np.ndarray | None = None) -> None:
         """Resample channels that come from one evaluation, ``sample(frames) → (n, k)``,
         as one fit: they share key times (so the scene is sampled once for all) and
         each is held to its own tolerance by fitting values divided by it."""
@@ -355,9 +462,9 @@ class _Exporter:
                          exact=False)
         if not moving:
             return
-        breakpoints = None
         if curve is not None:
             breakpoints = np.array([k.frame for k in curve.keys], dtype=np.float64)
+        if breakpoints is not None:
             breakpoints = breakpoints[(breakpoints > self.start) & (breakpoints < self.end)]
         scale = 1.0 / np.asarray(tols, dtype=np.float64)[moving]
 
@@ -415,7 +522,7 @@ class _Exporter:
             sub = replace(self.doc, objects=[o for o in self.doc.objects if o.name in chain],
                           paths=[p for p in self.doc.paths if p.name in paths],
                           tracks=[t for t in self.doc.tracks
-                                  if t.target.split("/", 1)[0] in chain])
+                                  if parse_target(t.target)[0] in chain])
             self.chain_evaluators[obj.name] = SceneEvaluator(sub)
         return self.chain_evaluators[obj.name]
 
@@ -430,16 +537,17 @@ class _Exporter:
     def local_parts(self, obj, frames: np.ndarray) -> np.ndarray:
         """(n, 6): x, y, rotation (raw), scaleX, scaleY, shearY of the bone's local matrix."""
         worlds = self.worlds(obj, np.asarray(frames, dtype=np.float64))
-        w = worlds[obj.name]
+        w = anchor_frame(worlds[obj.name], obj.anchor)
         if obj.parent is not None:
-            inverse, ok = inverse_2x2(worlds[obj.parent][:, :2, :2])
+            up = anchor_frame(worlds[obj.parent], self.objects[obj.parent].anchor)
+            inverse, ok = inverse_2x2(up[:, :2, :2])
             if not ok.all():
                 frame = float(frames[int(np.argmin(ok))])
                 raise SpineExportError(
                     f"object {obj.name!r}: its parent {obj.parent!r} is scaled to nothing at "
                     f"frame {frame:g}, so its own motion there has no Spine bone transform")
             lin = inverse @ w[:, :2, :2]
-            offset = w[:, :2, 2] - worlds[obj.parent][:, :2, 2]
+            offset = w[:, :2, 2] - up[:, :2, 2]
             xy = np.einsum("nij,nj->ni", inverse, offset)
         else:
             lin, xy = w[:, :2, :2], w[:, :2, 2]
@@ -477,7 +585,24 @@ class _Exporter:
             return parts * a + b
 
         self.resample_many(self.timelines, obj.name, kinds, sample,
-                           np.array([self.budget.of(obj.name, kind) for kind in kinds]))
+                           np.array([self.budget.of(obj.name, kind) for kind in kinds]),
+                           breakpoints=self.chain_key_frames(obj))
+
+    def chain_key_frames(self, obj) -> np.ndarray:
+        """Key frames of every track of the object and its ancestors: where derived
+        motion may kink (a key of any input), offered to the fit as key times so that
+        it need not search for them sample by sample."""
+        from app.scene import VELOCITY_HALF_STEP
+
+        chain = set(self.opacity_chain(obj))
+        frames = {float(k.frame) for target, curve in self.curves.items()
+                  if parse_target(target)[0] in chain for k in curve.keys}
+        if obj.auto_stretch > 0:
+            # the stretch follows a velocity taken over ± half a step: it kinks
+            # that far either side of a key
+            frames |= {f + d for f in frames for d in (-VELOCITY_HALF_STEP,
+                                                       VELOCITY_HALF_STEP)}
+        return np.array(sorted(frames), dtype=np.float64)
 
     # -- slots and attachments ----------------------------------------------------------
 
@@ -563,17 +688,36 @@ class _Exporter:
                       "triangles": [int(i) for i in triangles.reshape(-1)],
                       "hull": hull, "color": _hex(obj.color, 1.0)}
         if obj.texture is not None:
-            attachment["path"] = Path(str(obj.texture)).stem
-            self.warn(f"object {obj.name!r}: texture {obj.texture!r} is not embedded (Spine "
-                      f"reads images through an atlas): pack it as region "
-                      f"{attachment['path']!r}")
+            attachment["path"] = self.texture_region(obj)
         if obj.kind == "mesh" and obj.skin is not None:
             attachment["vertices"] = self.weighted(obj, vertices)
-        else:
-            attachment["vertices"] = [float(v) for v in vertices.reshape(-1)]
+        else:  # in the bone's frame, whose origin is the anchor
+            placed = vertices - np.asarray(obj.anchor, dtype=np.float64)
+            attachment["vertices"] = [float(v) for v in placed.reshape(-1)]
         span = np.ptp(vertices, axis=0)
         attachment["width"], attachment["height"] = float(span[0]), float(span[1])
         return attachment
+
+    def texture_region(self, obj) -> str:
+        """The atlas region of the object's texture (read now, with ``atlas``; else
+        named in a warning, as standard output has no place for the atlas)."""
+        from app.images import TextureError, load_texture
+        from app.interchange.spine_atlas import region_name
+
+        if not self.atlas:
+            name = Path(str(obj.texture)).stem
+            self.warn(f"object {obj.name!r}: texture {obj.texture!r} is not packed (Spine "
+                      f"reads images through an atlas, written only beside a file): pack it "
+                      f"as region {name!r}")
+            return name
+        try:
+            path, rgba = load_texture(str(obj.texture), self.base_dir, obj.name)
+        except TextureError as err:
+            raise SpineExportError(str(err)) from None
+        if path not in self.textures:
+            taken = {name for name, _ in self.textures.values()}
+            self.textures[path] = (region_name(str(obj.texture), taken), rgba)
+        return self.textures[path][0]
 
     def weighted(self, obj, vertices: np.ndarray) -> list:
         """Spine's weighted vertices: per vertex the count, then (bone, x, y, weight) with
@@ -610,8 +754,61 @@ class _Exporter:
 
     # -- the file -------------------------------------------------------------------------
 
+    def mix_channel(self, constraint: str, target: str) -> None:
+        """An IK constraint's animated ``mix`` (the end bone's ``ik_mix``, clipped to
+        0..1 as the scene does): exact while the track stays inside, else resampled.
+        A mix error δ turns the chain by at most δ · 180°, so the chain root's
+        rotation budget over 180 bounds it."""
+        curve = self.curves.get(target)
+        if curve is None or not self.end > self.start:
+            return
+        arm, bone, _ = parse_target(target)
+        tol = self.budget.of(f"{arm}/{bone}", "rotate") / 180.0
+        pieces = track_pieces(curve, self.start, self.end)
+        if pieces is not None and self._within_unit(pieces):
+            if not is_constant(pieces):
+                played = refine(pieces, EXACT_PLAY_SHARE * tol)
+                self.put(self.ik_mix, constraint, "mix",
+                         spine_keys(played, self.start, self.fps), exact=True)
+            return
+        self.resample(self.ik_mix, constraint, "mix",
+                      lambda f: np.clip(np.asarray(curve.evaluate(f), dtype=np.float64), 0, 1),
+                      tol, curve)
+
+    def events(self) -> tuple[dict, list]:
+        """Spine events: one per marker name, keyed at its frames inside the range, and
+        the sound as an event carrying it (``audio`` = its path, relative to the
+        document's folder; ``volume``), keyed where its first sample plays."""
+        events: dict[str, dict] = {}
+        keyed = []
+        for marker in getattr(self.doc, "markers", []):
+            events.setdefault(marker.name, {})
+            if self.start <= marker.frame <= self.end:
+                keyed.append({"time": (marker.frame - self.start) / self.fps,
+                              "name": marker.name})
+        sound = getattr(self.doc, "sound", None)
+        if sound is not None:
+            name = "sound"
+            while name in events:
+                name += "_"
+            events[name] = {"audio": sound.path, "volume": float(sound.volume)}
+            if self.start <= sound.offset <= self.end:
+                # (the runtime takes a key's volume from the key, 1 if it has none)
+                keyed.append({"time": (sound.offset - self.start) / self.fps, "name": name,
+                              "volume": float(sound.volume)})
+            else:
+                self.warn(f"sound {sound.path!r}: it starts at frame {sound.offset:g}, "
+                          f"outside the exported frames {self.start:g}-{self.end:g}: its "
+                          "event is written but not keyed")
+        keyed.sort(key=lambda key: key["time"])
+        return events, keyed
+
     def build(self) -> dict:
+        from app.interchange.spine_ik import build_constraints, ik_timelines
+
         self.build_bones()
+        constraints = build_constraints(self)
+        self.physics_warnings()
         slots, attachments = self.build_slots()
         self.run_jobs()
         cam = self.doc.camera
@@ -627,7 +824,16 @@ class _Exporter:
             "slots": slots,
             "skins": [{"name": "default", "attachments": attachments}],
         }
+        if constraints:
+            data["ik"] = constraints
+        events, keyed = self.events()
+        if events:
+            data["events"] = events
         animation: dict = {}
+        if keyed:
+            animation["events"] = keyed
+        if self.ik_mix:
+            animation["ik"] = ik_timelines(self, constraints)
         if self.slot_timelines:
             animation["slots"] = self.slot_timelines
         if self.timelines:
@@ -643,16 +849,23 @@ class _Exporter:
 
 def build_spine(doc, *, tolerance: float = DEFAULT_TOLERANCE,
                 frames: tuple[float, float] | None = None, strict: bool = False,
-                base_dir: str | Path | None = None) -> tuple[dict, SpineResult]:
-    """The Spine JSON of ``doc`` as a dict, and what it holds (see :func:`export_spine`)."""
+                base_dir: str | Path | None = None, atlas: bool = False
+                ) -> tuple[dict, SpineResult]:
+    """The Spine JSON of ``doc`` as a dict, and what it holds (see :func:`export_spine`).
+
+    With ``atlas`` the textures are read (from ``base_dir``) and
+    ``result.atlas_images`` lists them as (region name, RGBA pixels) for
+    :func:`app.interchange.spine_atlas.pack`; without, each is a warning.
+    """
     doc = as_document(doc)
     start, end = frame_range(doc, frames)
     if not tolerance > 0:
         raise ValueError(f"tolerance must be > 0 (got {tolerance!r})")
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         exporter = _Exporter(doc, start, end, float(tolerance), strict,
-                             None if base_dir is None else Path(base_dir))
+                             None if base_dir is None else Path(base_dir), atlas)
         data = exporter.build()
+    exporter.result.atlas_images = list(exporter.textures.values())
     return data, exporter.result
 
 
@@ -668,13 +881,15 @@ def to_json(data: dict) -> str:
 def export_spine(doc, out: str | Path, *, base_dir: str | Path | None = None,
                  strict: bool = False, tolerance: float = DEFAULT_TOLERANCE,
                  frames: tuple[float, float] | None = None) -> SpineResult:
-    """Write ``doc`` as Spine 4.2 skeleton JSON to ``out`` (``-`` for stdout).
+    """Write ``doc`` as Spine 4.2 skeleton JSON to ``out`` (``-`` for stdout), with its
+    textures (if any) packed beside it: ``OUT.atlas`` and the page ``OUT.png``.
 
     Parameters
     ----------
     doc : Document or document dict
     out : destination path (written atomically)
-    base_dir : the document's folder (texture names are only named, not read)
+    base_dir : the document's folder, where textures are read (only there and in
+        the bundled assets); on standard output they are named in warnings instead
     strict : raise :class:`SpineExportError` instead of warning about anything
         that Spine cannot hold
     tolerance : world positions stay within ``tolerance × camera height`` of the
@@ -685,10 +900,29 @@ def export_spine(doc, out: str | Path, *, base_dir: str | Path | None = None,
     -------
     SpineResult, whose ``warnings`` are one-line messages.
     """
-    from app.atomic import atomic_write_text
+    from app.atomic import STDOUT, atomic_write_bytes, atomic_write_text, check_destination
 
+    to_file = str(out) != STDOUT
     data, result = build_spine(doc, tolerance=tolerance, frames=frames, strict=strict,
-                               base_dir=base_dir)
-    atomic_write_text(out, to_json(data))
-    result.path = None if str(out) == "-" else Path(out)
+                               base_dir=base_dir, atlas=to_file)
+    text = to_json(data)  # (every check before the first write)
+    if result.atlas_images:
+        from app.images import encode_png
+        from app.interchange.spine_atlas import atlas_text, pack
+
+        page, regions = pack(result.atlas_images)
+        png, atlas = Path(out).with_suffix(".png"), Path(out).with_suffix(".atlas")
+        if Path(out) in (png, atlas):
+            raise SpineExportError(f"{out}: the skeleton file must not end in .png or .atlas "
+                                   "(its atlas and page image are written beside it)")
+        for path in (png, atlas):  # refused before anything is written
+            check_destination(path)
+        atlas_body = atlas_text(png.name, page, regions)
+        atomic_write_bytes(png, encode_png(page))
+        atomic_write_text(atlas, atlas_body)
+        result.files += [png, atlas]
+    atomic_write_text(out, text)
+    result.path = Path(out) if to_file else None
+    if to_file:
+        result.files.append(Path(out))
     return result

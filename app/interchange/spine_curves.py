@@ -48,14 +48,29 @@ def split_bezier(P: np.ndarray, u: float) -> tuple[np.ndarray, np.ndarray]:
 def parameter_at(P: np.ndarray, x: float) -> float:
     """The u where the Bézier's x (time) equals ``x``: x(u) is monotone once the
     handles lie inside the segment (Blender's correction), so bisection is safe."""
-    lo, hi = 0.0, 1.0
+    return float(parameters_at(P, np.array([x], dtype=np.float64))[0])
+
+
+def parameters_at(P: np.ndarray, xs: np.ndarray) -> np.ndarray:
+    """:func:`parameter_at` for many times at once (60 halvings of every bracket)."""
+    x0, x1, x2, x3 = (float(v) for v in P[:, 0])
+    lo, hi = np.zeros(len(xs)), np.ones(len(xs))
     for _ in range(60):
         mid = 0.5 * (lo + hi)
-        if bezier_points(P, np.array([mid]))[0, 0] < x:
-            lo = mid
-        else:
-            hi = mid
+        w = 1.0 - mid
+        x = w**3 * x0 + 3 * w * w * mid * x1 + 3 * w * mid * mid * x2 + mid**3 * x3
+        below = x < xs
+        lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
     return 0.5 * (lo + hi)
+
+
+def cut_bezier(P: np.ndarray, u0: float, u1: float) -> np.ndarray:
+    """The part of ``P`` between parameters ``u0`` and ``u1`` (reversed if u1 < u0)."""
+    lo, hi = sorted((u0, u1))
+    part = split_bezier(P, hi)[0] if hi < 1.0 else P
+    if lo > 0.0:
+        part = split_bezier(part, lo / hi)[1]
+    return part if u0 <= u1 else part[::-1].copy()
 
 
 def correct_handles(P: np.ndarray) -> np.ndarray:

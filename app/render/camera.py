@@ -10,10 +10,13 @@ so its centre is ``(i + 0.5, j + 0.5)``.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from app.render.model import field
+if TYPE_CHECKING:
+    from app.document import Document
+
 
 
 @dataclass(frozen=True)
@@ -25,11 +28,9 @@ class Camera:
     size: tuple[int, int]
 
     @classmethod
-    def from_document(cls, doc, size: tuple[int, int]) -> Camera:
+    def from_document(cls, doc: Document, size: tuple[int, int]) -> Camera:
         """The document's camera (``camera.center``, ``camera.height``) at ``size``."""
-        camera = field(doc, "camera", None) or {}
-        center = field(camera, "center", (0.0, 0.0)) or (0.0, 0.0)
-        height = float(field(camera, "height", 10.0) or 10.0)
+        center, height = doc.camera.center, float(doc.camera.height)
         return cls((float(center[0]), float(center[1])), height, (int(size[0]), int(size[1])))
 
     @property

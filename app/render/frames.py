@@ -71,6 +71,7 @@ def failure_message(exc: BaseException, size: tuple[int, int], source: str | Non
 
 def _render(ctx, doc, base_dir, frames: list[int], size, overlays, out, gif, mp4,
             progress_stream, keep_going) -> None:
+    from app.gl.context import make_current
     from app.render.output import (
         FrameWriter,
         Progress,
@@ -81,6 +82,10 @@ def _render(ctx, doc, base_dir, frames: list[int], size, overlays, out, gif, mp4
     from app.render.renderer import Renderer
 
     check_outputs(out, frames, gif, mp4)  # refuse a planted symlink before drawing anything
+    # The caller may have made or released other contexts since it made ``ctx`` (a farm
+    # worker keeps its context between chunks): without this the frames and the programs
+    # cached for ``ctx`` would be made in whichever context is current.
+    make_current(ctx)
     renderer = Renderer(ctx, doc, base_dir=base_dir)
     target = ctx.framebuffer(color_attachments=[ctx.renderbuffer(size, 3)])
 

@@ -26,7 +26,6 @@ import numpy as np
 from app.render.camera import Camera
 from app.render.lines import LineBatch, LineDrawer
 from app.render.markers import SELECTED_COLOR, MarkerBatch, MarkerDrawer
-from app.render.model import field
 from app.vocabulary import MOTION_PROPERTIES, parse_target
 
 PATH_COLOR = (0.45, 0.72, 1.0, 0.9)
@@ -161,17 +160,11 @@ def _stack(arrays: list) -> np.ndarray:
 
 def _key_frames(doc, name: str) -> set[float]:
     frames: set[float] = set()
-    for track in field(doc, "tracks", []) or []:
-        try:
-            obj_name, bone_name, prop = parse_target(str(field(track, "target")))
-        except ValueError:  # (a track dict that never went through the checker)
-            continue
+    for track in doc.tracks:
+        obj_name, bone_name, prop = parse_target(track.target)
         if obj_name != name or bone_name is not None or prop not in MOTION_PROPERTIES:
             continue
-        if hasattr(track, "fcurve"):
-            frames.update(float(k.frame) for k in track.fcurve.keys)
-        else:
-            frames.update(float(field(k, "frame")) for k in field(track, "keys", []))
+        frames.update(float(k.frame) for k in track.fcurve.keys)
     return frames
 
 
@@ -309,8 +302,8 @@ class Overlays:
         if not self._charts_stale:
             return list(self._charts.values())
         self._charts_stale = False
-        start = math.ceil(float(field(self.doc, "frame_start", 1.0)))
-        end = math.floor(float(field(self.doc, "frame_end", start)))
+        start = math.ceil(float(self.doc.frame_start))
+        end = math.floor(float(self.doc.frame_end))
         moving = [n for n in self.scene.object_order if self.scene.is_moving(n)]
         charts: dict[str, _Chart] = {}
         if moving and end > start:
@@ -339,8 +332,7 @@ class Overlays:
         travelling parent (a ball on its rig, a highlight on the ball) would only
         repeat the parent's chart.
         """
-        parents = {str(field(o, "name")): field(o, "parent", None)
-                   for o in field(self.doc, "objects", []) or []}
+        parents = {o.name: o.parent for o in self.doc.objects}
         travels = {n for n in moving if np.ptp(per_frame[n], axis=0).max() > 1e-9}
         charted = []
         for name in moving:
@@ -354,7 +346,7 @@ class Overlays:
         return charted
 
     def _doc_paths(self):
-        return list(field(self.doc, "paths", []) or [])
+        return list(self.doc.paths)
 
     # -- drawing -------------------------------------------------------------
 

@@ -24,26 +24,26 @@ editing the document call :meth:`Renderer.invalidate` (geometry changed) or
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Iterable
 from pathlib import Path
 
 import moderngl
 
-from app.render import OVERLAY_NAMES
+from app.render import OVERLAY_NAMES, onion
 from app.render.camera import Camera
 from app.render.grid import GridPass
 from app.render.lines import LineDrawer
 from app.render.markers import MarkerDrawer
-from app.render.model import field
-from app.render.overlays import Overlays
+from app.render.overlay_layer import OverlayLayer
+from app.render.overlays import CURRENT_COLOR, Overlays
 from app.render.scene_layer import SceneLayer
 from app.scene import SceneEvaluator
-from app.validation import DEFAULT_BACKGROUND
+from app.vocabulary import parse_target
 
-ONION_BEFORE = (0.95, 0.35, 0.35)   # past frames lean red, future frames green
-ONION_AFTER = (0.35, 0.85, 0.45)
+# How far a ghost is tinted toward its before / after colour (Document.onion).
 ONION_TINT = 0.65
-ONION_ALPHA = 0.4
+CURRENT_DOT_SIZE = 9.0  # the ticks' current-position dot, as app/render/overlays.py draws it
 
 
 class Renderer:
@@ -52,7 +52,7 @@ class Renderer:
     Parameters
     ----------
     ctx : moderngl.Context
-    doc : app.document.Document (or a document dict)
+    doc : app.document.Document
     base_dir : path, optional
         Folder of the document file, where textures are looked up before ``assets/``.
     samples : int
@@ -70,8 +70,6 @@ class Renderer:
         self.doc = doc
         self.base_dir = Path(base_dir) if base_dir is not None else None
         self.samples = max(1, min(int(samples), ctx.max_samples))
-        self.onion_frames = 3
-        self.onion_step = 2
         self._owns_scene = scene is None
         self.scene = SceneEvaluator(doc) if scene is None else scene
         self.lines = LineDrawer(ctx)
@@ -83,8 +81,19 @@ class Renderer:
         self._msaa: tuple[tuple[int, int], moderngl.Framebuffer] | None = None
         self._backdrop: tuple | None = None  # (size/format, view drawn, framebuffer)
         self._onion_names: set[str] | None = None
+        self._onion_keys: dict | None = None  # keyframes mode: key frames -> objects
         self._textures: dict = {}  # decoded images by file, kept across invalidate()
         self._revision = getattr(doc, "revision", None)
+        #: Keep the spacing ticks in a layer redrawn only when they change (the editor's
+        #: viewport); off, every frame draws them (renders stay exact).
+        self.cache_ticks = False
+        #: While set (a drag in progress), the ticks layer keeps the picture it has for
+        #: the same view: the ticks catch up when the drag ends.
+        self.hold_ticks = False
+        self._ticks_layer: OverlayLayer | None = None
+        self._ticks_view: tuple | None = None
+        self._ticks_serial = -1
+        self._animation_serial = 0
 
     # -- document changes ----------------------------------------------------
 
@@ -105,6 +114,8 @@ class Renderer:
             self.scene.rebuild()
         self._overlays.invalidate()
         self._onion_names = None
+        self._onion_keys = None
+        self._animation_serial += 1  # the cached overlay layer is out of date
 
     # -- drawing -------------------------------------------------------------
 
@@ -147,7 +158,7 @@ class Renderer:
         target = self._scene_target(framebuffer, size)
         target.use()
         target.viewport = (0, 0, *size)
-        background = tuple(float(c) for c in field(self.doc, "background", DEFAULT_BACKGROUND))
+        background = tuple(float(c) for c in self.doc.background)
         if "grid" in overlays and self._backdrop_fits(target, size):
             self._draw_backdrop(target, size, camera, background)
         else:
@@ -162,7 +173,38 @@ class Renderer:
         framebuffer.use()
         framebuffer.viewport = (0, 0, *size)
         if overlays - {"grid", "onion"}:
+            self._draw_overlays(overlays, pose, camera, framebuffer, size)
+
+    def _draw_overlays(self, overlays: set[str], pose, camera: Camera,
+                       framebuffer: moderngl.Framebuffer, size) -> None:
+        """The overlays; with :attr:`cache_ticks`, the spacing ticks (thousands of
+        segments that change with edits, not with the frame) come from a layer redrawn
+        only when the document or the view changes, or not at all while
+        :attr:`hold_ticks`."""
+        if not (self.cache_ticks and "ticks" in overlays):
             self._overlays.draw(overlays, pose, camera)
+            return
+        if "paths" in overlays:
+            self._overlays.draw({"paths"}, pose, camera)
+        if self._ticks_layer is None:
+            self._ticks_layer = OverlayLayer(self.ctx)
+        view = (camera.view_matrix().tobytes(), tuple(size))
+        held = self.hold_ticks and self._ticks_view == view
+        serial = self._ticks_serial if held else self._animation_serial
+        # The layer is drawn at a pose that places nothing, so the ticks' "current
+        # position" dots (which follow the frame) stay out of it and are drawn on it.
+        self._ticks_layer.draw_over(
+            framebuffer, size, (serial, view),
+            lambda: self._overlays.draw({"ticks"}, dataclasses.replace(pose, world={}), camera))
+        self._ticks_view, self._ticks_serial = view, serial
+        # The charted objects are those of the last chart build (this serial's); Overlays
+        # has no public accessor for them yet (requested from its owner).
+        current = [pose.world[n][:2, 2] for n in self._overlays._charts if n in pose.world]
+        if current:
+            self.markers.draw(current, "circle", CURRENT_DOT_SIZE, CURRENT_COLOR, camera=camera)
+        rest = overlays - {"paths", "ticks"}
+        if rest:
+            self._overlays.draw(rest, pose, camera)
 
     def _scene_target(self, framebuffer: moderngl.Framebuffer, size) -> moderngl.Framebuffer:
         attachments = framebuffer.color_attachments
@@ -228,37 +270,60 @@ class Renderer:
         return self._grid
 
     def _draw_onion(self, frame: float, camera: Camera) -> None:
+        """Ghosts of the moving objects as Document.onion says (see app/render/onion.py);
+        in "keyframes" mode each object's ghosts stand at its own neighbouring keys."""
         names = self._onion_objects()
         if not names:
             return
-        start = float(field(self.doc, "frame_start", frame))
-        end = float(field(self.doc, "frame_end", frame))
+        settings = self.doc.onion
+        start, end = float(self.doc.frame_start), float(self.doc.frame_end)
+        if settings.mode == "keyframes":
+            groups = self._onion_key_groups()
+        else:
+            groups = {(): names}
+        # (ghost, objects) pairs, farthest first so nearer ghosts end up on top.
+        drawn = [(g, only) for keys, only in groups.items()
+                 for g in onion.ghosts(settings, frame, start, end, keys)]
+        if not drawn:
+            return
+        drawn.sort(key=lambda pair: -pair[0].order)
         layer = self._scene_layer()
-        # Farthest first, so nearer ghosts sit on top.
-        ghosts = []
-        for k in range(self.onion_frames, 0, -1):
-            alpha = ONION_ALPHA * (1.0 - (k - 1) / self.onion_frames)
-            for sign, tint in ((-1, ONION_BEFORE), (1, ONION_AFTER)):
-                ghost = frame + sign * k * self.onion_step
-                if start <= ghost <= end:
-                    ghosts.append((ghost, tint, alpha))
-        poses = self.scene.evaluate_poses([g[0] for g in ghosts]) if ghosts else []
-        for pose, (_, tint, alpha) in zip(poses, ghosts, strict=True):
-            layer.draw(pose, camera, (*tint, ONION_TINT), alpha, only=names)
+        poses = self.scene.evaluate_poses([g.frame for g, _ in drawn])
+        for pose, (g, only) in zip(poses, drawn, strict=True):
+            layer.draw(pose, camera, (*g.color, ONION_TINT), g.alpha, only=only)
+
+    def _onion_key_groups(self) -> dict[tuple[float, ...], set[str]]:
+        """The ghosted objects grouped by the frames of the keys that move them (their own,
+        their parents', their armatures'): where "keyframes" mode puts their ghosts."""
+        if self._onion_keys is None:
+            by_name = {o.name: o for o in self.doc.objects}
+            frames_of: dict[str, set[float]] = {}
+            for t in self.doc.tracks:
+                frames_of.setdefault(parse_target(t.target)[0], set()).update(
+                    k.frame for k in t.fcurve.keys)
+            groups: dict[tuple[float, ...], set[str]] = {}
+            for name in self._onion_objects():
+                movers, at = set(), name
+                while at is not None and at not in movers and at in by_name:
+                    movers.add(at)
+                    obj = by_name[at]
+                    if obj.skin:
+                        movers.add(obj.skin.armature)
+                    at = obj.parent
+                keys = tuple(sorted(set().union(*(frames_of.get(m, set()) for m in movers))))
+                groups.setdefault(keys, set()).add(name)
+            self._onion_keys = groups
+        return self._onion_keys
 
     def _onion_objects(self) -> set[str]:
         """Objects that move (own or parent's animation, or a posed armature's skin)."""
         if self._onion_names is None:
-            animated_armatures = {
-                str(field(t, "target")).split("/")[0]
-                for t in field(self.doc, "tracks", []) or []
-                if str(field(t, "target")).count("/") == 2
-            }
+            targets = (parse_target(t.target) for t in self.doc.tracks)
+            animated_armatures = {obj for obj, bone, _ in targets if bone is not None}
             names = set()
-            for obj in field(self.doc, "objects", []) or []:
-                name = str(field(obj, "name"))
-                skin = field(obj, "skin", None)
-                armature = str(field(skin, "armature")) if skin else None
+            for obj in self.doc.objects:
+                name = obj.name
+                armature = obj.skin.armature if obj.skin else None
                 if self.scene.is_moving(name) or (
                     armature and (armature in animated_armatures or self.scene.is_moving(armature))
                 ):
@@ -288,3 +353,6 @@ class Renderer:
             self._grid.release()
         self._release_msaa()
         self._release_backdrop()
+        if self._ticks_layer is not None:
+            self._ticks_layer.release()
+            self._ticks_layer = None

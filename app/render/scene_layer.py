@@ -24,8 +24,6 @@ from app.limits import MAX_BONES
 from app.render import geometry
 from app.render.camera import Camera, mat3_bytes
 from app.render.gpu import use_premultiplied_blend
-from app.render.model import field
-from app.validation import DEFAULT_COLOR
 
 NO_TINT = (0.0, 0.0, 0.0, 0.0)
 BONE_BLOCK_BINDING = 0
@@ -51,7 +49,7 @@ class DrawItem:
 def draw_order(objects: list) -> list:
     """Objects sorted by ``z``, ties in list order (later on top)."""
     indexed = list(enumerate(objects))
-    indexed.sort(key=lambda item: (float(field(item[1], "z", 0.0)), item[0]))
+    indexed.sort(key=lambda item: (float(item[1].z), item[0]))
     return [obj for _, obj in indexed]
 
 
@@ -67,11 +65,11 @@ class SceneLayer:
         # edit (a colour, a radius) does not decode every image again; it then owns them.
         self._owns_textures = textures is None
         self._textures: dict[Path, moderngl.Texture] = {} if textures is None else textures
-        objects = list(field(doc, "objects", []) or [])
+        objects = list(doc.objects)
         bone_counts = {
-            str(field(o, "name")): len(field(o, "bones", []) or [])
+            o.name: len(o.bones)
             for o in objects
-            if field(o, "kind") == "armature"
+            if o.kind == "armature"
         }
         try:
             for obj in draw_order(objects):
@@ -87,12 +85,12 @@ class SceneLayer:
     # -- building ----------------------------------------------------------
 
     def _build(self, obj, bone_counts: dict[str, int]) -> DrawItem | None:
-        kind = field(obj, "kind")
-        name = str(field(obj, "name"))
-        color = tuple(float(c) for c in field(obj, "color", DEFAULT_COLOR))[:3]
+        kind = obj.kind
+        name = obj.name
+        color = tuple(float(c) for c in obj.color)[:3]
         if kind == "mesh":
             return self._build_mesh(obj, name, color, bone_counts)
-        if kind == "polygon" and len(field(obj, "points", [])) < 3:
+        if kind == "polygon" and len(obj.points) < 3:
             raise RenderError(f"object {name!r}: a polygon needs at least 3 points")
         shape = geometry.shape_geometry(obj)
         if shape is None:
@@ -108,27 +106,27 @@ class SceneLayer:
         return DrawItem(name, "flat", program, vao, color, buffers=(vbo,))
 
     def _build_mesh(self, obj, name, color, bone_counts) -> DrawItem:
-        vertices = np.asarray(field(obj, "vertices", []), dtype=np.float32).reshape(-1, 2)
-        triangles = np.asarray(field(obj, "triangles", []), dtype=np.int64).reshape(-1, 3)
+        vertices = np.asarray(obj.vertices, dtype=np.float32).reshape(-1, 2)
+        triangles = np.asarray(obj.triangles, dtype=np.int64).reshape(-1, 3)
         n = len(vertices)
         if len(triangles) and (triangles.min() < 0 or triangles.max() >= n):
             raise RenderError(f"object {name!r}: triangle index out of range (0..{n - 1})")
-        uvs = field(obj, "uvs", None)
-        texture_name = field(obj, "texture", None)
+        uvs = obj.uvs
+        texture_name = obj.texture
         texture = None
         if texture_name:
             if uvs is None:
                 raise RenderError(f"object {name!r}: a texture needs 'uvs'")
             texture = self._texture(str(texture_name), name)
-        skin = field(obj, "skin", None)
+        skin = obj.skin
         columns = [vertices]
         layout = ["2f"]
         attributes = ["in_pos"]
         defines = {}
         if skin:
-            armature = str(field(skin, "armature"))
-            joints = np.asarray(field(skin, "joints", []), dtype=np.float32).reshape(-1, 4)
-            weights = np.asarray(field(skin, "weights", []), dtype=np.float32).reshape(-1, 4)
+            armature = skin.armature
+            joints = np.asarray(skin.joints, dtype=np.float32).reshape(-1, 4)
+            weights = np.asarray(skin.weights, dtype=np.float32).reshape(-1, 4)
             if len(joints) != n or len(weights) != n:
                 raise RenderError(f"object {name!r}: skin needs one joints/weights row per vertex")
             n_bones = bone_counts.get(armature, 0)
@@ -161,7 +159,7 @@ class SceneLayer:
         )
         item = DrawItem(name, kind, program, vao, color, buffers=(vbo,), texture=texture)
         if skin:
-            item.armature = str(field(skin, "armature"))
+            item.armature = skin.armature
             item.bones = self.ctx.buffer(reserve=32 * defines["MAX_BONES"], dynamic=True)
             program["Bones"].binding = BONE_BLOCK_BINDING
         return item

@@ -1,10 +1,14 @@
 """Generator of ``assets/lamp.json``: a Luxo-style desk lamp that hops.
 
-The lamp is an armature (base, lower arm, upper arm, head) with four skinned
-meshes: the base and the shade ride one bone each, the arms are strips bound
-by :func:`app.skinning.auto_weights` so they bend smoothly at the joints, and
-discs cover the joints. The hop is keyed on the armature (location, tilt) and
-on the bones (crouch, launch, tuck, landing, settle).
+The lamp is an armature (base, lower arm, upper arm, head) with skinned
+meshes: every part rides one bone rigidly (the base, the two rods, the joint
+discs, the shade), so the rods stay straight as real metal rods do. The arm
+is an IK chain: the upper arm's tail (the head joint) reaches for the empty
+``lamp_ctrl``, so the crouch, launch, tuck and landing are keyed as where the
+head goes, and the base stays planted on the floor while the arm folds. The
+target's keys are the head joint's positions of the original forward-kinematics
+performance at its key frames. The hop itself is keyed on the armature
+(location, tilt); the head's own tilt is keyed on the head bone.
 
 Run ``python tests/app/make_lamp_demo.py`` to rewrite the asset; the demo
 tests check that the committed file is what this script produces.
@@ -31,6 +35,10 @@ BONES = [
 ]
 ARM_WIDTH = 0.16
 JOINT_RADIUS = 0.15
+#: The IK target: an empty under the armature, at the upper arm's tail.
+CONTROL = "lamp_ctrl"
+#: The two-bone chain (lower and upper arm) that reaches for it; the elbow bends clockwise.
+IK = {"target": {"object": CONTROL}, "chain": 2, "bend": -1, "pole": None, "stretch": False}
 
 
 def _r(value: float) -> float:
@@ -59,7 +67,7 @@ def _rig() -> tuple[dict, dict[str, np.ndarray], np.ndarray]:
             for name, parent, head, length, rotation in BONES
         ],
     }
-    rig_only = Document.from_dict({"format": "inbetween", "version": 1, "objects": [armature]})
+    rig_only = Document.from_dict({"format": "inbetween", "version": 2, "objects": [armature]})
     evaluator = SceneEvaluator(rig_only)
     rest = dict(zip(evaluator.bone_names(ARMATURE), evaluator.rest_matrices(ARMATURE),
                     strict=True))
@@ -154,16 +162,17 @@ def build_meshes(rest: dict[str, np.ndarray], segments: np.ndarray) -> list[dict
     base.rigid(*_fan(outline), index["base"])
 
     arms = _MeshBuilder()
+    # Each rod rides its own bone rigidly: it turns at the joints without bending.
     for bone in ("lower_arm", "upper_arm"):
         _, _, _, length, _ = BONES[index[bone]]
         strip, tris = _strip(length, ARM_WIDTH, overhang=0.08, segments=12)
-        arms.add(_to_armature(rest[bone], strip), tris)
+        arms.rigid(_to_armature(rest[bone], strip), tris, index[bone])
     # A second, thinner bar beside each arm, as on the real lamp (springs side).
     for bone, offset in (("lower_arm", 0.17), ("upper_arm", -0.17)):
         _, _, _, length, _ = BONES[index[bone]]
         strip, tris = _strip(length * 0.8, 0.06, overhang=0.0, segments=10)
         strip = strip + [length * 0.1, offset]
-        arms.add(_to_armature(rest[bone], strip), tris)
+        arms.rigid(_to_armature(rest[bone], strip), tris, index[bone])
     for bone in ("lower_arm", "upper_arm", "head"):
         centre = rest[bone][:2, 2]
         arms.rigid(*_fan(_disc(centre, JOINT_RADIUS)), index[bone])
@@ -210,23 +219,52 @@ def _track(target, *keys):
 
 
 def _jump_keys(takeoff: float, landing: float, ground: float, height: float) -> list[dict]:
-    """Parabolic hop: free handles at a third of each half (constant gravity)."""
-    apex = (takeoff + landing) / 2
-    half = apex - takeoff
-    top = ground + height
-    up = ground + 2 * height / 3
+    """The hop's height: an exact parabola in time (constant gravity), from the ballistic
+    arc tool, after resting on the ground from frame 1."""
+    from spline.ballistic import arc_from_apex, arc_keys
+
+    arc = arc_from_apex((takeoff, 0.0, ground), (landing, 0.0, ground), ground + height)
+    return [_key(1, ground), *arc_keys(arc)["y"]]
+
+
+def _fk_arm_tracks() -> list[dict]:
+    """The original forward-kinematics performance of the two arm bones."""
     return [
-        _key(1, ground),
-        _key(takeoff, ground, handle_left_type="vector", handle_right_type="free",
-             handle_right=[takeoff + half / 3, up]),
-        _key(apex, top, handle_left_type="free", handle_right_type="free",
-             handle_left=[apex - half / 3, top], handle_right=[apex + half / 3, top]),
-        _key(landing, ground, handle_left_type="free", handle_right_type="vector",
-             handle_left=[landing - half / 3, up]),
+        # Lower arm: leans back in the crouch, throws forward on the launch.
+        _track(f"{ARMATURE}/lower_arm/rotation",
+               _key(1, 0.0), _key(8, 0.0), _key(19, 22.0), _key(23, -18.0),
+               _key(30, 14.0), _key(36, -6.0), _key(39, 10.0), _key(43, 22.0),
+               _key(50, -6.0), _key(56, 2.0), _key(62, 0.0)),
+        # Upper arm folds down (crouch), opens on the launch, tucks in the air,
+        # reaches for the floor and absorbs the landing.
+        _track(f"{ARMATURE}/upper_arm/rotation",
+               _key(1, 0.0), _key(8, 2.0), _key(19, -38.0), _key(23, 26.0),
+               _key(30, -34.0), _key(36, 14.0), _key(39, -16.0), _key(43, -38.0),
+               _key(50, 8.0), _key(56, -3.0), _key(62, 0.0)),
     ]
 
 
-def build_tracks() -> list[dict]:
+def _control_tracks(armature: dict, base_tracks: list[dict]) -> list[dict]:
+    """Keys for the IK target: where the FK performance put the head joint (the upper arm's
+    tail, in the armature's space) at each of its key frames."""
+    from app.document import Document
+    from app.scene import SceneEvaluator
+
+    fk = _fk_arm_tracks()
+    doc = Document.from_dict({"format": "inbetween", "version": 2, "objects": [armature],
+                              "tracks": fk + base_tracks})
+    frames = sorted({k["frame"] for t in fk for k in t["keys"]})
+    evaluator = SceneEvaluator(doc)
+    points = []
+    for pose in evaluator.evaluate_poses(frames):
+        tail = np.append(pose.bones[(ARMATURE, "upper_arm")].tail, 1.0)
+        points.append(np.linalg.solve(pose.world[ARMATURE], tail)[:2])
+    return [_track(f"{CONTROL}/location.{axis}",
+                   *(_key(f, _r(p[k])) for f, p in zip(frames, points, strict=True)))
+            for k, axis in enumerate("xy")]
+
+
+def build_tracks(armature: dict) -> list[dict]:
     takeoff, landing = 23, 39
     x_start, x_end = -4.2, 0.6
     # The base stays planted until take-off, travels at a constant speed in the
@@ -234,6 +272,10 @@ def build_tracks() -> list[dict]:
     skid = 0.2
     # all four control points of the flight segment on one line: exactly linear
     speed = (x_end - skid - x_start) / (landing - takeoff)
+    # The base squeezes a little in the crouch and at the landing.
+    base_squeeze = _track(f"{ARMATURE}/base/scale.y",
+                          _key(12, 1.0), _key(19, 0.82), _key(takeoff, 1.0), _key(landing, 1.0),
+                          _key(42, 0.8), _key(47, 1.0))
     travel = [
         _key(takeoff, x_start, handle_left_type="free", handle_right_type="free",
              handle_left=[takeoff - 2, x_start], handle_right=[takeoff + 3, x_start + 3 * speed]),
@@ -249,17 +291,8 @@ def build_tracks() -> list[dict]:
         # into the floor): rocks back after take-off, noses down to land.
         _track(f"{ARMATURE}/rotation",
                _key(takeoff, 0.0), _key(27, 8.0), _key(35, -9.0), _key(landing, 0.0)),
-        # Lower arm: leans back in the crouch, throws forward on the launch.
-        _track(f"{ARMATURE}/lower_arm/rotation",
-               _key(1, 0.0), _key(8, 0.0), _key(19, 22.0), _key(takeoff, -18.0),
-               _key(30, 14.0), _key(36, -6.0), _key(landing, 10.0), _key(43, 22.0),
-               _key(50, -6.0), _key(56, 2.0), _key(62, 0.0)),
-        # Upper arm folds down (crouch), opens on the launch, tucks in the air,
-        # reaches for the floor and absorbs the landing.
-        _track(f"{ARMATURE}/upper_arm/rotation",
-               _key(1, 0.0), _key(8, 2.0), _key(19, -38.0), _key(takeoff, 26.0),
-               _key(30, -34.0), _key(36, 14.0), _key(landing, -16.0), _key(43, -38.0),
-               _key(50, 8.0), _key(56, -3.0), _key(62, 0.0)),
+        # The arm (crouch, launch, tuck, landing, settle): the IK target's keys.
+        *_control_tracks(armature, [base_squeeze]),
         # Head: a look toward the jump, counter-rotates to keep its aim, drags
         # behind on the launch and overshoots on the landing, then a curious tilt.
         _track(f"{ARMATURE}/head/rotation",
@@ -267,10 +300,7 @@ def build_tracks() -> list[dict]:
                _key(takeoff, -18.0), _key(30, 12.0), _key(landing, 18.0), _key(43, 30.0),
                _key(50, -10.0), _key(56, 4.0), _key(60, 0.0), _key(64, 18.0),
                _key(72, 14.0)),
-        # The base squeezes a little in the crouch and at the landing.
-        _track(f"{ARMATURE}/base/scale.y",
-               _key(12, 1.0), _key(19, 0.82), _key(takeoff, 1.0), _key(landing, 1.0),
-               _key(42, 0.8), _key(47, 1.0)),
+        base_squeeze,
         # Shadow: under the lamp along the floor, shrinks and fades as it rises.
         _track("shadow/location.x", *travel),
         _track("shadow/scale.x",
@@ -283,6 +313,13 @@ def build_tracks() -> list[dict]:
 def build_lamp() -> dict:
     """The lamp document as plain JSON values."""
     armature, rest, segments = _rig()
+    tracks = build_tracks(armature)
+    for bone in armature["bones"]:
+        if bone["name"] == "upper_arm":
+            bone["ik"] = dict(IK)
+    rest_tail = rest["upper_arm"] @ np.array([BONES[2][3], 0.0, 1.0])
+    control = {"name": CONTROL, "kind": "empty", "parent": ARMATURE,
+               "location.x": _r(rest_tail[0]), "location.y": _r(rest_tail[1])}
     objects = [
         {"name": "floor", "kind": "rectangle", "width": 40, "height": 3,
          "location.y": FLOOR - 1.5, "color": [0.16, 0.15, 0.2], "z": -2},
@@ -291,13 +328,14 @@ def build_lamp() -> dict:
         {"name": "shadow", "kind": "circle", "radius": 1.3, "location.y": FLOOR,
          "scale.y": 0.12, "color": [0.02, 0.02, 0.03], "opacity": 0.45, "z": -1},
         armature,
+        control,
         *build_meshes(rest, segments),
     ]
     return {
-        "format": "inbetween", "version": 1, "fps": 24, "frame_start": 1, "frame_end": 72,
+        "format": "inbetween", "version": 2, "fps": 24, "frame_start": 1, "frame_end": 72,
         "background": [0.09, 0.1, 0.14],
         "camera": {"center": [-0.9, 0.4], "height": 8},
-        "objects": objects, "paths": [], "tracks": build_tracks(),
+        "objects": objects, "paths": [], "tracks": tracks,
     }
 
 

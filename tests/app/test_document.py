@@ -93,7 +93,7 @@ def test_canonical_text_shape():
     text = dumps(new_document())
     assert text.endswith("}\n") and not text.endswith("\n\n")
     lines = text.splitlines()
-    assert lines[1] == '  "format": "inbetween",' and lines[2] == '  "version": 1,'
+    assert lines[1] == '  "format": "inbetween",' and lines[2] == '  "version": 2,'
     assert '  "background": [0.12, 0.12, 0.14],' in lines
     key_lines = [line for line in lines if line.lstrip().startswith('{"frame"')]
     assert len(key_lines) == 5  # one key per line
@@ -102,11 +102,11 @@ def test_canonical_text_shape():
 
 def test_newer_version_is_refused_clearly(tmp_path):
     path = tmp_path / "future.json"
-    path.write_text('{"format": "inbetween", "version": 2, "hologram": true}')
+    path.write_text('{"format": "inbetween", "version": 3, "hologram": true}')
     with pytest.raises(DocumentError) as info:
         load(path)
-    assert str(info.value) == (f"{path}: was written by a newer Inbetween (version 2); "
-                               "this one reads version 1")
+    assert str(info.value) == (f"{path}: was written by a newer Inbetween (version 3); "
+                               "this one reads version 2")
 
 
 def test_unreadable_files_give_document_errors(tmp_path):

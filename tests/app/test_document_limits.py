@@ -167,7 +167,7 @@ def test_brackets_inside_strings_do_not_count_as_nesting():
     message = refusal('{"format": "inbetween", "version": 1, "extra": ' + deep_enough + "}")
     assert message == "x.json: extra: unknown field of the document (allowed: format, " \
                       "version, fps, frame_start, frame_end, background, camera, objects, " \
-                      "paths, tracks)"
+                      "paths, tracks, markers, sound, onion)"
 
 
 def test_a_float_that_overflows_is_refused_at_its_path():

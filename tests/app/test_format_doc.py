@@ -98,3 +98,62 @@ def test_document_defaults():
     assert _number(top["height"][1]) == scene.DEFAULT_CAMERA_HEIGHT
     color = [float(v) for v in re.findall(r"[\d.]+", OBJECTS["color"][1])]
     assert tuple(color) == scene.DEFAULT_COLOR
+
+
+# --- version 2 --------------------------------------------------------------------
+
+BONES = _rows("4. Armatures and bones")
+TOP = _rows("2. The document")
+
+
+def _numbers(cell: str) -> list[float]:
+    return [float(v) for v in re.findall(r"-?\d+(?:\.\d+)?", cell)]
+
+
+def test_key_types_and_their_default():
+    choices, default = KEYS["type"]
+    assert _names(choices) == curve.KEY_TYPES
+    assert _names(default) == (curve.DEFAULT_KEY_TYPE,)
+
+
+def test_physics_settings_defaults():
+    for name, default in scene.DEFAULT_PHYSICS.items():
+        assert _number(OBJECTS[name][1]) == default, name
+    assert _numbers(OBJECTS["step"][0]) == [scene.MIN_PHYSICS_STEP, scene.MAX_PHYSICS_STEP]
+
+
+def test_bone_property_and_ik_defaults():
+    for prop, default in scene.BONE_PROPERTIES.items():
+        assert _number(BONES[prop][1]) == default, prop
+    for name in ("chain", "bend"):
+        assert _number(BONES[name][1]) == scene.DEFAULT_IK[name], name
+    assert _names(BONES["stretch"][1]) == ("false",) and scene.DEFAULT_IK["stretch"] is False
+    assert _names(BONES["pole"][1]) == ("null",) and scene.DEFAULT_IK["pole"] is None
+    assert _names(BONES["bend"][0]) == tuple(map(str, scene.IK_BENDS))
+
+
+def test_anchor_sound_and_onion_defaults():
+    assert tuple(_numbers(OBJECTS["anchor"][1])) == scene.DEFAULT_ANCHOR
+    assert _number(TOP["volume"][1]) == scene.DEFAULT_SOUND_VOLUME
+    onion = scene.DEFAULT_ONION
+    assert _names(TOP["mode"][0]) == scene.ONION_MODES
+    assert _names(TOP["mode"][1]) == (onion["mode"],)
+    assert _numbers(TOP["before"][1]) == [onion["before"], onion["after"]]
+    assert _numbers(TOP["before"][0]) == [0, scene.MAX_ONION_GHOSTS]
+    assert _number(TOP["step"][1]) == onion["step"]
+    assert _number(TOP["opacity"][1]) == onion["opacity"]
+    assert _numbers(TOP["before_color"][1]) == [*onion["before_color"], *onion["after_color"]]
+    assert _names(TOP["falloff"][1]) == (str(onion["falloff"]).lower(),)
+
+
+def test_the_version_history_names_every_version_2_field():
+    from app import validation
+
+    history = TEXT.split("### Version history", 1)[1].split("\n## ", 1)[0]
+    added = history.split("**Version 2** adds:", 1)[1].split("\n- ", 1)[0]
+    named = set(_names(added))
+    for fields in (validation._V2_TOP_KEYS, validation._V2_OBJECT_KEYS,
+                   validation._V2_BONE_KEYS, validation._V2_KEY_KEYS):
+        assert set(fields) <= named, set(fields) - named
+    assert f"this page is version **{scene.VERSION}**" in TEXT
+    assert TEXT.startswith(f"# The Inbetween document format (version {scene.VERSION})")

@@ -285,7 +285,7 @@ def test_blender_reference_curves_keep_their_numbers(name, track):
     # full (not always bit for bit what it held: re-aiming an aligned pair is not
     # idempotent in float32, in Blender either)
     full = dict(_plain(doc.tracks[0].fcurve.to_dict()), target="o/location.x")
-    in_full = loads(json.dumps(dict(data, tracks=[full])))
+    in_full = loads(json.dumps(dict(data, version=2, tracks=[full])))  # (keys with a "type")
     np.testing.assert_array_equal(loads(dumps(doc)).tracks[0].fcurve.handles(),
                                   in_full.tracks[0].fcurve.handles())
 

@@ -133,3 +133,20 @@ def test_pose_does_not_import_gl(doc_file):
     )
     assert result.returncode == 0, result.stderr
     json.loads(result.stdout)
+
+
+def test_location_is_the_world_position_of_the_pivot(tmp_path, capsys):
+    # A rectangle with its pivot at its bottom edge, turned a quarter and scaled: the
+    # reported location is where `location` put the pivot; the matrix moves the centre.
+    from app.cli import main
+
+    doc = {"format": "inbetween", "version": 2, "objects": [
+        {"name": "door", "kind": "rectangle", "width": 2, "height": 4, "anchor": [0, -2],
+         "location.x": 3, "location.y": 1, "rotation": 90, "scale.x": 2}]}
+    path = tmp_path / "door.json"
+    path.write_text(json.dumps(doc))
+    assert main(["pose", str(path), "--frame", "1"]) == 0
+    door = json.loads(capsys.readouterr().out)["objects"]["door"]
+    assert door["location"] == pytest.approx([3.0, 1.0], abs=1e-12)
+    # the centre is the pivot plus R . S . (0, 2): a quarter turn sends (0, 2) to (-2, 0)
+    assert np.array(door["matrix"])[:2, 2] == pytest.approx([1.0, 1.0], abs=1e-12)

@@ -26,7 +26,7 @@ DOC = {
 
 @pytest.fixture(autouse=True)
 def _shared_context_back(gl_ctx):
-    """The command makes and releases its own context, which leaves none current:
+    """The command makes and releases its own context, which stays current (released):
     make the session's shared context current again for the tests that follow."""
     yield
     make_current(gl_ctx)
@@ -214,3 +214,53 @@ def test_a_bug_while_rendering_keeps_its_type(doc_file, tmp_path, gl_ctx, monkey
         render_frames(gl_ctx, load(doc_file), tmp_path, range(1, 2), (16, 16), (),
                       out=tmp_path / "f")
     assert not isinstance(raised.value, RenderFailed)
+
+
+def ball_and_box_pixels(png: Path) -> tuple[int, int]:
+    """How many pixels have the ball's and the box's colours (DOC's, in 8 bits)."""
+    import numpy as np
+
+    with Image.open(png) as image:
+        rgb = np.asarray(image.convert("RGB"), dtype=np.int16)
+    counts = []
+    for obj in DOC["objects"]:
+        want = np.round(np.array(obj["color"]) * 255)
+        counts.append(int((np.abs(rgb - want).max(axis=-1) <= 2).sum()))
+    return counts[0], counts[1]
+
+
+def test_render_frames_draws_on_its_own_context_after_another_was_released(doc_file, tmp_path):
+    """EGL keeps a context that is released while current as the current one (its end
+    waits until another is made current), so GL calls made for any other context go to
+    that dead one. render_frames makes the context it is given current: its frames, and the
+    programs cached for that context, are made in that context whatever ran before."""
+    from app.document import load
+    from app.render.frames import render_frames
+
+    mine = create_headless_context()
+    try:
+        for attempt in ("empty_program_cache", "filled_program_cache"):
+            create_headless_context().release()  # what `inbetween render` does in-process
+            out = tmp_path / attempt
+            out.mkdir()
+            render_frames(mine, load(doc_file), tmp_path, range(1, 2), (64, 48), (), out=out)
+            ball, box = ball_and_box_pixels(out / "frame_0001.png")
+            assert ball > 10 and box > 10, attempt
+    finally:
+        mine.release()
+
+
+def test_a_resumable_render_after_a_plain_one_in_the_same_process(doc_file, tmp_path):
+    """`--resume` keeps one context per thread for its chunks (app.render.farm); a plain
+    render in between (its own context, released) must not leave later chunks drawing
+    into the released context. (The plain render draws other overlays, so its programs
+    do not happen to have the names of the kept context's.)"""
+    frames = ("--frames", "1-2", "--size", "48x36")
+    assert run(doc_file, "--out", tmp_path / "first", *frames, "--resume") == 0
+    assert run(doc_file, "--out", tmp_path / "plain", *frames, "--overlays", "grid,bones") == 0
+    assert run(doc_file, "--out", tmp_path / "again", *frames, "--resume") == 0
+    for name in ("frame_0001.png", "frame_0002.png"):
+        assert min(ball_and_box_pixels(tmp_path / "first" / name)) > 10
+        with Image.open(tmp_path / "first" / name) as first, \
+                Image.open(tmp_path / "again" / name) as again:
+            assert again.tobytes() == first.tobytes(), name

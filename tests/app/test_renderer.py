@@ -18,6 +18,7 @@ from app.render.markers import MarkerDrawer
 from app.render.scene_layer import bone_rows
 from app.scene import SceneEvaluator
 from app.skinning import skin_vertices
+from app.vocabulary import VERSION
 
 
 @pytest.fixture(autouse=True)
@@ -31,7 +32,9 @@ WHITE = [1.0, 1.0, 1.0]
 
 
 def document(objects, **fields) -> Document:
-    data = {"format": "inbetween", "version": 1, "background": BLACK,
+    # The current version: some tests pass objects from Document.to_dict(), which writes
+    # every field of the current format (a version-1 file may not have them).
+    data = {"format": "inbetween", "version": VERSION, "background": BLACK,
             "camera": {"center": [0, 0], "height": 10}, "objects": objects}
     data.update(fields)
     return Document.from_dict(data)

@@ -6,6 +6,7 @@ sources: a module that spells a name again holds an equal but distinct object.
 
 from __future__ import annotations
 
+import ast
 import importlib
 import pkgutil
 import subprocess
@@ -59,7 +60,7 @@ def test_the_name_groups_say_what_they_are():
     assert scene.OVERLAY_NAMES == (*scene.DOCUMENT_OVERLAYS, "grid")
     assert set(scene.TRANSFORM_PROPERTIES) <= set(scene.MOTION_PROPERTIES)
     assert set(scene.MOTION_PROPERTIES) == set(scene.OBJECT_PROPERTIES) - {"opacity"}
-    assert list(scene.BONE_PROPERTIES) == list(scene.TRANSFORM_PROPERTIES)
+    assert list(scene.BONE_PROPERTIES) == [*scene.TRANSFORM_PROPERTIES, "ik_mix", "physics_mix"]
     # vector defaults are tuples: no importer can change them for the others
     for default in (scene.DEFAULT_CAMERA_CENTER, scene.DEFAULT_COLOR, scene.DEFAULT_BACKGROUND):
         assert isinstance(default, tuple)
@@ -103,6 +104,7 @@ def test_importing_the_scene_vocabulary_and_the_renderer_names_is_light():
 # Same name, another thing: not copies.
 HOMONYMS = {
     ("app.interchange.baked", "FORMAT"),       # the baked-curves file's format name
+    ("app.interchange.baked", "VERSION"),      # the baked-curves file's own version
     ("app.interchange.lottie", "DEFAULT_SIZE"),  # the Lottie canvas, in pixels
     ("spline.handles", "HANDLE_TYPES"),        # the kernel's handle-type codes
 }
@@ -114,7 +116,6 @@ NOT_YET_SWITCHED = {
     ("app.editor.viewport", "OVERLAY_NAMES"),  # (imported from state)
     ("app.interchange.gltf_import", "DEFAULT_FPS"),
     ("app.interchange.gltf_import", "DEFAULT_FRAME_START"),
-    ("spline.easing", "EASING_TYPES"),
     ("spline.path", "PATH_KINDS"),
 }
 
@@ -133,3 +134,34 @@ def test_no_module_defines_a_vocabulary_name_again():
                 copies.add((module.__name__, name))
     unexpected = copies - HOMONYMS - NOT_YET_SWITCHED
     assert not unexpected, f"import these from the vocabulary instead: {sorted(unexpected)}"
+
+
+# Modules still splitting targets by hand, being moved to parse_target (may only shrink).
+NOT_YET_PARSING_TARGETS: set[str] = set()
+
+
+def _splits_on_slash(tree):
+    """Line numbers of ``x.split("/")``-like calls: the ways a target was taken apart by hand."""
+    takers = {"split", "rsplit", "partition", "rpartition", "count", "index", "find", "rfind"}
+    for node in ast.walk(tree):
+        if (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute)
+                and node.func.attr in takers and node.args
+                and isinstance(node.args[0], ast.Constant) and node.args[0].value == "/"):
+            yield node.lineno
+
+
+def test_track_targets_are_parsed_only_by_parse_target():
+    hand_splits = []
+    for package in ("app", "spline"):
+        for source in sorted((ROOT / package).rglob("*.py")):
+            name = source.relative_to(ROOT).as_posix()
+            if name == "app/vocabulary.py" or name in NOT_YET_PARSING_TARGETS:
+                continue
+            tree = ast.parse(source.read_text(encoding="utf-8"))
+            hand_splits += [f"{name}:{line}" for line in _splits_on_slash(tree)]
+    assert not hand_splits, f"use app.vocabulary.parse_target: {hand_splits}"
+
+
+def test_the_hand_split_probe_finds_a_hand_split():
+    tree = ast.parse('a = t.split("/", 1)[0]\nb = t.rpartition("/")[2]\nc = t.count("/")\n')
+    assert sorted(_splits_on_slash(tree)) == [1, 2, 3]

@@ -63,7 +63,7 @@ def _obj(name):
 
 
 BROKEN = {
-    "newer version": lambda d: d.update(version=2),
+    "newer version": lambda d: d.update(version=3),
     "not inbetween": lambda d: d.update(format="other"),
     "unknown top-level field": lambda d: d.update(fsp=24),
     "fps zero": lambda d: d.update(fps=0),

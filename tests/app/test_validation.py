@@ -268,9 +268,9 @@ def test_example_is_valid():
      "format: must be \"inbetween\" (got 'gltf'): this is not an Inbetween document"),
     ('{"format": "inbetween"}', "version: is required"),
     ('{"format": "inbetween", "version": "1"}', "version: must be an integer (got string)"),
-    ('{"format": "inbetween", "version": 0}', "version: must be 1 (got 0)"),
-    ('{"format": "inbetween", "version": 2, "surprise": []}',
-     "was written by a newer Inbetween (version 2); this one reads version 1"),
+    ('{"format": "inbetween", "version": 0}', "version: must be 1 or 2 (got 0)"),
+    ('{"format": "inbetween", "version": 3, "surprise": []}',
+     "was written by a newer Inbetween (version 3); this one reads version 2"),
     ('{"format": "inbetween", "version": 1, "tracks": [{"target": "a/rotation", '
      '"keys": [{"frame": 1e999, "value": 0}]}]}', "tracks[0].keys[0].frame: must be a finite"),
     ("[" * 100000, "invalid JSON"),

@@ -16,6 +16,7 @@ One job per module, imports in one direction (each only from those above it)::
     picking      what is under the mouse; click, box and curve selection
     framing      Home / F: fit the view
     moving       drag, G and Shift+D moves
+    timing       S (scale about the median / 2-D cursor), the modal operators' share
     operations   discrete edits (interpolation, easing, handles, insert, paste...)
     menus        the context menu and the T / Ctrl+E / V / Shift+E pop-ups
     interaction  mouse and keys on the canvas

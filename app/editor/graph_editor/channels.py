@@ -14,12 +14,13 @@ from app.editor.channel_colors import channel_colors
 from app.editor.graph_editor.widgets import draw_eye, draw_lock, icon_toggle, tip
 from app.editor.playback import rgba
 from app.editor.state import EditorState
+from app.vocabulary import parse_target
 
 CHANNEL_WIDTH = 200.0
 
 
 def object_of(target: str) -> str:
-    return target.split("/", 1)[0]
+    return parse_target(target)[0]
 
 
 def shown_tracks(state: EditorState) -> list[int]:
@@ -33,10 +34,10 @@ def shown_tracks(state: EditorState) -> list[int]:
         bones_of.setdefault(arm, set()).add(bone)
     out = []
     for i, track in enumerate(tracks):
-        parts = track.target.split("/")
-        if parts[0] not in sel.objects:
+        obj, bone, _ = parse_target(track.target)
+        if obj not in sel.objects:
             continue
-        if len(parts) == 3 and parts[0] in bones_of and parts[1] not in bones_of[parts[0]]:
+        if bone is not None and obj in bones_of and bone not in bones_of[obj]:
             continue
         out.append(i)
     return out
@@ -48,8 +49,8 @@ def drawn_tracks(state: EditorState) -> list[int]:
 
 
 def channel_label(target: str) -> str:
-    parts = target.split("/")
-    return " / ".join(parts[1:]) if len(parts) > 1 else target
+    _, bone, prop = parse_target(target)
+    return f"{bone} / {prop}" if bone is not None else prop
 
 
 def select_channel(state: EditorState, t: int, extend: bool = False) -> None:

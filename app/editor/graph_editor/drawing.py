@@ -11,8 +11,8 @@ import numpy as np
 from imgui_bundle import imgui
 
 from app.editor import key_edit as ke
+from app.editor import markers, modal_ops, playback
 from app.editor import panel_common as pc
-from app.editor import playback
 from app.editor.channel_colors import channel_colors
 from app.editor.graph_editor.geometry import handle_pixels, key_pixels, samples, visible
 from app.editor.graph_editor.model import HANDLE_TYPE_ORDER, GraphEditorUI, track_data
@@ -56,6 +56,7 @@ def draw_canvas(state: EditorState, ui: GraphEditorUI, drawn: list[int], x0, y0,
     dl.add_rect_filled((x0, gy0), (x1, y1), CANVAS_BG)
     _draw_grid(dl, view, x0, gy0, x1, y1)
     playback.draw_out_of_range(dl, view, x0, gy0, x1, y1, state)
+    markers.draw_lines(dl, state, view, gy0, y1)
     handles = handles_drawn(state, ui, drawn)
     active = state.selection.active_track
     order = sorted(drawn, key=lambda t: t == active)  # the active curve on top
@@ -71,6 +72,7 @@ def draw_canvas(state: EditorState, ui: GraphEditorUI, drawn: list[int], x0, y0,
     playback.draw_frame_indicator(dl, view, y0, y1, state, x0, x1)
     pc.draw_box(dl, ui.press)
     _draw_hint(dl, ui, drawn, x0, y1)
+    modal_ops.draw_header(state, "graph", x0 + 6, gy0 + 4)
     dl.pop_clip_rect()
 
 

@@ -13,8 +13,9 @@ from typing import Any
 from imgui_bundle import imgui
 
 from app.editor import panel_common as pc
-from app.editor import playback
+from app.editor import playback, timing_menus
 from app.editor.graph_editor import menus as m
+from app.editor.graph_editor import timing
 from app.editor.graph_editor.framing import frame
 from app.editor.graph_editor.model import GraphEditorUI
 from app.editor.graph_editor.moving import (
@@ -50,6 +51,8 @@ def interact(state: EditorState, ui: GraphEditorUI, drawn: list[int], hovered: b
     mx, my = io.mouse_pos.x, io.mouse_pos.y
     if ui.drag is not None and ui.grab:
         grab_frame(state, ui, mx, my)
+        return
+    if timing.step(state):
         return
     if hovered and io.mouse_wheel != 0 and ui.press is None:
         _zoom(ui, io, mx, my)
@@ -167,7 +170,8 @@ def _shortcuts(state: EditorState, ui: GraphEditorUI, drawn, mx, my, io) -> None
         delete=lambda: delete_selected(state),
         copy=lambda: copy_selected(state),
         paste=lambda: paste(state),
-    ):
+    ) or timing_menus.shortcuts(state, timing.PANEL, (mx, my), io,
+                                lambda mouse: timing.begin_scale(state, mouse)):
         return
     if pressed(K.home):
         frame(state, ui, drawn, selected=False)
@@ -183,3 +187,4 @@ def _shortcuts(state: EditorState, ui: GraphEditorUI, drawn, mx, my, io) -> None
         imgui.open_popup(m.HANDLES_POPUP)
     elif pressed(K.i) and not ctrl and not io.key_alt:
         insert_keys_at_frame(state, drawn)
+

@@ -12,6 +12,7 @@ from typing import Any
 from imgui_bundle import imgui
 
 from app.editor import key_edit as ke
+from app.editor import timing_menus
 from app.editor.graph_editor.framing import frame
 from app.editor.graph_editor.model import GraphEditorUI
 from app.editor.graph_editor.operations import (
@@ -176,6 +177,7 @@ def _menu_handles_titled(state: EditorState) -> None:
 
 def popups(state: EditorState, ui: GraphEditorUI, drawn: list[int]) -> None:
     """Draw whichever of the panel's pop-ups is open."""
+    timing_menus.popups(state, "graph")
     for popup, body in ((INTERPOLATION_POPUP, lambda: menu_interpolation(state)),
                         (EASING_POPUP, lambda: menu_easing(state)),
                         (HANDLES_POPUP, lambda: _menu_handles_titled(state)),
@@ -189,6 +191,7 @@ def popups(state: EditorState, ui: GraphEditorUI, drawn: list[int]) -> None:
 def _context_menu(state: EditorState, ui: GraphEditorUI, drawn: list[int]) -> None:
     has_keys = bool(editable_keys(state) or editable_handles(state))
     _key_submenus(state, has_keys)
+    timing_menus.context_items(state, "graph")
     if imgui.begin_menu("Extrapolation Mode"):
         menu_extrapolation(state, drawn)
         imgui.end_menu()

@@ -48,6 +48,8 @@ class GraphEditorUI(pc.KeyPanelUI):
     mappings: dict[int, ValueMapping] = field(default_factory=dict)
     frozen_mappings: bool = False
     preset_error: str | None = None
+    pivot: str = "median"  # S scales about "median" (of the selected keys) or "cursor"
+    cursor_value: float = 0.0  # the 2-D cursor's value (its frame is the current frame)
 
 
 ui_for = pc.PerEditor(GraphEditorUI)

@@ -12,6 +12,7 @@ from app.editor.graph_editor.interaction import interact
 from app.editor.graph_editor.menus import popups, preset_items
 from app.editor.graph_editor.model import GraphEditorUI, ui_for, update_mappings
 from app.editor.graph_editor.operations import apply_preset, presets
+from app.editor.graph_editor.timing import PIVOT_LABELS, PIVOTS
 from app.editor.graph_editor.widgets import tip
 from app.editor.playback import RULER_HEIGHT
 from app.editor.state import EditorState
@@ -44,6 +45,8 @@ def _toolbar(state: EditorState, ui: GraphEditorUI, shown: list[int]) -> None:
     _, ui.snap = imgui.checkbox("Snap", ui.snap)
     tip("Snap keys to whole frames (hold Ctrl to invert)")
     imgui.same_line()
+    _pivot_picker(state, ui)
+    imgui.same_line()
     imgui.text_disabled("|")
     imgui.same_line()
     _preset_picker(state)
@@ -53,6 +56,24 @@ def _toolbar(state: EditorState, ui: GraphEditorUI, shown: list[int]) -> None:
     imgui.same_line()
     if imgui.small_button("Frame selected"):
         frame(state, ui, shown, selected=True)
+
+
+def _pivot_picker(state: EditorState, ui: GraphEditorUI) -> None:
+    """What S scales about: the selected keys' median point or the 2-D cursor."""
+    imgui.set_next_item_width(110)
+    if imgui.begin_combo("##pivot", PIVOT_LABELS[ui.pivot]):
+        for p in PIVOTS:
+            if imgui.selectable(PIVOT_LABELS[p], p == ui.pivot)[0]:
+                ui.pivot = p
+        imgui.end_combo()
+    state.record_item("graph:pivot")
+    tip("Pivot of S (scale): the selected keys' median point, or the 2-D cursor")
+    if ui.pivot == "cursor":
+        imgui.same_line()
+        imgui.set_next_item_width(70)
+        _, ui.cursor_value = imgui.drag_float("##cursor_value", ui.cursor_value, 0.05)
+        state.record_item("graph:cursor_value")
+        tip("The 2-D cursor's value (its frame is the current frame)")
 
 
 def _preset_picker(state: EditorState) -> None:

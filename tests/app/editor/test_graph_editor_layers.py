@@ -9,7 +9,7 @@ import app.editor.graph_editor as package
 
 # Lowest first: a module may import only modules before it (see the package docstring).
 LAYERS = ("model", "widgets", "geometry", "channels", "picking", "framing", "moving",
-          "operations", "menus", "interaction", "drawing", "panel")
+          "timing", "operations", "menus", "interaction", "drawing", "panel")
 PREFIX = "app.editor.graph_editor"
 
 

@@ -2,6 +2,8 @@
 
 import json
 
+import numpy as np
+
 from app.cli import main
 
 
@@ -48,3 +50,28 @@ def test_spine_to_standard_output_is_strict_json_and_the_summary_goes_to_stderr(
 def test_two_outputs_on_standard_output_are_refused(capsys):
     status, out, err = run(capsys, "export", "assets/ball.json", "--lottie", "-", "--spine", "-")
     assert status == 2 and out == "" and "only one output" in err
+
+
+def test_spine_with_textures_writes_the_atlas_and_page_beside_the_skeleton(tmp_path, capsys):
+    from PIL import Image
+
+    Image.fromarray(np.full((4, 4, 4), 200, dtype=np.uint8), "RGBA").save(tmp_path / "wood.png")
+    doc = {"format": "inbetween", "version": 2, "objects": [
+        {"name": "plank", "kind": "mesh", "texture": "wood.png",
+         "vertices": [[0, 0], [1, 0], [1, 1], [0, 1]], "uvs": [[0, 0], [1, 0], [1, 1], [0, 1]],
+         "triangles": [[0, 1, 2], [0, 2, 3]]}]}
+    source = tmp_path / "plank.json"
+    source.write_text(json.dumps(doc))
+    out = tmp_path / "out" / "plank.spine.json"
+    out.parent.mkdir()
+    status, printed, err = run(capsys, "export", str(source), "--spine", str(out))
+    assert status == 0 and err == ""
+    assert f"wrote {out} (and {out.with_suffix('.png')}, {out.with_suffix('.atlas')})" in printed
+    atlas = (tmp_path / "out" / "plank.spine.atlas").read_text().splitlines()
+    assert atlas[0] == "plank.spine.png" and "wood" in atlas
+    assert Image.open(tmp_path / "out" / "plank.spine.png").size == (8, 8)  # 4 + 2·2 padding
+    skeleton = json.loads(out.read_text())
+    assert skeleton["skins"][0]["attachments"]["plank"]["plank"]["path"] == "wood"
+    # on standard output there is no place for the atlas: a warning names the region
+    status = main(["export", str(source), "--spine", "-"])
+    assert status == 0 and "pack it as region 'wood'" in capsys.readouterr().err

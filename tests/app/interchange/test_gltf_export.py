@@ -36,6 +36,7 @@ class Asset:
     """A glTF file's JSON and decoded accessors (tightly packed views only)."""
 
     def __init__(self, path: Path):
+        self.source = Path(path)
         data = Path(path).read_bytes()
         binary = None
         if data[:4] == b"glTF":
@@ -101,8 +102,12 @@ class Asset:
 # -- the specification's interpolation (glTF 2.0, Appendix C) --------------------
 
 
-def spec_sample(ch: dict, t: np.ndarray, rotation: bool = False) -> np.ndarray:
-    """Evaluate one sampler at times ``t`` (seconds) as the specification defines it."""
+def spec_sample(ch: dict, t: np.ndarray, rotation: bool = False,
+                nlerp: bool = False) -> np.ndarray:
+    """Evaluate one sampler at times ``t`` (seconds) as the specification defines it.
+
+    ``nlerp``: LINEAR rotations blended linearly and normalised, as Blender's
+    importer plays them, instead of the specification's slerp."""
     times, v = ch["times"], ch["values"]
     t = np.clip(np.asarray(t, dtype=np.float64), times[0], times[-1])
     if len(times) == 1:
@@ -113,7 +118,7 @@ def spec_sample(ch: dict, t: np.ndarray, rotation: bool = False) -> np.ndarray:
         out = v[np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 1)]
     elif kind == "LINEAR":
         s = ((t - times[k]) / (times[k + 1] - times[k]))[:, None]
-        if rotation:  # slerp of unit quaternions, the short way
+        if rotation and not nlerp:  # slerp of unit quaternions, the short way
             a, b = v[k], v[k + 1].copy()
             dot = np.sum(a * b, axis=1)
             b[dot < 0] *= -1
@@ -147,7 +152,7 @@ def angle_diff(a, b) -> np.ndarray:
     return np.abs((np.asarray(a) - np.asarray(b) + 180.0) % 360.0 - 180.0)
 
 
-def node_trs(asset: Asset, channels: dict, node: int, t: np.ndarray):
+def node_trs(asset: Asset, channels: dict, node: int, t: np.ndarray, nlerp: bool = False):
     """(translation (n, 3), angle degrees (n,), scale (n, 3)) of a node at times t."""
     spec = asset.json["nodes"][node]
     n = len(t)
@@ -157,15 +162,16 @@ def node_trs(asset: Asset, channels: dict, node: int, t: np.ndarray):
     if (node, "translation") in channels:
         tr = spec_sample(channels[(node, "translation")], t)
     if (node, "rotation") in channels:
-        q = spec_sample(channels[(node, "rotation")], t, rotation=True)
+        q = spec_sample(channels[(node, "rotation")], t, rotation=True, nlerp=nlerp)
     if (node, "scale") in channels:
         sc = spec_sample(channels[(node, "scale")], t)
     return tr, quat_degrees(q), sc
 
 
-def node_matrices(asset: Asset, channels: dict, node: int, t: np.ndarray) -> np.ndarray:
+def node_matrices(asset: Asset, channels: dict, node: int, t: np.ndarray,
+                  nlerp: bool = False) -> np.ndarray:
     """Local 3×3 (x-y plane) matrices T·R·S of a node at times t, (n, 3, 3)."""
-    tr, deg, sc = node_trs(asset, channels, node, t)
+    tr, deg, sc = node_trs(asset, channels, node, t, nlerp)
     r = np.radians(deg)
     m = np.zeros((len(t), 3, 3))
     m[:, 0, 0], m[:, 0, 1] = np.cos(r) * sc[:, 0], -np.sin(r) * sc[:, 1]
@@ -174,13 +180,14 @@ def node_matrices(asset: Asset, channels: dict, node: int, t: np.ndarray) -> np.
     return m
 
 
-def global_matrices(asset: Asset, channels: dict, t: np.ndarray) -> dict[int, np.ndarray]:
+def global_matrices(asset: Asset, channels: dict, t: np.ndarray,
+                    nlerp: bool = False) -> dict[int, np.ndarray]:
     """Every node's global matrix at times t, walking the scene from its roots."""
     out: dict[int, np.ndarray] = {}
     stack = [(r, None) for r in asset.json["scenes"][asset.json.get("scene", 0)]["nodes"]]
     while stack:
         node, parent = stack.pop()
-        local = node_matrices(asset, channels, node, t)
+        local = node_matrices(asset, channels, node, t, nlerp)
         out[node] = local if parent is None else out[parent] @ local
         stack += [(c, node) for c in asset.json["nodes"][node].get("children", [])]
     return out
@@ -366,13 +373,16 @@ def test_resampled_translation_holds_tolerance_between_frames(tmp_path, case):
     keys, cycles, key_share = RESAMPLED_CASES[case]
     doc = make_doc([{"name": "a", "kind": "empty"}],
                    [{"target": "a/location.x", "keys": keys, "cycles": cycles}])
-    asset, result = export(doc, tmp_path)
+    value_range = np.ptp(doc.track_for("a/location.x").fcurve.evaluate(np.linspace(1, 48, 4000)))
+    # A world distance of √2 · 1e-4 of the range: 1e-4 of it in x and in y (a root
+    # node's translation error moves its points by at most √2 times its largest part).
+    world = math.sqrt(2) * 1e-4 * value_range
+    asset, result = export(doc, tmp_path, tolerance=world)
     ch = asset.channels()[(asset.node_index(object="a"), "translation")]
     report = result.channels[0]
     assert not report.exact and ch["interpolation"] == "CUBICSPLINE"
     t = np.linspace(0, 47 / FPS, 47 * 37 + 1)  # 37 samples per frame, off any key grid
     want = doc.track_for("a/location.x").fcurve.evaluate(1 + t * FPS)
-    value_range = np.ptp(doc.track_for("a/location.x").fcurve.evaluate(np.linspace(1, 48, 4000)))
     err = np.abs(spec_sample(ch, t)[:, 0] - want)
     assert err.max() <= 1e-4 * value_range
     assert report.tolerance == pytest.approx(1e-4 * value_range, rel=1e-2)
@@ -383,22 +393,27 @@ def test_a_looser_tolerance_gives_fewer_keys(tmp_path):
     keys, _, _ = RESAMPLED_CASES["auto_clamped_bezier"]
     doc = make_doc([{"name": "a", "kind": "empty"}], [{"target": "a/location.x", "keys": keys}])
     counts = [export(doc, tmp_path, tolerance=tol)[1].channels[0].keys
-              for tol in (1e-5, 1e-4, 1e-3)]
+              for tol in (1e-4, 1e-3, 1e-2)]
     assert counts[0] > counts[1] > counts[2] >= 2
 
 
-def test_bezier_rotation_is_resampled_within_the_angle_tolerance(tmp_path):
+def test_bezier_rotation_is_resampled_within_the_world_tolerance(tmp_path):
+    # A 4 × 2 rectangle turning about its centre: its corners are √5 from the pivot,
+    # so a world tolerance of 1e-3 allows 1e-3 / √5 radians of angle.
     keys = [{"frame": f, "value": v} for f, v in [(1, 0), (15, 200), (30, -45), (48, 10)]]
-    doc = make_doc([{"name": "a", "kind": "empty"}], [{"target": "a/rotation", "keys": keys}])
-    asset, result = export(doc, tmp_path)
+    doc = make_doc([{"name": "a", "kind": "rectangle", "width": 4.0, "height": 2.0}],
+                   [{"target": "a/rotation", "keys": keys}])
+    asset, result = export(doc, tmp_path, tolerance=1e-3)
     ch = asset.channels()[(asset.node_index(object="a"), "rotation")]
     values = ch["values"]
     np.testing.assert_allclose(np.linalg.norm(values, axis=1), 1.0, atol=1e-6)
     t = np.linspace(0, 47 / FPS, 47 * 29 + 1)
     got = quat_degrees(spec_sample(ch, t, rotation=True))
     want = doc.track_for("a/rotation").fcurve.evaluate(1 + t * FPS)
-    assert angle_diff(got, want).max() <= 1e-4 * 245.0 * 1.001
-    assert len(ch["times"]) <= 0.4 * 48
+    err = np.radians(angle_diff(got, want)) * math.sqrt(5.0)  # the corners' distance off
+    assert err.max() <= 1e-3
+    assert err.max() >= 0.2e-3  # and the tolerance was used, not wasted on keys
+    assert len(ch["times"]) <= 0.6 * 48
 
 
 def test_squash_becomes_scale(tmp_path):
@@ -508,13 +523,14 @@ def test_demo_key_counts_stay_well_below_one_per_frame(demo_exports, name, capsy
     for c in result.channels:
         lines.append(f"  {c.node}.{c.path}: {c.interpolation} {c.keys} keys "
                      f"({c.keys / frames:.0%} of frames){' exact' if c.exact else ''}")
-        # Plain tracks stay under 40 % of the frames. Squash-and-stretch channels
-        # hold 1-frame impacts to 1e-4 of their range between frames too, which
-        # takes a cluster of keys per impact (see docs/interchange.md).
+        # At 1e-5 of the camera height, plain tracks stay under 100 % of the frames,
+        # rotations (IK solutions included) under 180 %. Squash-and-stretch channels
+        # hold 1-frame impacts between frames too, which takes a cluster of keys per
+        # impact (see docs/interchange.md).
         fast = (c.node in {o.name for o in doc.objects if o.auto_stretch > 0}
                 or c.node.endswith(".stretch")
                 or (c.path == "scale" and doc.track_for(f"{c.node}/squash") is not None))
-        bound = 1.6 if fast else 0.6 if c.path == "rotation" else 0.4
+        bound = 2.5 if fast else 1.8 if c.path == "rotation" else 1.0
         assert c.keys <= bound * frames, lines[-1]
     total = sum(c.keys for c in result.channels)
     lines.append(f"  total {total} keys, {total / (frames * len(result.channels)):.0%} of "

@@ -46,7 +46,7 @@ class Blob:
         self.views.append({"buffer": 0, "byteOffset": len(self.data),
                            "byteLength": arr.nbytes})
         self.data.extend(arr.tobytes())
-        n = {"SCALAR": 1, "VEC3": 3, "VEC4": 4}[kind]
+        n = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT4": 16}[kind]
         acc = {"bufferView": len(self.views) - 1, "componentType": ctype,
                "count": arr.size // n, "type": kind}
         if minmax:
@@ -205,6 +205,13 @@ def test_meshes_hierarchy_and_matrices_are_imported(tmp_path):
 # -- export → import --------------------------------------------------------------------
 
 
+def float32_frame_resolution(frames: np.ndarray) -> np.ndarray:
+    """How finely a document's float32 curve evaluation resolves each frame (16 float32
+    steps: Blender solves each bezier segment's time in float32 arithmetic)."""
+    return 16 * np.spacing(np.abs(frames).astype(np.float32)).astype(np.float64)
+
+
+
 @pytest.fixture(scope="module")
 def round_trips(tmp_path_factory):
     base = tmp_path_factory.mktemp("roundtrip")
@@ -214,8 +221,13 @@ def round_trips(tmp_path_factory):
         suffix = ".gltf" if name == "lamp" else ".glb"
         path = base / f"{name}{suffix}"
         result = export_gltf(doc, path, base_dir=ASSETS)
-        out[name] = (doc, Asset(path), result, import_gltf(path).document)
+        imported = import_gltf(path)
+        IMPORT_WARNINGS[name] = imported.warnings
+        out[name] = (doc, Asset(path), result, imported.document)
     return out
+
+
+IMPORT_WARNINGS: dict[str, list[str]] = {}  # per demo, what its round trip reported lost
 
 
 @pytest.mark.parametrize("name", DEMOS)
@@ -229,6 +241,11 @@ def test_export_then_import_reproduces_every_sample_within_tolerance(round_trips
     original = SceneEvaluator(doc)
     imported = SceneEvaluator(back)
     worlds, worlds_back = original.world_many(frames), imported.world_many(frames)
+    # Documents evaluate curves in Blender's float32, which resolves a frame to a few
+    # float32 steps: beside a steep stretch (the export's 1/64-frame ramps at jumps)
+    # that alone moves a value by what it changes over that many steps.
+    eps = float32_frame_resolution(frames)
+    nearby = [imported.world_many(frames + sign * eps) for sign in (-1, 1)]
     for obj in doc.objects:
         want = worlds[obj.name]
         if obj.parent:
@@ -240,15 +257,21 @@ def test_export_then_import_reproduces_every_sample_within_tolerance(round_trips
         if any(o.name == inner for o in back.objects):
             got = worlds_back[inner]
             names.append(inner)
+        shifted = [w[names[-1]] for w in nearby]
         if outer.parent:
-            parent_world = worlds_back[outer.parent]
-            got = np.linalg.inv(parent_world) @ got
-        t_tol = tol.get((obj.name, "translation"), 0.0) + 1e-5
+            got = np.linalg.inv(worlds_back[outer.parent]) @ got
+            shifted = [np.linalg.inv(w[outer.parent]) @ m for w, m in zip(nearby, shifted,
+                                                                           strict=True)]
+        floor = np.max([np.abs(m - got) for m in shifted], axis=0)  # (F, 3, 3)
+        t_tol = tol.get((obj.name, "translation"), 0.0) + 1e-5 + floor[:, :2, 2].max(axis=1)
         k = float(np.abs(want[:, :2, :2]).max())
         lin_tol = (sum(math.radians(tol.get((n, "rotation"), 0.0)) for n in names) * k
-                   + tol.get((obj.name, "scale"), 0.0) * 2 + 1e-5)
-        assert np.abs(got[:, :2, 2] - want[:, :2, 2]).max() <= t_tol, obj.name
-        assert np.abs(got[:, :2, :2] - want[:, :2, :2]).max() <= lin_tol, obj.name
+                   + tol.get((obj.name, "scale"), 0.0) * 2 + 1e-5
+                   + floor[:, :2, :2].max(axis=(1, 2)))
+        for err, bound in ((np.abs(got[:, :2, 2] - want[:, :2, 2]).max(axis=1), t_tol),
+                           (np.abs(got[:, :2, :2] - want[:, :2, :2]).max(axis=(1, 2)), lin_tol)):
+            k = int(np.argmax(err - bound))
+            assert err[k] <= bound[k], (obj.name, frames[k], err[k], bound[k])
 
 
 def test_round_trip_matches_the_exported_samplers_closely(round_trips):
@@ -258,13 +281,24 @@ def test_round_trip_matches_the_exported_samplers_closely(round_trips):
     channels = asset.channels()
     t = np.linspace(0, (doc.frame_end - doc.frame_start) / doc.fps, 2000)
     frames = doc.frame_start + t * doc.fps
+    lost = {w.split(": ")[0] for w in IMPORT_WARNINGS["ball"]}
     for c in result.channels:
         node = next(i for i, n in enumerate(asset.json["nodes"]) if n["name"] == c.node)
         ch = channels[(node, c.path)]
+        sampler = next(x["sampler"] for x in asset.json["animations"][0]["channels"]
+                       if x["target"] == {"node": node, "path": c.path})
+        if f"animations[0].samplers[{sampler}].input" in lost:
+            continue  # keys too close for a document: refitted, and reported as a loss
         if c.path == "rotation":
-            got = back.track_for(f"{c.node}/rotation").fcurve.evaluate(frames)
+            curve = back.track_for(f"{c.node}/rotation").fcurve
+            got = curve.evaluate(frames)
             want = quat_degrees(spec_sample(ch, t, rotation=True))
-            assert angle_diff(got, want).max() <= 0.1 * c.tolerance + 1e-4
+            eps = float32_frame_resolution(frames)  # as in the test above
+            floor = np.max([np.abs(curve.evaluate(frames + s * eps) - got) for s in (-1, 1)],
+                           axis=0)
+            err, bound = angle_diff(got, want), 0.1 * c.tolerance + 1e-4 + floor
+            k = int(np.argmax(err - bound))
+            assert err[k] <= bound[k], (c.node, frames[k], err[k], bound[k])
         else:
             props = ("location.x", "location.y") if c.path == "translation" else ("scale.x",
                                                                                    "scale.y")
@@ -299,7 +333,7 @@ def test_cli_import_writes_a_loadable_document(tmp_path, capsys):
     assert main(["import", str(src), "-o", str(out)]) == 0
     assert "lamp_back.json" in capsys.readouterr().out
     back = load(out)
-    assert back.track_for("lamp_rig.head/rotation") is not None
+    assert back.track_for("lamp_rig/head/rotation") is not None  # a bone track again
     assert main(["import", str(src), "-o", str(out)]) == 2  # no silent overwrite
     assert "already exists" in capsys.readouterr().err
     assert main(["import", str(src), "-o", str(out), "--force", "--fps", "30"]) == 0
@@ -358,9 +392,6 @@ MALFORMED = {
     "unknown_interpolation": (_mutate(_set(["animations", 0, "samplers", 0, "interpolation"],
                                            "SMOOTH")),
                               "animations[0].samplers[0].interpolation", "unknown"),
-    "weights_channel": (_mutate(_set(["animations", 0, "channels", 0, "target", "path"],
-                                     "weights")),
-                        "animations[0].channels[0].target.path", "not supported"),
     "bad_node": (_mutate(_set(["animations", 0, "channels", 0, "target", "node"], 5)),
                  "animations[0].channels[0].target.node", "nodes index 5 does not exist"),
     "bad_sampler": (_mutate(_set(["animations", 0, "channels", 0, "sampler"], 3)),
@@ -390,10 +421,34 @@ def _off_axis():
 
 MALFORMED["times_not_increasing"] = (_times_not_increasing(), "animations[0].samplers[0].input",
                                      "strictly increasing (element 2: 0.5 after 0.5)")
-MALFORMED["rotation_off_z"] = (_off_axis(), "animations[0].samplers[0].output",
-                               "element 1 rotates about an axis other than z")
-MALFORMED["node_rotation_off_z"] = (_mutate(_set(["nodes", 0, "rotation"], [0, 1, 0, 0])),
-                                    "nodes[0].rotation", "axis other than z")
+# Valid files holding what a 2-D document cannot: a warning line each, exit 0;
+# --strict makes it an error.
+LOSSES = {
+    "rotation_off_z": (_off_axis(), "animations[0].samplers[0].output",
+                       "element 1 rotates about an axis other than z"),
+    "node_rotation_off_z": (_mutate(_set(["nodes", 0, "rotation"], [0, 1, 0, 0])),
+                            "nodes[0].rotation", "axis other than z"),
+    "weights_channel": (_mutate(_set(["animations", 0, "channels", 0, "target", "path"],
+                                     "weights")),
+                        "animations[0].channels[0].target.path", "morph target weights"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(LOSSES))
+def test_losses_are_one_warning_line_each_and_strict_refuses_them(tmp_path, capsys, case):
+    content, json_path, reason = LOSSES[case]
+    src = write(tmp_path, content, "anim.gltf")
+    out = tmp_path / "out.json"
+    assert main(["import", str(src), "-o", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert err.startswith(f"inbetween: warning: {src}: {json_path}: ") and reason in err
+    load(out)
+    out.unlink()
+    assert main(["import", str(src), "-o", str(out), "--strict"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"inbetween: error: {src}: {json_path}: ")
+    assert not out.exists()
 
 
 @pytest.mark.parametrize("case", sorted(MALFORMED))

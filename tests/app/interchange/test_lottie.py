@@ -21,7 +21,7 @@ from app.render.camera import Camera
 from app.scene import SceneEvaluator
 
 ASSETS = Path(__file__).resolve().parents[3] / "assets"
-DEMOS = ["ball", "lamp", "pendulum"]
+DEMOS = ["ball", "lamp", "pendulum", "tail"]
 SIZE = (1280, 720)
 
 
@@ -45,6 +45,18 @@ def _ease(x1, y1, x2, y2, x: float) -> float:
     return _bezier(y1, y2, 0.5 * (lo + hi))
 
 
+def _along(p0, p1, p2, p3, fraction: float) -> np.ndarray:
+    """The point at arc-length ``fraction`` of a cubic Bézier (dense polyline)."""
+    u = np.linspace(0.0, 1.0, 20001)[:, None]
+    pts = ((1 - u) ** 3 * p0 + 3 * (1 - u) ** 2 * u * p1 + 3 * (1 - u) * u * u * p2
+           + u**3 * p3)
+    length = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))])
+    if length[-1] == 0:
+        return np.asarray(p0, dtype=np.float64)
+    target = fraction * length[-1]
+    return np.array([np.interp(target, length, pts[:, 0]), np.interp(target, length, pts[:, 1])])
+
+
 def prop_value(prop: dict, t: float) -> np.ndarray:
     k = prop["k"]
     if not (isinstance(k, list) and k and isinstance(k[0], dict)):
@@ -57,6 +69,10 @@ def prop_value(prop: dict, t: float) -> np.ndarray:
             if a.get("h") == 1:
                 return s
             x = (t - a["t"]) / (b["t"] - a["t"])
+            if "to" in a:  # spatial: along s → s+to → e+ti → e at the eased arc fraction
+                y = _ease(a["o"]["x"][0], a["o"]["y"][0], a["i"]["x"][0], a["i"]["y"][0], x)
+                return _along(s, s + np.asarray(a["to"], float), e + np.asarray(a["ti"], float),
+                              e, y)
             out = np.empty_like(s)
             for j in range(len(s)):
                 def pick(v, j=j):
@@ -218,7 +234,8 @@ def test_schema_of_the_lottie_specification(tmp_path):
     validator = jsonschema.Draft202012Validator(specs.load_specs())
     sprite, _ = _textured(tmp_path, [[0, 0], [0.5, 0], [0.5, 0.5], [0, 0.5]],
                           [[-2, -1], [2, -1], [2, 1], [-2, 1]])
-    cases = {name: demo(name) for name in DEMOS} | {"sprite": sprite}
+    cases = {name: demo(name) for name in DEMOS} | {"sprite": sprite, "path": path_doc(),
+                                                    "anchored": anchored_doc()}
     for name, doc in cases.items():
         errors = list(validator.iter_errors(build_lottie(doc, base_dir=tmp_path).animation))
         assert not errors, (name, [e.message for e in errors[:3]])
@@ -513,6 +530,11 @@ def _weights_centroid(gray: np.ndarray) -> tuple[float, np.ndarray]:
 
 @pytest.mark.parametrize("name", DEMOS)
 def test_rlottie_plays_what_inbetween_renders(name, gl_ctx):
+    rlottie_matches_render(demo(name), gl_ctx)
+
+
+def rlottie_matches_render(doc: Document, gl_ctx) -> None:
+    """rlottie's frames of the export against `inbetween render`'s, object by object."""
     import rlottie_python as rlottie
 
     from app.gl.context import make_current
@@ -525,7 +547,6 @@ def test_rlottie_plays_what_inbetween_renders(name, gl_ctx):
     from image_compare import read_rgb
 
     make_current(gl_ctx)
-    doc = demo(name)
     animation = build_lottie(doc, size=PLAYER_SIZE).animation
     frames = np.unique(np.linspace(doc.frame_start, doc.frame_end, 10).round())
     drawn = [o.name for o in doc.objects if o.kind not in ("empty", "armature")]
@@ -631,3 +652,171 @@ def test_textured_mesh_opacity_is_on_the_image_layer(tmp_path):
         assert played["sprite.image"][1] == pytest.approx(evaluator.evaluate(frame).opacity[
             "sprite"], abs=1e-6)
         assert played["sprite"][1] == 1.0  # not twice (players do not inherit it anyway)
+
+
+# ----------------------------------------------------------------------------
+# Pivots (format 2 "anchor"): the layer anchor ``a``
+# ----------------------------------------------------------------------------
+
+
+def anchored_doc() -> Document:
+    def key(frame, value):
+        return {"frame": frame, "value": value}
+
+    objects = [
+        obj("rig", "empty", anchor=[1.0, -0.5], **{"location.x": -1.0}),
+        obj("door", "rectangle", parent="rig", width=2.0, height=3.0, anchor=[-1.0, 0.0],
+            **{"location.y": 0.5}),
+        obj("knob", "polygon", parent="door", anchor=[0.25, 0.25], z=1,
+            points=[[0.0, 0.0], [0.5, 0.0], [0.5, 0.5], [0.0, 0.5]], **{"location.x": 0.6}),
+        obj("ball", "circle", radius=0.6, anchor=[0.0, -0.6], auto_stretch=0.3, z=2),
+    ]
+    tracks = [
+        {"target": "rig/rotation", "keys": [key(1, 0.0), key(48, 30.0)]},
+        {"target": "door/rotation", "keys": [key(1, 0.0), key(30, -75.0)]},
+        {"target": "door/scale.y", "keys": [key(1, 1.0), key(40, 0.7)]},
+        {"target": "knob/rotation", "keys": [key(1, 0.0), key(48, 180.0)]},
+        {"target": "ball/location.x", "keys": [key(1, -3.0), key(48, 3.0)]},
+        {"target": "ball/location.y", "keys": [key(1, 2.0), key(24, -2.0), key(48, 2.0)]},
+    ]
+    return doc_with(objects, tracks, version=2)
+
+
+def test_anchors_are_layer_anchors_and_play_as_the_scene():
+    doc = anchored_doc()
+    anim = build_lottie(doc).animation
+    layers = {la["nm"]: la for la in anim["layers"]}
+    assert layers["door"]["ks"]["a"]["k"] == [-1.0, 0.0]  # y flipped into layer space
+    assert layers["knob"]["ks"]["a"]["k"] == [0.25, -0.25]
+    frames = np.linspace(1, 48, 40)
+    assert compare_with_scene(doc, anim, frames) <= 1e-4 * doc.camera.height * SIZE[0] / SIZE[1]
+
+
+def test_rlottie_plays_anchored_objects_as_inbetween_renders(gl_ctx):
+    rlottie_matches_render(anchored_doc(), gl_ctx)
+
+
+# ----------------------------------------------------------------------------
+# Follow path: position keys with spatial tangents
+# ----------------------------------------------------------------------------
+
+
+def path_doc(orient: bool = False, offset_keys=None) -> Document:
+    """A dart riding a three-segment Bézier path, its offset eased 0 → 1 → 0.4."""
+    def key(frame, value, **extra):
+        return {"frame": frame, "value": value, **extra}
+
+    offset_keys = offset_keys or [key(1, 0.0), key(30, 1.0), key(48, 0.4)]
+    objects = [obj("dart", "polygon", points=[[0.4, 0.0], [-0.3, 0.25], [-0.3, -0.25]],
+                   follow_path={"path": "swoop", "orient": orient})]
+    paths = [{"name": "swoop", "kind": "bezier", "closed": False,
+              "points": [[-6, -2], [-4, 3], [-1, 3], [0, 0], [1, -3], [3, -3], [4, 0],
+                         [4.5, 1.5], [5.5, 2], [6, 1]]}]
+    tracks = [{"target": "dart/path_offset", "keys": offset_keys}]
+    return doc_with(objects, tracks, paths=paths)
+
+
+def test_follow_path_is_spatial_position_keys_played_as_the_scene():
+    doc = path_doc()
+    result = build_lottie(doc)
+    layer = next(la for la in result.animation["layers"] if la["nm"] == "dart")
+    p = layer["ks"]["p"]
+    assert not p.get("s") and all("to" in k for k in p["k"][:-1])
+    # a key where the offset turns back (frame 30) and on every segment end it crosses:
+    # 0 → 1 passes the inner ends (0, 0) and (4, 0), 1 → 0.4 passes both again
+    assert [k["t"] for k in p["k"]][0] == 0 and 29.0 in [k["t"] for k in p["k"]]
+    starts = [tuple(np.round(k["s"], 9)) for k in p["k"]]
+    assert starts.count((0.0, 0.0)) == 2 and starts.count((4.0, 0.0)) == 2
+    # and every key's curve is a piece of the path (its middle on the path)
+    path = doc.paths[0].to_path2d()
+    dense = path.point(np.linspace(0, path.n_segments, 400001))  # spacing < 1e-4
+    for a, b in zip(p["k"][:-1], p["k"][1:], strict=True):
+        s, e = np.array(a["s"]), np.array(b["s"])
+        mid = 0.125 * (s + 3 * (s + a["to"]) + 3 * (e + a["ti"]) + e) * [1, -1]
+        assert np.min(np.hypot(*(dense - mid).T)) < 1e-4
+    assert result.resampled == 0
+    frames = np.linspace(1, 48, 60)
+    # exact but for the arc-length arithmetic of the evaluator (a 20000-piece polyline)
+    assert compare_with_scene(doc, result.animation, frames) <= 1e-5 * doc.camera.height
+
+
+def test_follow_path_with_orient_keeps_the_rotation_resampled():
+    doc = path_doc(orient=True)
+    result = build_lottie(doc)
+    layer = next(la for la in result.animation["layers"] if la["nm"] == "dart")
+    assert "to" in layer["ks"]["p"]["k"][0] and layer["ks"]["r"]["a"] == 1
+    assert layer.get("ao", 0) == 0  # rlottie's auto-orient is 0° at the end keys
+    frames = np.linspace(1, 48, 60)
+    assert compare_with_scene(doc, result.animation, frames) <= 1e-4 * doc.camera.height
+
+
+def test_follow_path_offsets_outside_the_path_are_resampled():
+    def key(frame, value):
+        return {"frame": frame, "value": value}
+
+    doc = path_doc(offset_keys=[key(1, -0.2), key(40, 1.3)])  # clamped by the scene
+    result = build_lottie(doc)
+    layer = next(la for la in result.animation["layers"] if la["nm"] == "dart")
+    assert layer["ks"]["p"].get("s") is True  # split x / y, resampled
+    assert compare_with_scene(doc, result.animation, np.linspace(1, 48, 60)) <= \
+        1e-4 * doc.camera.height * SIZE[0] / SIZE[1]
+
+
+@pytest.mark.parametrize("orient", [False, True])
+def test_rlottie_plays_follow_paths_as_inbetween_renders(orient, gl_ctx):
+    rlottie_matches_render(path_doc(orient), gl_ctx)
+
+
+def test_follow_path_offset_turning_inside_a_segment_is_split_there():
+    # free handles overshoot 0.7 up to ~0.85 before settling: the dart turns back
+    # inside the first track segment, on the path's second segment
+    offset = [{"frame": 1, "value": 0.1, "interpolation": "bezier",
+               "handle_left_type": "free", "handle_right_type": "free",
+               "handle_left": [0, 0.1], "handle_right": [15, 1.0]},
+              {"frame": 40, "value": 0.7, "handle_left_type": "free",
+               "handle_right_type": "free", "handle_left": [25, 0.95], "handle_right": [45, 0.7]}]
+    doc = path_doc(offset_keys=offset)
+    result = build_lottie(doc)
+    layer = next(la for la in result.animation["layers"] if la["nm"] == "dart")
+    values = doc.tracks[0].fcurve.evaluate(np.linspace(1, 40, 2000))
+    turn = 1 + 39 * np.argmax(values) / 1999
+    times = [k["t"] + 1 for k in layer["ks"]["p"]["k"]]
+    assert min(abs(t - turn) for t in times) < 0.05  # a key where it turns
+    assert compare_with_scene(doc, result.animation, np.linspace(1, 48, 80)) <= \
+        1e-5 * doc.camera.height
+
+
+def test_object_physics_is_resampled_from_the_scene():
+    # the bob has no track of its own: only the simulation moves it relative to its rig
+    def key(frame, value):
+        return {"frame": frame, "value": value}
+
+    physics = {"inertia": 0.5, "strength": 100.0, "damping": 0.85, "mass": 1.0,
+               "gravity": 0.0, "wind": 0.0, "step": 60.0}
+    doc = doc_with([obj("rig", "empty"), obj("bob", "circle", parent="rig", radius=0.5,
+                                             anchor=[0.0, 0.5], physics=physics)],
+                   [{"target": "rig/location.x", "keys": [key(1, -3.0), key(12, 3.0),
+                                                          key(24, -3.0)]}], version=2)
+    result = build_lottie(doc)
+    assert result.resampled == 1 and not result.warnings
+    frames = np.linspace(1, 48, 200)
+    assert compare_with_scene(doc, result.animation, frames) <= \
+        1e-4 * doc.camera.height * SIZE[0] / SIZE[1]
+
+
+def test_markers_are_lottie_markers_and_the_sound_a_warning():
+    doc = demo("ball")
+    doc_dict = doc.to_dict()
+    doc_dict.update(markers=[{"name": "contact", "frame": 13}, {"name": "past", "frame": 99}],
+                    sound={"path": "hit.wav", "offset": 1, "volume": 1.0})
+    doc = Document.from_dict(doc_dict)
+    result = build_lottie(doc)
+    assert result.animation["markers"] == [{"tm": 12, "cm": "contact", "dr": 0}]
+    (warning,) = result.warnings
+    assert "'hit.wav'" in warning and "\n" not in warning
+    with pytest.raises(LottieError, match="hit.wav"):
+        build_lottie(doc, strict=True)
+    import jsonschema
+    import lottie_specs as specs
+    assert not list(jsonschema.Draft202012Validator(specs.load_specs()).iter_errors(
+        result.animation))

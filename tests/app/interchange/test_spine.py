@@ -35,7 +35,7 @@ from spline.fcurve import FCurve
 ROOT = Path(__file__).resolve().parents[3]
 ASSETS = ROOT / "assets"
 RUNTIME = Path(__file__).resolve().parent / "spine_runtime"
-DEMOS = ["ball", "lamp", "pendulum"]
+DEMOS = ["ball", "lamp", "pendulum", "tail"]
 # Every bone and vertex within this share of the scene size (the camera height).
 POSITION_TOLERANCE = 1e-4
 # Opacity within this (plus the 8-bit setup colour, never shown after time 0).
@@ -189,19 +189,31 @@ def test_skeleton_header_bones_and_draw_order():
     assert result.warnings == []
 
 
-def test_texture_is_a_warning_and_strict_an_error(tmp_path):
+def _with_missing_texture() -> Document:
     doc = load("lamp")
     mesh = next(o for o in doc.objects if o.kind == "mesh" and o.skin is None) \
         if any(o.kind == "mesh" and o.skin is None for o in doc.objects) \
         else next(o for o in doc.objects if o.kind == "mesh")
     mesh.texture = "wood.png"
     mesh.uvs = [(0.0, 0.0)] * len(mesh.vertices)
-    result = export_spine(doc, tmp_path / "out.json")
+    return doc
+
+
+def test_texture_without_an_atlas_is_a_warning_and_strict_an_error():
+    # (standard output has no place for an atlas: the texture is only named)
+    doc = _with_missing_texture()
+    _, result = build_spine(doc)
     assert len(result.warnings) == 1 and "wood.png" in result.warnings[0]
     assert "\n" not in result.warnings[0]
     with pytest.raises(SpineExportError, match="wood.png"):
-        export_spine(doc, tmp_path / "strict.json", strict=True)
-    assert not (tmp_path / "strict.json").exists()
+        build_spine(doc, strict=True)
+
+
+def test_a_missing_texture_is_a_one_line_error_and_nothing_is_written(tmp_path):
+    with pytest.raises(SpineExportError, match="wood.png") as err:
+        export_spine(_with_missing_texture(), tmp_path / "out.json", base_dir=tmp_path)
+    assert "\n" not in str(err.value)
+    assert list(tmp_path.iterdir()) == []
 
 
 # ----------------------------------------------------------------------------
@@ -226,10 +238,10 @@ def needs_runtime(test):
     return functools.wraps(test)(wrapper)
 
 
-def play(path: Path, times: np.ndarray) -> dict:
+def play(path: Path, times: np.ndarray, atlas: Path | None = None) -> dict:
     proc = subprocess.run(
-        [NODE, str(RUNTIME / "play_spine.mjs"), str(path), "animation",
-         *(repr(float(t)) for t in times)],
+        [NODE, str(RUNTIME / "play_spine.mjs"), *(["--atlas", str(atlas)] if atlas else []),
+         str(path), "animation", *(repr(float(t)) for t in times)],
         capture_output=True, text=True, timeout=120, check=False)
     assert proc.returncode == 0, proc.stderr
     return json.loads(proc.stdout)
@@ -259,7 +271,9 @@ def scene_reference(doc: Document, frames: np.ndarray):
     alpha: dict[str, list] = {}
     for pose in poses:
         for obj in doc.objects:
-            bones.setdefault(obj.name, []).append(pose.world[obj.name][:2, 2])
+            # an object's bone sits on its anchor (the point its location places)
+            bones.setdefault(obj.name, []).append(
+                (pose.world[obj.name] @ [*obj.anchor, 1.0])[:2])
             alpha.setdefault(obj.name, []).append(pose.opacity[obj.name])
             for bone in obj.bones:
                 bones.setdefault(f"{obj.name}/{bone.name}", []).append(
@@ -381,6 +395,45 @@ def test_runtime_plays_every_kind_of_channel(tmp_path, make):
         assert np.max(np.abs(np.array(played["alpha"][slot]) - alpha[slot])) <= 1e-4, slot
 
 
+def anchored() -> dict:
+    """:func:`synthetic` in format 2 with pivots: on a parent (rig), a plain child (box),
+    a grandchild with auto stretch (kite, derived), and the armature."""
+    data = synthetic()
+    data["version"] = 2
+    anchors = {"rig": [0.5, -0.25], "box": [-0.75, 0.3], "kite": [0.2, 0.1], "arm": [1.0, 0.5]}
+    for o in data["objects"]:
+        o["anchor"] = anchors[o["name"]]
+    data["objects"][2]["auto_stretch"] = 0.3
+    data["tracks"].append({"target": "box/scale.x", "keys": [
+        {"frame": 1, "value": 1.0}, {"frame": 30, "value": 1.6}]})
+    return data
+
+
+@needs_runtime
+def test_runtime_plays_object_anchors(tmp_path):
+    doc = Document.from_dict(anchored())
+    assert any(o.anchor != (0.0, 0.0) for o in doc.objects)
+    out = tmp_path / "anchored.json"
+    data, _ = build_spine(doc)
+    bones = {b["name"]: b for b in data["bones"]}
+    # the box's bone stands on its anchor: its setup place is its location less the
+    # parent's anchor, and its attachment is shifted by its own anchor
+    box = next(o for o in doc.objects if o.name == "box")
+    assert bones["box"]["x"] == pytest.approx(box.props["location.x"] - 0.5)
+    assert bones["box"]["y"] == pytest.approx(box.props["location.y"] + 0.25)
+    export_spine(doc, out)
+    frames = np.arange(1.0, 30.01, 0.25)
+    frames = frames[np.abs(frames - 10.0) > 1e-9]  # the step itself
+    played = play(out, (frames - 1.0) / doc.fps)
+    bones_ref, vertices, _ = scene_reference(doc, frames)
+    size = float(doc.camera.height)
+    for bone, expected in bones_ref.items():
+        assert np.max(np.abs(np.array(played["bones"][bone]) - expected)) <= 1e-4 * size, bone
+    for slot, expected in vertices.items():
+        got = np.array(played["vertices"][slot]).reshape(expected.shape)
+        assert np.max(np.abs(got - expected)) <= 1e-4 * size, slot
+
+
 def test_derived_motion_under_a_collapsed_parent_is_one_line_error():
     data = synthetic()
     data["objects"][0]["scale.x"] = 0.0  # rig: squash (animated) makes box's parent singular
@@ -389,3 +442,252 @@ def test_derived_motion_under_a_collapsed_parent_is_one_line_error():
         build_spine(data)
     message = str(err.value)
     assert "'box'" in message and "\n" not in message
+
+
+# ----------------------------------------------------------------------------
+# Textures: an atlas beside the skeleton, loaded by the runtime's atlas loader
+# ----------------------------------------------------------------------------
+
+
+def _textured_doc(tmp_path: Path) -> tuple[Document, dict[str, np.ndarray]]:
+    """Three textured meshes over two images (one shared), vertices on pixel centres."""
+    from PIL import Image
+
+    rng = np.random.default_rng(7)
+    images = {"wood.png": rng.integers(0, 256, (4, 8, 4), dtype=np.uint8),
+              "sub/stone.png": rng.integers(0, 256, (6, 3, 4), dtype=np.uint8)}
+    (tmp_path / "sub").mkdir()
+    for name, pixels in images.items():
+        pixels[..., 3] = 255
+        Image.fromarray(pixels, "RGBA").save(tmp_path / name)
+
+    def mesh(name, texture, cells, **extra):
+        h, w = images[texture].shape[:2]
+        uvs = [[(i + 0.5) / w, (j + 0.5) / h] for i, j in cells]
+        return {"name": name, "kind": "mesh", "texture": texture, "uvs": uvs,
+                "vertices": [[u * 4 - 2, v * 2 - 1] for u, v in uvs],
+                "triangles": [[0, 1, 2], [0, 2, 3]], **extra}
+
+    objects = [mesh("plank", "wood.png", [(0, 0), (7, 0), (7, 3), (0, 3)], rotation=15),
+               mesh("chip", "wood.png", [(2, 1), (5, 1), (5, 2), (2, 2)], z=1),
+               mesh("rock", "sub/stone.png", [(0, 0), (2, 0), (2, 5), (0, 5)], z=2,
+                    color=[1.0, 0.5, 0.25])]
+    tracks = [{"target": "rock/rotation", "keys": [{"frame": 1, "value": 0.0},
+                                                   {"frame": 24, "value": 90.0}]}]
+    doc = Document.from_dict({"format": "inbetween", "version": 1, "fps": 24, "frame_start": 1,
+                              "frame_end": 24, "camera": {"center": [0, 0], "height": 10},
+                              "objects": objects, "tracks": tracks})
+    return doc, images
+
+
+@needs_runtime
+def test_textures_are_packed_into_an_atlas_the_runtime_loads(tmp_path):
+    from PIL import Image
+
+    doc, images = _textured_doc(tmp_path)
+    out = tmp_path / "skel.json"
+    result = export_spine(doc, out, base_dir=tmp_path)
+    assert result.warnings == []
+    assert sorted(p.name for p in result.files) == ["skel.atlas", "skel.json", "skel.png"]
+    page = np.asarray(Image.open(tmp_path / "skel.png").convert("RGBA"))
+    frames = np.array([1.0, 12.5, 24.0])
+    played = play(out, (frames - 1.0) / doc.fps, atlas=tmp_path / "skel.atlas")
+    assert set(played["regions"]) == {"plank", "chip", "rock"}
+    # two images, two regions: the meshes sharing one share its region
+    assert played["regions"]["plank"]["name"] == played["regions"]["chip"]["name"]
+    assert played["regions"]["rock"]["name"] != played["regions"]["plank"]["name"]
+    for o in doc.objects:
+        region = played["regions"][o.name]
+        assert region["page"] == "skel.png"
+        assert region["pageSize"] == [page.shape[1], page.shape[0]]
+        source = images[o.texture]
+        h, w = source.shape[:2]
+        assert region["bounds"][2:] == [w, h]
+        # every vertex reads, through the runtime's page uvs, the texel it names
+        on_page = np.array(region["uvs"]).reshape(-1, 2) * [page.shape[1], page.shape[0]]
+        for (u, v), (pu, pv) in zip(o.uvs, on_page, strict=True):
+            expected = source[int((1.0 - v) * h), int(u * w)]
+            assert np.array_equal(page[int(pv), int(pu)], expected), (o.name, u, v)
+    # and the motion is what the scene shows, loaded through the atlas
+    _, vertices, _ = scene_reference(doc, frames)
+    for slot, expected in vertices.items():
+        got = np.array(played["vertices"][slot]).reshape(expected.shape)
+        assert np.max(np.abs(got - expected)) <= 1e-4 * float(doc.camera.height), slot
+
+
+def test_the_atlas_is_not_written_when_the_skeleton_cannot_be(tmp_path):
+    doc, _ = _textured_doc(tmp_path)
+    (tmp_path / "skel.atlas").symlink_to(tmp_path / "elsewhere")
+    with pytest.raises(OSError):
+        export_spine(doc, tmp_path / "skel.json", base_dir=tmp_path)
+    assert not (tmp_path / "skel.png").exists() and not (tmp_path / "skel.json").exists()
+
+
+# ----------------------------------------------------------------------------
+# IK constraints: played by the runtime's IkConstraint against the scene's IK
+# ----------------------------------------------------------------------------
+
+
+def rigged() -> dict:
+    """An arm (two-bone IK to a moving object, bend clockwise, ik_mix animated 1 → 0.3)
+    and a tail (one-bone IK to a bone of the arm, with stretch), under an anchored,
+    turning armature."""
+    def key(frame, value):
+        return {"frame": frame, "value": value}
+
+    bones = [
+        {"name": "upper", "head": [0.0, 0.0], "length": 2.0, "rest_rotation": 20},
+        {"name": "lower", "parent": "upper", "head": [2.0, 0.0], "length": 1.5,
+         "rest_rotation": -30,
+         "ik": {"target": {"object": "hand_target"}, "chain": 2, "bend": -1, "pole": None,
+                "stretch": False}},
+        {"name": "tail", "head": [-0.5, 0.0], "length": 1.0, "rest_rotation": 180,
+         "ik": {"target": {"bone": "lower"}, "chain": 1, "bend": 1, "pole": None,
+                "stretch": True}},
+    ]
+    objects = [
+        {"name": "arm", "kind": "armature", "anchor": [0.5, 0.0], "bones": bones},
+        {"name": "hand_target", "kind": "empty", "anchor": [0.2, -0.1]},
+        {"name": "forearm", "kind": "mesh", "z": 1,
+         "vertices": [[2.0, -0.2], [3.5, -0.2], [3.5, 0.2], [2.0, 0.2]],
+         "triangles": [[0, 1, 2], [0, 2, 3]],
+         "skin": {"armature": "arm", "joints": [[1, 0, 0, 0]] * 4,
+                  "weights": [[1.0, 0.0, 0.0, 0.0]] * 4}},
+    ]
+    tracks = [
+        {"target": "hand_target/location.x", "keys": [key(1, 2.5), key(30, -1.0)]},
+        {"target": "hand_target/location.y", "keys": [key(1, 1.0), key(15, 2.5), key(30, 0.5)]},
+        {"target": "arm/rotation", "keys": [key(1, 0.0), key(30, 25.0)]},
+        {"target": "arm/lower/ik_mix", "keys": [key(1, 1.0), key(20, 1.0), key(30, 0.3)]},
+        {"target": "arm/upper/rotation", "keys": [key(1, 0.0), key(30, 40.0)]},
+    ]
+    return {"format": "inbetween", "version": 2, "fps": 24, "frame_start": 1,
+            "frame_end": 30, "camera": {"center": [0, 0], "height": 10},
+            "objects": objects, "tracks": tracks}
+
+
+@needs_runtime
+def test_runtime_plays_ik_constraints(tmp_path):
+    from app.scene import SceneEvaluator
+
+    doc = Document.from_dict(rigged())
+    out = tmp_path / "rigged.json"
+    result = export_spine(doc, out)
+    assert result.warnings == []
+    data = json.loads(out.read_text())
+    arm_ik = {c["name"]: c for c in data["ik"]}
+    assert arm_ik["arm/lower"]["bones"] == ["arm/upper", "arm/lower"]
+    assert arm_ik["arm/lower"]["target"] == "hand_target"
+    assert arm_ik["arm/lower"]["bendPositive"] is False
+    assert arm_ik["arm/tail"]["target"] == "arm/lower" and arm_ik["arm/tail"]["stretch"]
+    assert [k["mix"] for k in data["animations"]["animation"]["ik"]["arm/lower"]][-1] == \
+        pytest.approx(0.3)
+    frames = np.arange(1.0, 30.01, 0.5)
+    played = play(out, (frames - 1.0) / doc.fps)
+    poses = SceneEvaluator(doc).evaluate_poses(frames)
+    size = float(doc.camera.height)
+    arm = next(o for o in doc.objects if o.name == "arm")
+    for bone in arm.bones:
+        name = f"arm/{bone.name}"
+        heads = np.array([p.bones[("arm", bone.name)].head for p in poses])
+        tails = np.array([(p.bones[("arm", bone.name)].matrix @ [bone.length, 0.0, 1.0])[:2]
+                          for p in poses])
+        assert np.max(np.abs(np.array(played["bones"][name]) - heads)) <= 1e-4 * size, name
+        assert np.max(np.abs(np.array(played["tails"][name]) - tails)) <= 1e-4 * size, name
+    # and the constraints do the work: without them the runtime's pose is far off
+    fk = tmp_path / "fk.json"
+    without = {k: v for k, v in data.items() if k != "ik"}
+    without["animations"] = {"animation": {k: v for k, v in
+                                           data["animations"]["animation"].items() if k != "ik"}}
+    fk.write_text(json.dumps(without))
+    tip = np.array([(p.bones[("arm", "lower")].matrix @ [1.5, 0.0, 1.0])[:2] for p in poses])
+    assert np.max(np.abs(np.array(play(fk, (frames - 1.0) / doc.fps)["tails"]["arm/lower"])
+                         - tip)) > 0.1 * size
+    _, vertices, _ = scene_reference(doc, frames)
+    got = np.array(played["vertices"]["forearm"]).reshape(vertices["forearm"].shape)
+    assert np.max(np.abs(got - vertices["forearm"])) <= 1e-4 * size
+
+
+def test_ik_that_spine_cannot_hold_is_named():
+    data = rigged()
+    data["objects"][0]["bones"][1]["ik"]["pole"] = {"object": "hand_target"}
+    data["objects"][0]["bones"] += [
+        {"name": "a", "head": [0.0, -1.0], "length": 0.5},
+        {"name": "b", "parent": "a", "head": [0.5, -1.0], "length": 0.5},
+        {"name": "finger", "parent": "b", "head": [1.0, -1.0], "length": 0.5,
+         "ik": {"target": {"object": "hand_target"}, "chain": 3, "bend": 1, "pole": None,
+                "stretch": False}}]
+    _, result = build_spine(Document.from_dict(data))
+    assert len(result.warnings) == 2
+    assert any("pole" in w for w in result.warnings)
+    assert any("3 bones" in w and "'finger'" in w for w in result.warnings)
+    with pytest.raises(SpineExportError):
+        build_spine(Document.from_dict(data), strict=True)
+
+
+@needs_runtime
+def test_runtime_plays_object_physics(tmp_path):
+    data = synthetic()
+    data["version"] = 2
+    data["objects"][2]["physics"] = {"inertia": 0.5, "strength": 80.0, "damping": 0.8,
+                                     "mass": 1.0, "gravity": 2.0, "wind": 0.0, "step": 60.0}
+    doc = Document.from_dict(data)
+    out = tmp_path / "physics.json"
+    assert export_spine(doc, out).warnings == []
+    frames = np.arange(1.0, 30.01, 0.25)
+    frames = frames[np.abs(frames - 10.0) > 1e-9]  # the step itself
+    played = play(out, (frames - 1.0) / doc.fps)
+    bones, vertices, _ = scene_reference(doc, frames)
+    size = float(doc.camera.height)
+    for bone, expected in bones.items():
+        assert np.max(np.abs(np.array(played["bones"][bone]) - expected)) <= 1e-4 * size, bone
+    for slot, expected in vertices.items():
+        got = np.array(played["vertices"][slot]).reshape(expected.shape)
+        assert np.max(np.abs(got - expected)) <= 1e-4 * size, slot
+
+
+@needs_runtime
+def test_markers_and_the_sound_are_events_the_runtime_fires(tmp_path):
+    data = synthetic()
+    data.update(version=2, markers=[{"name": "contact", "frame": 7.5},
+                                    {"name": "contact", "frame": 20},
+                                    {"name": "late", "frame": 40}],
+                sound={"path": "audio/hit.wav", "offset": 4, "volume": 0.5})
+    doc = Document.from_dict(data)
+    out = tmp_path / "events.json"
+    assert export_spine(doc, out).warnings == []
+    played = play(out, np.array([0.0]))
+    fired = [(e["time"] * doc.fps + 1.0, e["name"]) for e in played["events"]]
+    # every marker inside the range at its frame (frame 40 is past the end), the sound
+    # where its first sample plays
+    assert [name for _, name in fired] == ["sound", "contact", "contact"]
+    assert np.allclose([frame for frame, _ in fired], [4.0, 7.5, 20.0])
+    sound = next(e for e in played["events"] if e["name"] == "sound")
+    assert sound["audio"] == "audio/hit.wav" and sound["volume"] == pytest.approx(0.5)
+
+
+def test_atlas_packing_keeps_images_apart_and_whole():
+    from app.interchange.spine_atlas import PADDING, atlas_text, pack, region_name
+
+    rng = np.random.default_rng(3)
+    images = [(f"r{k}", rng.integers(0, 256, (int(h), int(w), 4), dtype=np.uint8))
+              for k, (h, w) in enumerate(rng.integers(1, 900, (12, 2)))]
+    page, regions = pack(images)
+    boxes = []
+    for (name, img), r in zip(images, regions, strict=True):
+        assert r.name == name and (r.height, r.width) == img.shape[:2]
+        assert np.array_equal(page[r.y:r.y + r.height, r.x:r.x + r.width], img)
+        boxes.append((r.x - PADDING, r.y - PADDING, r.x + r.width + PADDING,
+                      r.y + r.height + PADDING))
+        assert boxes[-1][0] >= 0 and boxes[-1][1] >= 0
+        assert r.x + r.width <= page.shape[1] and r.y + r.height <= page.shape[0]
+    for i, a in enumerate(boxes):  # padded boxes never overlap
+        for b in boxes[i + 1:]:
+            assert a[2] <= b[0] or b[2] <= a[0] or a[3] <= b[1] or b[3] <= a[1]
+    text = atlas_text("p.png", page, regions)
+    assert text.startswith(f"p.png\nsize: {page.shape[1]}, {page.shape[0]}\n")
+    assert text.count("bounds:") == len(images)
+    # region names: the file's stem, safe characters only, unique
+    taken = {"wood"}
+    assert region_name("sub dir/wood.png", taken) == "wood_2"
+    assert region_name("a\\b/c d:e.PNG", set()) == "c_d_e"

@@ -2,14 +2,20 @@
 // at each requested time, every bone's world position, every slot's alpha and
 // every mesh attachment's world vertices (computeWorldVertices), as JSON.
 //
-//   node play_spine.mjs SKELETON.json ANIMATION T0 T1 ...
+//   node play_spine.mjs [--atlas FILE.atlas] SKELETON.json ANIMATION T0 T1 ...
 //
 // No atlas: a custom AttachmentLoader makes attachments without texture regions
 // (spine-core only needs a region for UVs, never for the world transform).
+// With --atlas: the runtime's own TextureAtlas and AtlasAttachmentLoader (pages get
+// spine-core's FakeTexture: nothing is drawn), and the output also gives every mesh
+// slot's region (name, page, bounds) and its uvs on the page (MeshAttachment.uvs).
 import { readFileSync } from "node:fs";
 import {
   AnimationState,
   AnimationStateData,
+  AtlasAttachmentLoader,
+  EventTimeline,
+  FakeTexture,
   BoundingBoxAttachment,
   ClippingAttachment,
   MeshAttachment,
@@ -19,6 +25,7 @@ import {
   RegionAttachment,
   Skeleton,
   SkeletonJson,
+  TextureAtlas,
 } from "@esotericsoftware/spine-core";
 
 class NoAtlasLoader {
@@ -30,12 +37,41 @@ class NoAtlasLoader {
   newClippingAttachment(skin, name) { return new ClippingAttachment(name); }
 }
 
-const [file, animationName, ...timeArgs] = process.argv.slice(2);
-const data = new SkeletonJson(new NoAtlasLoader()).readSkeletonData(readFileSync(file, "utf8"));
+let args = process.argv.slice(2);
+let loader = new NoAtlasLoader();
+if (args[0] === "--atlas") {
+  const atlas = new TextureAtlas(readFileSync(args[1], "utf8"));
+  for (const page of atlas.pages) page.setTexture(new FakeTexture(null));
+  loader = new AtlasAttachmentLoader(atlas);
+  args = args.slice(2);
+}
+const [file, animationName, ...timeArgs] = args;
+const data = new SkeletonJson(loader).readSkeletonData(readFileSync(file, "utf8"));
 const skeleton = new Skeleton(data);
 const state = new AnimationState(new AnimationStateData(data));
-const out = { version: data.version, bones: {}, alpha: {}, vertices: {}, times: [] };
-for (const bone of skeleton.bones) out.bones[bone.data.name] = [];
+const out = {
+  version: data.version, bones: {}, tails: {}, alpha: {}, vertices: {}, times: [], regions: {},
+};
+// the events the animation fires, as the runtime read them
+out.events = [];
+for (const timeline of data.findAnimation(animationName).timelines) {
+  if (!(timeline instanceof EventTimeline)) continue;
+  timeline.events.forEach((event, i) => out.events.push({
+    time: timeline.frames[i], name: event.data.name, audio: event.data.audioPath,
+    volume: event.volume,
+  }));
+}
+for (const slot of skeleton.slots) {
+  const attachment = slot.getAttachment();
+  const region = attachment instanceof MeshAttachment ? attachment.region : null;
+  if (region && region.page) {
+    out.regions[slot.data.name] = {
+      name: region.name, page: region.page.name, pageSize: [region.page.width, region.page.height],
+      bounds: [region.x, region.y, region.width, region.height], uvs: Array.from(attachment.uvs),
+    };
+  }
+}
+for (const bone of skeleton.bones) { out.bones[bone.data.name] = []; out.tails[bone.data.name] = []; }
 for (const slot of skeleton.slots) { out.alpha[slot.data.name] = []; out.vertices[slot.data.name] = []; }
 
 for (const arg of timeArgs) {
@@ -47,7 +83,12 @@ for (const arg of timeArgs) {
   state.apply(skeleton);
   skeleton.updateWorldTransform(Physics.update);
   out.times.push(time);
-  for (const bone of skeleton.bones) out.bones[bone.data.name].push([bone.worldX, bone.worldY]);
+  for (const bone of skeleton.bones) {
+    out.bones[bone.data.name].push([bone.worldX, bone.worldY]);
+    // the tail: the bone's length along its world x axis (what IK reaches with)
+    const length = bone.data.length;
+    out.tails[bone.data.name].push([bone.worldX + bone.a * length, bone.worldY + bone.c * length]);
+  }
   for (const slot of skeleton.slots) {
     out.alpha[slot.data.name].push(slot.color.a);
     const attachment = slot.getAttachment();

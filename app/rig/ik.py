@@ -1,0 +1,208 @@
+"""Inverse kinematics in the plane (pure numpy, vectorized over a batch of frames).
+
+Two solvers, both working on joint positions in one space (the scene uses the
+armature's local space):
+
+* :func:`two_bone`: the exact law-of-cosines solution for a chain of two bones
+  (Spine 4.2's ``IkConstraint`` for uniformly scaled bones): the elbow angle
+  from ``cos θ2 = (d² − l1² − l2²) / (2 l1 l2)``, folded when the target is too
+  near, straight toward the target when it is out of reach.
+* :func:`fabrik`: FABRIK (Aristidou & Lasenby 2011) for longer chains: forward
+  and backward passes until the end is within ``tolerance × chain length`` of
+  the target, straight toward the target when it is out of reach.  Near the
+  target the last two bones are placed exactly by the two-bone solution from
+  the joint before them, so the tolerance is met in a few passes.
+
+Angles are radians, counter-clockwise; ``bend = +1`` bends the elbow
+counter-clockwise (the second bone turns CCW from the first, Spine's
+``bendPositive``), ``-1`` clockwise.  :func:`bend_from_pole` turns a pole point
+into that sign (the elbow goes to the pole's side of the root→target line).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: FABRIK stops when the end is this close to the target, as a fraction of the
+#: chain's length (the issue's "1e-9 of the chain length").
+FABRIK_TOLERANCE = 1e-9
+#: ... or after this many forward/backward passes (FABRIK converges linearly;
+#: near a fully stretched pose it is slow, and a frame must stay bounded).
+FABRIK_MAX_PASSES = 2000
+#: Once FABRIK has the end this near the target (a fraction of the chain's length) the
+#: last two bones are solved exactly, which ends the linear crawl of the last digits.
+#: Small, so that the pose stays within ~20x this (of the chain) of plain FABRIK's and
+#: never jumps between frames: from 1e-2 the finished poses of nearby targets differed
+#: by a third of the chain.
+FINISH_FRACTION = 1e-6
+
+
+def wrap_angle(a):
+    """Angles wrapped into (-π, π]."""
+    a = np.asarray(a, dtype=np.float64)
+    return np.pi - np.mod(np.pi - a, 2.0 * np.pi)
+
+
+def bend_from_pole(root, target, pole) -> np.ndarray:
+    """The bend sign that puts the elbow on the pole's side of root→target.
+
+    A pole left of the line root→target (counter-clockwise side) needs the
+    second bone to turn clockwise (bend −1); on the line, +1.
+    """
+    root, target, pole = (np.asarray(v, dtype=np.float64) for v in (root, target, pole))
+    t = target - root
+    p = pole - root
+    cross = t[..., 0] * p[..., 1] - t[..., 1] * p[..., 0]
+    return np.where(cross > 0, -1.0, 1.0)
+
+
+def two_bone(root, l1, l2, target, bend):
+    """Exact two-bone IK.
+
+    Parameters
+    ----------
+    root : (..., 2) the first bone's head
+    l1, l2 : lengths of the two bones (> 0), scalars or (...,)
+    target : (..., 2) where the second bone's tail should go
+    bend : +1 or -1 (scalar or (...,))
+
+    Returns
+    -------
+    (angle1, angle2): the first bone's absolute direction and the second
+    bone's angle relative to the first, radians, each (...,).  Out of reach
+    the chain is straight toward the target (angle2 = 0); nearer than
+    ``|l1 − l2|`` it is folded (angle2 = ±π) with the end toward the target.
+    """
+    root = np.asarray(root, dtype=np.float64)
+    target = np.asarray(target, dtype=np.float64)
+    l1 = np.asarray(l1, dtype=np.float64)
+    l2 = np.asarray(l2, dtype=np.float64)
+    bend = np.where(np.asarray(bend) < 0, -1.0, 1.0)
+    t = target - root
+    tx, ty = t[..., 0], t[..., 1]
+    d2 = tx * tx + ty * ty
+    cos2 = (d2 - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
+    angle2 = np.arccos(np.clip(cos2, -1.0, 1.0)) * bend
+    a = l1 + l2 * np.cos(angle2)
+    b = l2 * np.sin(angle2)
+    angle1 = np.arctan2(ty * a - tx * b, tx * a + ty * b)
+    # A target on the root itself has no direction: keep +x (any is a solution).
+    return np.where(d2 > 0, angle1, 0.0), angle2
+
+
+def fabrik(joints, target, tolerance: float = FABRIK_TOLERANCE,
+           max_passes: int = FABRIK_MAX_PASSES) -> np.ndarray:
+    """FABRIK on a batch of chains.
+
+    Parameters
+    ----------
+    joints : (B, n+1, 2) joint positions (heads of the n bones, then the end
+        tail) of the starting pose; the bone lengths are taken from it and
+        the root (joint 0) stays where it is.
+    target : (B, 2)
+    tolerance : stop when ``|end − target| <= tolerance × chain length``.
+
+    Returns
+    -------
+    (B, n+1, 2) solved joint positions; every bone keeps its length.  A chain
+    whose target is out of reach points straight at it.  The bend of the
+    starting pose is kept (FABRIK moves each joint as little as it can).
+    """
+    p = np.array(joints, dtype=np.float64, copy=True)
+    target = np.asarray(target, dtype=np.float64)
+    lengths = np.linalg.norm(np.diff(p, axis=1), axis=2)  # (B, n)
+    reach = lengths.sum(axis=1)
+    root = p[:, 0].copy()
+    to_target = target - root
+    distance = np.linalg.norm(to_target, axis=1)
+
+    out_of_reach = distance >= reach
+    if out_of_reach.any():
+        safe = np.where(distance > 0, distance, 1.0)[:, None]
+        direction = np.where(distance[:, None] > 0, to_target / safe, [1.0, 0.0])
+        offsets = np.concatenate([np.zeros((len(p), 1)), np.cumsum(lengths, axis=1)], axis=1)
+        straight = root[:, None, :] + offsets[..., None] * direction[:, None, :]
+        p[out_of_reach] = straight[out_of_reach]
+
+    limit = tolerance * reach
+    n = lengths.shape[1]
+    # the chains still being solved, compacted: finished ones are written back and dropped
+    rows = np.flatnonzero(~out_of_reach)
+    q, goal, lens = p[rows], target[rows], lengths[rows]
+    base, row_reach, row_limit = root[rows], reach[rows], limit[rows]
+    for _ in range(max_passes + 1):
+        error = _distance(q[:, -1], goal)
+        if n >= 2:
+            # FABRIK converges linearly; once near, the last two bones are placed
+            # exactly (law of cosines, keeping their bend) from the joint before them.
+            near = (error > row_limit) & (error <= FINISH_FRACTION * row_reach)
+            if near.any():
+                q[near] = _finish_two(q[near], goal[near], lens[near])
+                error = _distance(q[:, -1], goal)
+        done = error <= row_limit
+        if done.any():
+            p[rows[done]] = q[done]
+            keep = ~done
+            rows, q, goal, lens = rows[keep], q[keep], goal[keep], lens[keep]
+            base, row_reach, row_limit = base[keep], row_reach[keep], row_limit[keep]
+        if not len(rows) or _ == max_passes:
+            break
+        # forward: end onto the target, each joint back along the chain at bone length
+        q[:, -1] = goal
+        for i in range(n - 1, -1, -1):
+            q[:, i] = _place(q[:, i + 1], q[:, i], lens[:, i])
+        # backward: root back in place, each joint forward at bone length
+        q[:, 0] = base
+        for i in range(n):
+            q[:, i + 1] = _place(q[:, i], q[:, i + 1], lens[:, i])
+    p[rows] = q  # any left at the pass limit: as far as they got
+    return p
+
+
+def _distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    d = a - b
+    return np.hypot(d[:, 0], d[:, 1])
+
+
+def _finish_two(p: np.ndarray, target: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+    """The last two bones of each chain re-placed exactly onto the target, where they can
+    reach it from the joint before them (other chains are returned unchanged)."""
+    out = p.copy()
+    base, elbow, end = p[:, -3], p[:, -2], p[:, -1]
+    l1, l2 = lengths[:, -2], lengths[:, -1]
+    d = np.linalg.norm(target - base, axis=1)
+    ok = (d <= l1 + l2) & (d >= np.abs(l1 - l2))
+    u, v = elbow - base, end - elbow
+    bend = np.where(u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0] < 0, -1.0, 1.0)
+    a1, a2 = two_bone(base, l1, l2, target, bend)
+    new_elbow = base + l1[:, None] * np.stack([np.cos(a1), np.sin(a1)], axis=1)
+    new_end = new_elbow + l2[:, None] * np.stack([np.cos(a1 + a2), np.sin(a1 + a2)], axis=1)
+    out[ok, -2] = new_elbow[ok]
+    out[ok, -1] = new_end[ok]
+    return out
+
+
+def _place(anchor: np.ndarray, toward: np.ndarray, length: np.ndarray) -> np.ndarray:
+    """The point at ``length`` from ``anchor`` in the direction of ``toward`` (+x when
+    they coincide)."""
+    v = toward - anchor
+    d = np.hypot(v[:, 0], v[:, 1])
+    if (d > 0).all():
+        return anchor + v * (length / d)[:, None]
+    safe = np.where(d > 0, d, 1.0)
+    unit = np.where(d[:, None] > 0, v / safe[:, None], [1.0, 0.0])
+    return anchor + unit * length[:, None]
+
+
+def chain_angles(joints: np.ndarray) -> np.ndarray:
+    """Absolute direction of each bone of a chain of joints, (B, n+1, 2) → (B, n) radians."""
+    v = np.diff(np.asarray(joints, dtype=np.float64), axis=1)
+    return np.arctan2(v[..., 1], v[..., 0])
+
+
+def stretch_factor(reach, distance, mix=1.0) -> np.ndarray:
+    """Scale along the chain that reaches a target beyond ``reach`` (1 within it), mixed."""
+    reach = np.asarray(reach, dtype=np.float64)
+    distance = np.asarray(distance, dtype=np.float64)
+    s = np.where(distance > reach, distance / np.where(reach > 0, reach, 1.0), 1.0)
+    return (s - 1.0) * np.asarray(mix, dtype=np.float64) + 1.0

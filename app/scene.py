@@ -421,6 +421,11 @@ class SceneEvaluator:
     # -- public queries ----------------------------------------------------
 
     @property
+    def physics_rate(self) -> float:
+        """Substeps per second of the scene's physics (the finest any body asks for; 0: none)."""
+        return self._physics_rate
+
+    @property
     def targets(self) -> list[str]:
         """Every animatable target ``OBJECT/PROPERTY`` and ``OBJECT/BONE/PROPERTY``."""
         return list(self._targets)

@@ -19,6 +19,8 @@ from __future__ import annotations
 
 from types import MappingProxyType
 
+from spline.vocabulary import JOINT_TYPES, PATH_KINDS
+
 #: The document's ``format`` and the newest ``version`` this Inbetween reads and writes.
 FORMAT = "inbetween"
 VERSION = 2
@@ -29,9 +31,8 @@ READ_VERSIONS = (1, 2)
 # --- kinds -----------------------------------------------------------------------
 
 OBJECT_KINDS = ("empty", "circle", "rectangle", "polygon", "mesh", "armature")
-PATH_KINDS = ("bezier", "hermite", "catmull_rom")
-#: How a bezier path's interior anchor joins its two segments.
-JOINT_TYPES = ("corner", "aligned", "smooth")
+# Path kinds and joint types are curve terms (the engine's Path2D checks them):
+# defined in spline.vocabulary, imported at the top of this module.
 
 # --- animatable properties ---------------------------------------------------------
 

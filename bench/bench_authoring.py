@@ -10,7 +10,6 @@ Run: .venv/bin/python bench/bench_authoring.py
 
 from __future__ import annotations
 
-import statistics
 import sys
 import time
 from pathlib import Path
@@ -19,13 +18,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
 
-from bench_editor import BALL, open_editor, timed_frames  # noqa: E402
-
-
-def _ms(values: list[float]) -> str:
-    v = sorted(values)
-    p90 = v[int(0.9 * (len(v) - 1))]
-    return f"median {statistics.median(v) * 1e3:6.2f} ms   p90 {p90 * 1e3:6.2f} ms"
+from bench_editor import BALL, _ms, open_editor, timed_frames  # noqa: E402
 
 
 def main() -> None:

@@ -1,9 +1,13 @@
-"""Editor performance on software GL: start-up, frame time, key drag, buffer churn.
+"""Editor performance on software GL: start-up, frame time, interaction, buffer churn.
 
-Prints figures (no pass/fail). Goals: one editor frame (viewport with overlays +
-Graph Editor + UI) on assets/ball.json at 1280x720 <= 16.7 ms median; start-up to
-the first frame <= 1.5 s; dragging a key of a 1,000-key track <= 16.7 ms per
-frame; no GPU buffer created per frame while the data does not change.
+Prints figures (no pass/fail). Goals: start-up to the first frame <= 1.5 s; no GPU
+buffer created per frame while the data does not change; every UI frame at
+1280x720 within one 60 Hz frame (p90 <= 16.7 ms) while playing, scrubbing the
+Timeline ruler, dragging a Graph Editor key, a handle, and an object in the
+Viewport, on assets/ball.json and on a large scene (60 shapes, a 20,000-triangle
+skinned mesh, 100 tracks of 1,000 keys), printed side by side with each case's
+median process CPU time per frame (the figure to read on a shared, loaded machine:
+``uptime`` says how loaded it is).
 
 Run: .venv/bin/python bench/bench_editor.py
 """
@@ -180,6 +184,7 @@ def large_document():
 SCENES = ("ball", "large")
 CASES = ("playing", "scrubbing", "dragging a key", "dragging a handle", "dragging an object")
 CASE_FRAMES = 60
+BEFORE_CASES = ("playing", "scrubbing")
 
 
 def _open_scene(name: str):
@@ -200,7 +205,6 @@ class Clock:
 
     def __init__(self, ui) -> None:
         self.ui, self.wall, self.cpu = ui, [], []
-        self.after_press = lambda: None  # a check run before the mouse is released
 
     def frame(self, work) -> None:
         ctx = self.ui.runner.ctx
@@ -215,11 +219,13 @@ def _drag(ui, clock: Clock, start, offsets) -> None:
     """Press at ``start``, then time one UI frame per mouse move by each offset."""
     x, y = start
     ui.move_mouse(x, y)
+    revision = ui.state.revision
     ui.mouse_down()
     ui.move_mouse(x + 4, y)  # past the drag threshold: the drag has begun
     for dx, dy in offsets:
         clock.frame(lambda dx=dx, dy=dy: ui.move_mouse(x + 4 + dx, y + dy))
-    clock.after_press()
+    if ui.state.revision == revision:
+        print(f"  (warning: the drag at {x:.0f}, {y:.0f} edited nothing)")
     ui.mouse_up()
     ui.key("z", mods=("ctrl",))  # leave the document as it was for the next case
 
@@ -263,18 +269,11 @@ def run_case(ui, case: str, owner: str, track: int) -> Clock:
         _drag(ui, clock, where, _wiggle(n, 12.0))
     else:
         ui.state.selection.clear_scene()
-        ui.frames(1)
+        state.set_frame(start)
+        ui.frames(2)
         shape = "ball" if owner == "ball_rig" else owner  # the ball is what one grabs
-        before = np.array(state.pose.world[owner])
-        where = ui.app.viewport.world_to_screen(np.asarray(before[:2, 2]
-                                                           if shape == owner else
-                                                           state.pose.world[shape][:2, 2]))
-        moved = []
-        clock.after_press = lambda: moved.append(not np.allclose(state.pose.world[owner],
-                                                                 before))
+        where = ui.app.viewport.world_to_screen(np.asarray(state.pose.world[shape][:2, 2]))
         _drag(ui, clock, (float(where[0]), float(where[1])), _wiggle(n))
-        if not any(moved):
-            print(f"  (warning: the {case} case moved nothing)")
     return clock
 
 
@@ -291,19 +290,24 @@ def interaction_table() -> dict:
         ui, owner, track = _open_scene(scene)
         for case in CASES:
             results[(scene, case)] = run_case(ui, case, owner, track)
+        # Before / after in the same run: the spacing ticks drawn on every frame, as
+        # before the cached ticks layer (app/render/overlay_layer.py).
+        for case in BEFORE_CASES:
+            ui.app.viewport.renderer.cache_ticks = False
+            results[(scene, f"{case}, ticks uncached")] = run_case(ui, case, owner, track)
         ui.app.shutdown()
         ui.runner.release()
     head = "".join(f" | {s:^31}" for s in SCENES)
-    print(f"\n{'1280x720, per UI frame':<22}{head}")
-    print(f"{'':<22}" + " | median  p90  (cpu median)" * len(SCENES))
-    for case in CASES:
+    print(f"\n{'1280x720, per UI frame':<32}{head}")
+    print(f"{'':<32}" + " | median  p90  (cpu median)" * len(SCENES))
+    for case in (*CASES, *(f"{c}, ticks uncached" for c in BEFORE_CASES)):
         cells = []
         for scene in SCENES:
             c = results[(scene, case)]
             med, p90 = _figures(c.wall)
             cells.append(f" | {med:6.1f} {p90:6.1f} ms ({_figures(c.cpu)[0]:5.1f} ms)")
-        print(f"{case:<22}" + "".join(cells))
-    worst = max(_figures(c.wall)[1] for c in results.values())
+        print(f"{case:<32}" + "".join(cells))
+    worst = max(_figures(results[(s, c)].wall)[1] for s in SCENES for c in CASES)
     print(f"worst p90: {worst:.1f} ms (goal <= 16.7 ms every case)")
     return results
 

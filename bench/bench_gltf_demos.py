@@ -31,7 +31,7 @@ def main() -> None:
     args = parser.parse_args()
     print(f"{'demo':9} {'mode':7} {'channels':>8} {'keys':>6} {'worst/tol':>9} {'CPU s':>7}")
     with tempfile.TemporaryDirectory() as folder:
-        for name in ("ball", "lamp", "pendulum"):
+        for name in ("ball", "lamp", "pendulum", "tail"):
             doc = load(ASSETS / f"{name}.json")
             for mode in ("auto", "linear"):
                 best = float("inf")

@@ -79,26 +79,6 @@ def _points(keys, get) -> np.ndarray:
     flat = np.fromiter(chain.from_iterable(map(get, keys)), dtype=np.float64,
                        count=2 * len(keys))
     return flat.reshape(-1, 2)
-_FRAME, _VALUE = attrgetter("frame"), attrgetter("value")
-_LEFT, _RIGHT = attrgetter("handle_left"), attrgetter("handle_right")
-_INTERPOLATION = attrgetter("interpolation")
-_LEFT_TYPE, _RIGHT_TYPE = attrgetter("handle_left_type"), attrgetter("handle_right_type")
-
-
-def _field(keys, get, dtype=np.float64) -> np.ndarray:
-    """One field of every key, as an array."""
-    return np.fromiter(map(get, keys), dtype=dtype, count=len(keys))
-
-
-def _points(keys, get) -> np.ndarray:
-    """One (frame, value) point of every key (a handle), as an (n, 2) array."""
-    flat = np.fromiter(chain.from_iterable(map(get, keys)), dtype=np.float64,
-                       count=2 * len(keys))
-    return flat.reshape(-1, 2)
-# what a refitted key's handle types become (see _freeze)
-_IN_LINE = {"auto": "aligned", "auto_clamped": "aligned", "vector": "free"}
-_BENT = {"auto": "free", "auto_clamped": "free", "vector": "free"}
-_BENT_ALIGNED = {**_BENT, "aligned": "free"}
 
 
 class _Samples:

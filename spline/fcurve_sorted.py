@@ -446,7 +446,11 @@ class _InverseTable:
     Blender's float32 constant; ``tol``: half-width of the certified interval;
     ``ok``: the piece may be certified (Bézier, x(t) linear or cubic with one real root,
     a good fit);
-    ``seg``: segment of the piece; ``bx0, by0..by3``: the segment's coefficients.
+    ``seg``: segment of the piece; ``bx0, by0..by3``: the segment's coefficients;
+    what :class:`_PieceKernel` repeats per sample, stacked: ``hi64`` (degree + 2,
+    pieces), the coefficients of the interval's upper end (``coef`` with a widened
+    ``tol`` added to the constant) and the interval's width (NaN where not ``ok``),
+    and ``f32`` (5, pieces), ``bx0, by0..by3``.
     """
 
     def __init__(self, pack):

@@ -29,11 +29,10 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from . import bases
+from .vocabulary import JOINT_TYPES, PATH_KINDS
 
-__all__ = ["PATH_KINDS", "JOINT_KINDS", "MAX_COORDINATE", "PathError", "Path2D"]
+__all__ = ["PATH_KINDS", "JOINT_TYPES", "MAX_COORDINATE", "PathError", "Path2D"]
 
-PATH_KINDS = ("bezier", "hermite", "catmull_rom")
-JOINT_KINDS = ("corner", "aligned", "smooth")
 #: Largest magnitude of a point or tangent coordinate: lengths, distances and
 #: picking square coordinate differences, which stay finite below 1e154 (the
 #: Bézier control points may reach 4× this: a hermite knot plus a third of
@@ -204,9 +203,9 @@ class Path2D:
             if isinstance(joints, str) or not isinstance(joints, Sequence):
                 raise PathError("joints: must be a list of corner | aligned | smooth")
             for i, j in enumerate(joints):
-                if j not in JOINT_KINDS:
+                if j not in JOINT_TYPES:
                     raise PathError(
-                        f"joints[{i}]: must be one of {', '.join(JOINT_KINDS)}, got {j!r}"
+                        f"joints[{i}]: must be one of {', '.join(JOINT_TYPES)}, got {j!r}"
                     )
             if kind != "bezier":
                 if any(j != "smooth" for j in joints):
@@ -422,8 +421,8 @@ class Path2D:
         """Change the type of joint j (bezier) and make its handles obey it."""
         if self.kind != "bezier":
             raise PathError(f"joints: only bezier paths have joint types, this one is {self.kind}")
-        if kind not in JOINT_KINDS:
-            raise PathError(f"joints[{j}]: must be one of {', '.join(JOINT_KINDS)}, got {kind!r}")
+        if kind not in JOINT_TYPES:
+            raise PathError(f"joints[{j}]: must be one of {', '.join(JOINT_TYPES)}, got {kind!r}")
         if not 0 <= j < len(self._joints):
             raise PathError(f"joints[{j}]: this path has {len(self._joints)} joint(s)")
         self._joints[j] = kind

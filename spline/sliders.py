@@ -54,6 +54,18 @@ def _apply(curve: FCurve, selected: Selection, factor: float,
     return out
 
 
+def _between_neighbours(value_at: Callable[..., float]) -> Callable[..., list[float] | None]:
+    """The ``values_for`` of an operator that places each key by its frame between L and R:
+    ``value_at(t, v, i, left, right, span, f)`` is key ``i``'s new value, ``span`` = tR − tL.
+    A run whose L and R share a frame (a lone key) is left as it is: there is no place."""
+    def values(t, v, run, left, right, f):
+        span = t[right] - t[left]
+        if span == 0.0:
+            return None
+        return [value_at(t, v, i, left, right, span, f) for i in run]
+    return values
+
+
 def blend_to_neighbor(curve: FCurve, selected: Selection, factor: float) -> FCurve:
     """Blend to Neighbor: f < 0 moves toward L's value, f > 0 toward R's (−1..1)."""
     def values(t, v, run, left, right, f):
@@ -93,18 +105,12 @@ def ease(curve: FCurve, selected: Selection, factor: float, sharpness: float = 2
     """
     w = check_number("sharpness", sharpness, minimum=0.001, maximum=10.0)
 
-    def values(t, v, run, left, right, f):
-        span = t[right] - t[left]
-        if span == 0.0:
-            return None
+    def value_at(t, v, i, left, right, span, f):
         y_min, y_max = _ease_sigmoid(-1.0, w, -f), _ease_sigmoid(1.0, w, -f)
-        out = []
-        for i in run:
-            x = 2.0 * (t[i] - t[left]) / span - 1.0
-            blend = (_ease_sigmoid(x, w, -f) - y_min) / (y_max - y_min)
-            out.append(v[left] + (v[right] - v[left]) * blend)
-        return out
-    return _apply(curve, selected, factor, values)
+        x = 2.0 * (t[i] - t[left]) / span - 1.0
+        blend = (_ease_sigmoid(x, w, -f) - y_min) / (y_max - y_min)
+        return v[left] + (v[right] - v[left]) * blend
+    return _apply(curve, selected, factor, _between_neighbours(value_at))
 
 
 def blend_offset(curve: FCurve, selected: Selection, factor: float) -> FCurve:
@@ -119,16 +125,10 @@ def blend_offset(curve: FCurve, selected: Selection, factor: float) -> FCurve:
 def push_pull(curve: FCurve, selected: Selection, factor: float) -> FCurve:
     """Push / Pull: scale each key's offset from the straight line L→R by f (0..2; 1 = no
     change).  A run whose L and R share a frame is left as it is."""
-    def values(t, v, run, left, right, f):
-        span = t[right] - t[left]
-        if span == 0.0:
-            return None
-        out = []
-        for i in run:
-            line = v[left] + (v[right] - v[left]) * (t[i] - t[left]) / span
-            out.append(line + (v[i] - line) * f)
-        return out
-    return _apply(curve, selected, factor, values)
+    def value_at(t, v, i, left, right, span, f):
+        line = v[left] + (v[right] - v[left]) * (t[i] - t[left]) / span
+        return line + (v[i] - line) * f
+    return _apply(curve, selected, factor, _between_neighbours(value_at))
 
 
 def scale_average(curve: FCurve, selected: Selection, factor: float) -> FCurve:
@@ -161,16 +161,10 @@ def shear(curve: FCurve, selected: Selection, factor: float, side: str = "left")
     from R) (−1..1).  A run whose L and R share a frame is left as it is."""
     _check_side(side)
 
-    def values(t, v, run, left, right, f):
-        span = t[right] - t[left]
-        if span == 0.0:
-            return None
-        out = []
-        for i in run:
-            n = (t[i] - t[left]) / span if side == "left" else (t[right] - t[i]) / span
-            out.append(v[i] + (v[right] - v[left]) * n * f)
-        return out
-    return _apply(curve, selected, factor, values)
+    def value_at(t, v, i, left, right, span, f):
+        n = (t[i] - t[left]) / span if side == "left" else (t[right] - t[i]) / span
+        return v[i] + (v[right] - v[left]) * n * f
+    return _apply(curve, selected, factor, _between_neighbours(value_at))
 
 
 def tween(curve: FCurve, frame: float, factor: float) -> FCurve:

@@ -57,6 +57,19 @@ def _at_positions(signal: np.ndarray, positions: np.ndarray) -> np.ndarray:
     return signal[lo] + (signal[hi] - signal[lo]) * frac
 
 
+def _sampled_run(source: FCurve, keys, run: range, margin: int, per_frame: int,
+                 what: str) -> tuple[float, float, np.ndarray]:
+    """What a filter reads for one run: the run's first key frame, its span in frames,
+    and ``source`` sampled ``per_frame`` times a frame from ``margin`` frames before that
+    first key to at least ``margin`` after the last (whole frames from the first key)."""
+    first = keys[run.start].frame
+    span = keys[run.stop - 1].frame - first
+    count = (math.ceil(span) + 2 * margin) * per_frame + 1
+    check_sample_count(count, what)
+    frames = first - margin + np.arange(count, dtype=np.float64) / per_frame
+    return first, span, source.evaluate(frames)
+
+
 def smooth_gaussian(curve: FCurve, selected=None, *, factor: float = 1.0, sigma: float = 0.33,
                     filter_width: int = 6) -> FCurve:
     """Gaussian Smooth: each selected key moves toward the Gaussian-filtered curve.
@@ -88,11 +101,7 @@ def smooth_gaussian(curve: FCurve, selected=None, *, factor: float = 1.0, sigma:
     keys = out.keys
     source = evaluable(curve)  # the given curve's shape, before any key moves
     for run in selected_runs(len(keys), selected):
-        first = keys[run.start].frame
-        span = keys[run.stop - 1].frame - first
-        count = math.ceil(span) + 2 * w + 1
-        check_sample_count(count, "Gaussian smoothing")
-        samples = source.evaluate(first - w + np.arange(count, dtype=np.float64))
+        first, _, samples = _sampled_run(source, keys, run, w, 1, "Gaussian smoothing")
         filtered = np.convolve(samples, kernel, mode="valid")  # filtered[m]: frame first + m
         positions = np.array([keys[i].frame for i in run]) - first
         old = np.array([keys[i].value for i in run])
@@ -210,12 +219,9 @@ def smooth_butterworth(curve: FCurve, selected=None, *, fps: float, cutoff: floa
     keys = out.keys
     source = evaluable(curve)
     for run in selected_runs(len(keys), selected):
-        first = keys[run.start].frame
-        span = keys[run.stop - 1].frame - first
-        count = (math.ceil(span) + 2 * n) * spf + 1
-        check_sample_count(count, "Butterworth smoothing")
-        frames = first - n + np.arange(count, dtype=np.float64) / spf
-        filtered = butterworth_filter(source.evaluate(frames), coefficients)
+        first, span, samples = _sampled_run(source, keys, run, n, spf, "Butterworth smoothing")
+        count = samples.shape[0]
+        filtered = butterworth_filter(samples, coefficients)
         start_index, end_index = n * spf, int(span + n) * spf
         fade_keys = min(fade, (end_index - start_index) // 2)
         length = len(run)

@@ -107,6 +107,14 @@ def cycle_modes(cycles) -> tuple[str, str]:
     return (cycles.get("before", DEFAULT_CYCLE_MODE), cycles.get("after", DEFAULT_CYCLE_MODE))
 
 
+# --- motion paths -------------------------------------------------------------------
+
+#: The kinds of 2-D motion path (:class:`spline.path.Path2D`).
+PATH_KINDS = ("bezier", "hermite", "catmull_rom")
+#: How a bezier path's interior anchor joins its two segments.
+JOINT_TYPES = ("corner", "aligned", "smooth")
+
+
 __all__ = [
     "BASIC_INTERPOLATIONS", "EASING_TYPES", "INTERPOLATIONS", "EASINGS", "EASING_PARAMETERS",
     "HANDLE_TYPES", "DERIVED_HANDLE_TYPES", "STORED_HANDLE_TYPES", "AUTO_HANDLE_TYPES",
@@ -114,5 +122,5 @@ __all__ = [
     "DEFAULT_INTERPOLATION", "DEFAULT_EASING", "DEFAULT_HANDLE_TYPE", "DEFAULT_BACK",
     "DEFAULT_AMPLITUDE", "DEFAULT_PERIOD", "DEFAULT_EXTRAPOLATION", "DEFAULT_AUTO_SMOOTHING",
     "DEFAULT_CYCLE_MODE", "KEY_TYPES", "DEFAULT_KEY_TYPE", "KEY_DEFAULTS", "TRACK_DEFAULTS",
-    "MERGE_THRESHOLD", "cycle_modes",
+    "MERGE_THRESHOLD", "PATH_KINDS", "JOINT_TYPES", "cycle_modes",
 ]

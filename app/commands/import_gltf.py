@@ -45,10 +45,26 @@ def register(subparsers) -> None:
     parser.set_defaults(func=run)
 
 
+def _destination_refusal(path: str, force: bool) -> str | None:
+    """Why ``path`` may not be written (it exists and there is no --force, or the atomic
+    writer would refuse it: a symlink, a device), or None."""
+    import os
+
+    from app.atomic import check_destination
+
+    if os.path.lexists(path) and not force:
+        return f"{path} already exists (use --force to overwrite it)"
+    try:
+        check_destination(path)
+    except OSError as err:
+        return str(err)
+    return None
+
+
 def run(args) -> int:
     import os
 
-    from app.atomic import STDOUT, atomic_write_bytes, check_destination
+    from app.atomic import STDOUT, atomic_write_bytes
     from app.cli import error
     from app.limits import MAX_DOCUMENT_BYTES, MAX_MAGNITUDE
 
@@ -57,12 +73,9 @@ def run(args) -> int:
     # --force, and destinations the atomic writer would refuse anyway (a
     # symlink, a device) - the same check it makes again when writing.
     if not to_stdout:
-        if os.path.lexists(args.output) and not args.force:
-            return error(f"{args.output} already exists (use --force to overwrite it)")
-        try:
-            check_destination(args.output)
-        except OSError as err:
-            return error(str(err))
+        refusal = _destination_refusal(args.output, args.force)
+        if refusal:
+            return error(refusal)
     if args.fps is not None and args.fps > MAX_MAGNITUDE:
         return error(f"argument --fps: must be at most {MAX_MAGNITUDE:g}")
     if args.tolerance is not None and args.tolerance > 1:
@@ -88,12 +101,9 @@ def run(args) -> int:
     folder = os.path.dirname(os.path.abspath(args.output)) if not to_stdout else ""
     images = [(os.path.join(folder, name), png) for name, png in result.images.items()]
     for path, _ in images:
-        if os.path.lexists(path) and not args.force:
-            return error(f"{path} already exists (use --force to overwrite it)")
-        try:
-            check_destination(path)
-        except OSError as err:
-            return error(str(err))
+        refusal = _destination_refusal(path, args.force)
+        if refusal:
+            return error(refusal)
     for path, payload in [*images, (args.output, data)]:
         try:
             atomic_write_bytes(path, payload)

@@ -730,11 +730,11 @@ _KEY_TYPES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def _key_types(state: EditorState, track: int) -> np.ndarray:
-    """The key types of a track's keys, shape (n,), cached per curve and document revision
-    as pc.key_arrays is (the summary row reads every track's each frame)."""
+    """The key types of a track's keys, shape (n,), cached per curve until it changes, as
+    pc.key_arrays is (the summary row reads every track's each frame)."""
     fc = state.fcurve(track)
     hit = _KEY_TYPES.get(fc)
-    if hit is not None and hit[0] == state.revision and len(hit[1]) == len(fc.keys):
+    if hit is not None and hit[0] >= state.curve_revision(fc) and len(hit[1]) == len(fc.keys):
         return hit[1]
     types = np.array([key_types.key_type_of(k) for k in fc.keys], dtype=object)
     types.flags.writeable = False

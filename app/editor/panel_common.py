@@ -283,10 +283,10 @@ _KEY_ARRAYS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 def key_arrays(state: EditorState, track: int) -> tuple[np.ndarray, np.ndarray]:
     """Frames and values of a track's keys, shapes (n,) and (n,), read-only arrays
-    cached per curve and document revision."""
+    cached per curve until it changes (``state.curve_revision``)."""
     fc = state.fcurve(track)
     hit = _KEY_ARRAYS.get(fc)
-    if hit is not None and hit[0] == state.revision and len(hit[1]) == len(fc.keys):
+    if hit is not None and hit[0] >= state.curve_revision(fc) and len(hit[1]) == len(fc.keys):
         return hit[1], hit[2]
     frames, values = ke.key_frames(fc), ke.key_values(fc)
     frames.flags.writeable = False

@@ -14,6 +14,7 @@ from __future__ import annotations
 import copy
 import math
 import time
+import weakref
 from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -140,6 +141,8 @@ class EditorState:
         self.tool: Any = None
         self.cursor: tuple[float, float] | None = None
         self.revision = 0
+        # The revision at which each curve last changed (see curve_revision).
+        self._curve_changed: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
         self.geometry_revision = 0
         self._edit_depth = 0
         self._edit_before: str | None = None
@@ -286,9 +289,21 @@ class EditorState:
         else:
             self.scene.tracks_changed(touched)
         self.revision += 1
+        for i in touched:
+            self._curve_changed[track_fcurve(tracks[i])] = self.revision
         if geometry:
             self.geometry_revision = self.revision
         self.dirty = True
+
+    def curve_revision(self, fc: Any) -> int:
+        """The revision at which the curve ``fc`` last changed (0: not since it was made).
+
+        Caches of a curve's arrays made at a revision >= this are still right: a drag
+        edits one curve per frame, and the hundred others keep theirs. Curves change
+        only through :meth:`touch` with their track (or all tracks); an edit of objects,
+        paths or the track list (``touch([])``) leaves them as they were.
+        """
+        return self._curve_changed.get(fc, 0)
 
     def _restore(self, text: str) -> None:
         """Make the document equal to ``text`` (undo, redo, cancel)."""

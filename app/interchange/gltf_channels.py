@@ -65,6 +65,8 @@ class Channel:
     # stretch under its outer one): fitted alike, their errors cancel up to the
     # stretch's anisotropy (see gltf_tolerance).
     mirrors: Channel | None = None
+    # Frames where the channel may kink besides its curves' keys (physics substeps).
+    kinks: np.ndarray | None = None
 
 
 # ----------------------------------------------------------------------------

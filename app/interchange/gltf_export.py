@@ -581,10 +581,26 @@ class _Exporter:
         self.bone_node[(arm.name, bone.name)] = node
         self.points[node] = np.array([[0.0, 0.0], [float(bone.length), 0.0]])
         curves = [t.fcurve for t in self.doc.tracks]  # any track may drive a solve
+        kinks = self.physics_substeps(arm)
         for k, path in enumerate(("translation", "rotation", "scale")):
             self.channels.append(Channel(
                 node, name, path, lambda f, k=k, b=bone: self.bone_local(arm, b, f)[k],
-                None, curves))
+                None, curves, kinks=kinks))
+
+    def physics_substeps(self, arm) -> np.ndarray | None:
+        """The frames of the physics substeps of ``arm``'s bones: the scene blends
+        linearly between substeps, so the solved motion kinks there (keys go on them)."""
+        rates = {float(b.physics.step) for b in arm.bones
+                 if getattr(b, "physics", None) is not None}
+        if not rates:
+            return None
+        frames = []
+        for rate in rates:
+            spacing = self.fps / rate  # frames per substep
+            count = int(np.floor((self.end - self.start) / spacing)) + 1
+            frame_count(self.start, self.end, spacing, "the physics substeps")
+            frames.append(self.start + spacing * np.arange(count))
+        return np.unique(np.concatenate(frames))
 
     def bone_local(self, arm, bone, frames: np.ndarray):
         """(translation (n, 3), rotation °, scale (n, 3)) of a bone relative to its

@@ -93,7 +93,9 @@ class Resampling:
 
     def hold(self, absolute: float) -> None:
         """Fit to ``absolute`` (floored) instead of the tolerance it was planned with."""
-        self.tolerance = max(float(absolute), self.floor)
+        absolute = float(absolute)
+        # (A lever arm that overflows says nothing: the floor then holds.)
+        self.tolerance = max(absolute, self.floor) if np.isfinite(absolute) else self.floor
         self.problem.tolerance = FIT_SAFETY * self.tolerance
 
     def keys(self, fitted: Keys) -> SampledKeys:
@@ -186,6 +188,9 @@ def resampling_plan(channel: Channel, start: float, end: float, tolerance: float
             return None
     tol = max(wanted, floor)
     breakpoints = _breakpoints(channel.curves, start, end)
+    if channel.kinks is not None:
+        kinks = np.asarray(channel.kinks, dtype=np.float64)
+        breakpoints = np.union1d(breakpoints, kinks[(kinks > start) & (kinks < end)])
     # Keys stay MIN_KEY_GAP (rotations MIN_ROTATION_KEY_GAP) apart and several
     # float32 units of the latest time in seconds.
     seconds_ulp = float(np.spacing(np.float32((end - start) / fps)))

@@ -28,7 +28,7 @@ from app.interchange.spine_curves import cut_bezier, parameters_at, piece_end, p
 def substep_frames(evaluator, start: float, end: float) -> np.ndarray:
     """The physics substep times within [start, end], with both ends."""
     # (the scene's one substep grid: the finest step of any physics in the document)
-    rate = float(evaluator._physics_rate)
+    rate = float(evaluator.physics_rate)
     doc = evaluator.doc
     if not rate > 0:
         return np.array([start, end])

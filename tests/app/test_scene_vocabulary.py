@@ -116,7 +116,6 @@ NOT_YET_SWITCHED = {
     ("app.editor.viewport", "OVERLAY_NAMES"),  # (imported from state)
     ("app.interchange.gltf_import", "DEFAULT_FPS"),
     ("app.interchange.gltf_import", "DEFAULT_FRAME_START"),
-    ("spline.path", "PATH_KINDS"),
 }
 
 

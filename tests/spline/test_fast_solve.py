@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from inverse_table_helpers import bisected_root, pieces_of_random_curves
 from test_blender_reference import GROUPS, _build, _close, _load, _scale
 from test_vectorized_equivalence import _random_curve
 
@@ -131,29 +132,9 @@ def test_recorded_blender_cases_sampled_densely(group):
 def test_the_certified_interval_holds_the_root_found_by_bisection():
     """Independent of Blender's formula: the fit is within its tolerance of the true root."""
     rng = np.random.default_rng(25)
-    for _ in range(10):
-        fc = _random_curve(rng, 30, smoothing="none")
-        pack = fc._prepared()
-        table = fs._InverseTable(pack)
-        pieces = np.flatnonzero(table.ok)
-        p = rng.choice(pieces, 4000)
-        s = table.seg[p]
-        # frames inside each piece, from t drawn in the piece
-        lo = fs._BOUNDS[p % fs._PIECES]
-        hi = fs._BOUNDS[p % fs._PIECES + 1]
-        c = [getattr(pack, f"bx{j}")[s].astype(np.float64) for j in (1, 2, 3)]
-        t_in = lo + rng.random(p.shape[0]) * (hi - lo)
-        f32 = (pack.kxf[s].astype(np.float64) + fs._poly(c, t_in)).astype(np.float32)
-        c0 = (pack.bx0[s] - f32).astype(np.float64)
+    for table, p, c, c0 in pieces_of_random_curves(rng, 10, 4000):
         fit = sum(table.coef[k][p] * c0 ** k for k in range(fs._DEGREE + 1))
-        a, b = np.full(p.shape[0], -0.5), np.full(p.shape[0], 1.5)
-        for _ in range(80):  # x(t) increases on [0, 1]: bisection in double
-            mid = 0.5 * (a + b)
-            above = c0 + fs._poly(c, mid) > 0
-            b = np.where(above, mid, b)
-            a = np.where(above, a, mid)
-        root = 0.5 * (a + b)
-        slack = 1e-15 * (1.0 + np.abs(c0))  # the bisection's own resolution
+        root, slack = bisected_root(c, c0)
         assert (np.abs(fit - root) <= table.tol[p] + slack).all()
 
 

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from inverse_table_helpers import bisected_root, pieces_of_random_curves
 from test_vectorized_equivalence import _random_curve
 
 from spline import FCurve, Key
@@ -95,18 +96,7 @@ def test_chunk_runs_give_each_sample_its_piece(monkeypatch, chunk):
 def test_the_folded_interval_holds_the_tables_interval_and_the_root():
     """hi64 gives [t + tol', t + tol' - 2 tol'], which contains fit +- tol and the true root."""
     rng = np.random.default_rng(60)
-    for _ in range(6):
-        fc = _random_curve(rng, 30, smoothing="none")
-        pack = fc._prepared()
-        table = fs._InverseTable(pack)
-        p = rng.choice(np.flatnonzero(table.ok), 5000)
-        s = table.seg[p]
-        lo_t = fs._BOUNDS[p % fs._PIECES]
-        hi_t = fs._BOUNDS[p % fs._PIECES + 1]
-        c = [getattr(pack, f"bx{j}")[s].astype(np.float64) for j in (1, 2, 3)]
-        t_in = lo_t + rng.random(p.shape[0]) * (hi_t - lo_t)
-        f32 = (pack.kxf[s].astype(np.float64) + fs._poly(c, t_in)).astype(np.float32)
-        v = (pack.bx0[s] - f32).astype(np.float64)
+    for table, p, c, v in pieces_of_random_curves(rng, 6, 5000):
         fit = table.coef[fs._DEGREE][p]
         upper = table.hi64[fs._DEGREE][p]
         for k in range(fs._DEGREE - 1, -1, -1):  # the kernel's Horner, both ways
@@ -115,14 +105,7 @@ def test_the_folded_interval_holds_the_tables_interval_and_the_root():
         lower = upper - table.hi64[fs._DEGREE + 1][p]
         assert (upper >= fit + table.tol[p]).all()
         assert (lower <= fit - table.tol[p]).all()
-        a, b = np.full(p.shape[0], -0.5), np.full(p.shape[0], 1.5)
-        for _ in range(80):  # x(t) increases on [0, 1]: bisection in double
-            mid = 0.5 * (a + b)
-            above = v + fs._poly(c, mid) > 0
-            b = np.where(above, mid, b)
-            a = np.where(above, a, mid)
-        root = 0.5 * (a + b)
-        slack = 1e-15 * (1.0 + np.abs(v))  # the bisection's own resolution
+        root, slack = bisected_root(c, v)
         assert ((lower - slack <= root) & (root <= upper + slack)).all()
 
 

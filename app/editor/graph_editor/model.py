@@ -78,7 +78,7 @@ def display_values(ui: GraphEditorUI, fc: Any, frames: np.ndarray, values: np.nd
 def track_data(ui: GraphEditorUI, state: EditorState, t: int) -> TrackData:
     fc = state.fcurve(t)
     d = ui.data.get(t)
-    if d is not None and d.fc is fc and d.revision == state.revision:
+    if d is not None and d.fc is fc and d.revision >= state.curve_revision(fc):
         return d
     frames, values = pc.key_arrays(state, t)
     handles = np.asarray(fc.handles(), dtype=float).reshape(len(frames), 2, 2)

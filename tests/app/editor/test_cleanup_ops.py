@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from editor_helpers import open_tall
 
 from app.document import Document
 from app.editor import cleanup_ops
@@ -32,9 +33,7 @@ def noisy_doc() -> Document:
 
 @pytest.fixture
 def ui(open_editor):
-    ui = open_editor(noisy_doc(), size=(1280, 1080))
-    ui.frames(2)
-    return ui
+    return open_tall(open_editor, noisy_doc())
 
 
 def values(fc):

@@ -3,30 +3,15 @@
 from __future__ import annotations
 
 import pytest
+from editor_helpers import frames_of, key_px, open_tall, whole
 
 from app.editor import dope_sheet as ds
 
 
 @pytest.fixture
 def ui(open_editor, panel_doc):
-    ui = open_editor(panel_doc, size=(1280, 1080))
-    ds.ui_for(ui.state).collapsed.add("box")  # summary, ball, its two channels: all in view
-    ui.frames(2)
-    return ui
-
-
-def whole(x: float) -> float:
-    """ImGui floors mouse positions to whole pixels: aim at whole pixels."""
-    return float(round(x))
-
-
-def key_px(ui, t, k):
-    x, y = ds.key_screen_pos(ui.state, t, k)
-    return whole(x), whole(y)
-
-
-def frames_of(ui, t):
-    return [k.frame for k in ui.state.fcurve(t).keys]
+    # summary, ball, its two channels: all in view
+    return open_tall(open_editor, panel_doc, collapsed=["box"])
 
 
 def test_rows_are_summary_objects_and_tracks(ui):

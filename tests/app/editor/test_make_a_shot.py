@@ -41,6 +41,21 @@ def _segment_distance(p, a, b) -> float:
     return float(np.linalg.norm(a + t * ab - p))
 
 
+def _typed_step(ui, sequence: str) -> None:
+    """Keys typed with the pointer over an empty spot of the Viewport: one undo step."""
+    before = ui.state.text()
+    hover_world(ui, (2, 3))
+    keys(ui, sequence)
+    check_undo_redo(ui, before)
+
+
+def _add_step(ui, label: str) -> None:
+    """Shift+A and the item: one undo step."""
+    before = ui.state.text()
+    add(ui, label)
+    check_undo_redo(ui, before)
+
+
 def _frames(ui, n: int) -> None:
     for _ in range(n):
         ui.key("right_arrow")
@@ -71,40 +86,25 @@ def test_make_a_shot_from_scratch(open_editor, tmp_path, capsys):
 
     # 1. a floor: a rectangle at the cursor, five times as wide
     floor_at = _cursor(ui, (0, -1.5))
-    before = state.text()
-    add(ui, "Rectangle")
-    check_undo_redo(ui, before)
-    before = state.text()
-    hover_world(ui, (2, 3))
-    keys(ui, "s x _5 enter")
-    check_undo_redo(ui, before)
+    _add_step(ui, "Rectangle")
+    _typed_step(ui, "s x _5 enter")
     floor = state.doc.object("rectangle")
     assert floor.props["scale.x"] == 5.0 and floor.props["scale.y"] == 1.0
 
     # 2. a ball with its pivot at its bottom
     ball_at = _cursor(ui, (-2, 0.5))
-    before = state.text()
-    add(ui, "Circle")
-    check_undo_redo(ui, before)
-    before = state.text()
-    hover_world(ui, (2, 3))
-    keys(ui, "y b enter")
-    check_undo_redo(ui, before)
+    _add_step(ui, "Circle")
+    _typed_step(ui, "y b enter")
     radius = size / 2
     assert state.doc.object("circle").anchor == pytest.approx((0.0, -radius))
 
     # 3. an empty parent under it (Ctrl+P keeps the ball where it is)
     rig_at = _cursor(ui, (-2, -0.6))
-    before = state.text()
-    add(ui, "Empty")
-    check_undo_redo(ui, before)
+    _add_step(ui, "Empty")
     click_world(ui, ball_at)
     click_world(ui, rig_at, mods=("shift",))
     assert state.selection.active_object == "empty"
-    before = state.text()
-    hover_world(ui, (2, 3))
-    keys(ui, "ctrl+p")
-    check_undo_redo(ui, before)
+    _typed_step(ui, "ctrl+p")
     assert state.doc.object("circle").parent == "empty"
 
     # 4. a clicked polygon
@@ -116,9 +116,7 @@ def test_make_a_shot_from_scratch(open_editor, tmp_path, capsys):
 
     # 5. a two-bone armature: click-drag a bone, extrude a second, drop the starter bone
     _cursor(ui, (3, -1))
-    before = state.text()
-    add(ui, "Armature")
-    check_undo_redo(ui, before)
+    _add_step(ui, "Armature")
     hover_world(ui, (2, 3))
     keys(ui, "tab")
     before = state.text()
@@ -186,22 +184,13 @@ def test_make_a_shot_from_scratch(open_editor, tmp_path, capsys):
     assert state.frame == 12
     keys(ui, "shift+alt+k")
     assert state.auto_key
-    before = state.text()
-    hover_world(ui, (2, 3))
-    keys(ui, "g y _1 enter")
-    check_undo_redo(ui, before)
+    _typed_step(ui, "g y _1 enter")
     click_world(ui, (knee + toe) / 2)
     assert state.selection.active_bone == ("armature", "bone.002")
-    before = state.text()
-    hover_world(ui, (2, 3))
-    keys(ui, "r _4 _5 enter")
-    check_undo_redo(ui, before)
+    _typed_step(ui, "r _4 _5 enter")
     _frames(ui, 12)
     click_world(ui, rig_at + (0, 1))
-    before = state.text()
-    hover_world(ui, (2, 3))
-    keys(ui, "g x _2 enter")
-    check_undo_redo(ui, before)
+    _typed_step(ui, "g x _2 enter")
 
     # 9. save; the file validates
     ui.key("s", mods=("ctrl",))

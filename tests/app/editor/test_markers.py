@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pytest
+from editor_helpers import hover_sheet, open_tall
 
 from app.document import loads
 from app.editor import dope_sheet as ds
@@ -11,14 +12,7 @@ from app.editor import markers
 
 @pytest.fixture
 def ui(open_editor, panel_doc):
-    ui = open_editor(panel_doc, size=(1280, 1080))
-    ui.frames(2)
-    return ui
-
-
-def hover_sheet(ui):
-    x0, y0, x1, y1 = ui.rect("timeline:keys")
-    ui.move_mouse(round(x1 - 40), round(y1 - 20))
+    return open_tall(open_editor, panel_doc)
 
 
 def marker_px(ui, i):

@@ -4,6 +4,7 @@ Viewport's ghosts follow the settings."""
 from __future__ import annotations
 
 import pytest
+from editor_helpers import open_tall
 
 from app.document import Document
 from app.editor import onion_panel
@@ -22,9 +23,7 @@ def moving_ball() -> Document:
 
 @pytest.fixture
 def ui(open_editor):
-    ui = open_editor(moving_ball(), size=(1280, 1080))
-    ui.frames(2)
-    return ui
+    return open_tall(open_editor, moving_ball())
 
 
 def open_section(ui):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pytest
+from editor_helpers import open_tall
 
 from app.document import Document
 
@@ -25,9 +26,7 @@ def rig_doc() -> Document:
 
 @pytest.fixture
 def ui(open_editor):
-    ui = open_editor(rig_doc(), size=(1280, 1080))
-    ui.frames(2)
-    return ui
+    return open_tall(open_editor, rig_doc())
 
 
 def hover_viewport(ui):

@@ -4,17 +4,14 @@ values checked against Blender's formulas (animator-tools.md §2) computed here.
 from __future__ import annotations
 
 import pytest
+from editor_helpers import open_tall, type_number
 
-from app.editor import dope_sheet as ds
 from app.editor import modal_ops, slider_ops
 
 
 @pytest.fixture
 def ui(open_editor, panel_doc):
-    ui = open_editor(panel_doc, size=(1280, 1080))
-    ds.ui_for(ui.state).collapsed.add("box")
-    ui.frames(2)
-    return ui
+    return open_tall(open_editor, panel_doc, collapsed=["box"])
 
 
 def values(ui, t=0):
@@ -24,11 +21,6 @@ def values(ui, t=0):
 def hover(ui, panel):
     x0, y0, x1, y1 = ui.rect("timeline:keys" if panel == "timeline" else "graph:canvas")
     ui.move_mouse(round(x1 - 60), round(y1 - 30))
-
-
-def type_number(ui, text):
-    for ch in text:
-        ui.key({"-": "minus", ".": "period"}.get(ch, f"_{ch}"))
 
 
 def start_from_menu(ui, panel, name):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from editor_helpers import frames_of, hover_sheet, key_px, open_tall, type_number, whole
 
 from app.editor import dope_sheet as ds
 from app.editor import graph_editor as ge
@@ -12,28 +13,7 @@ from app.editor import key_types
 
 @pytest.fixture
 def ui(open_editor, panel_doc):
-    ui = open_editor(panel_doc, size=(1280, 1080))
-    ds.ui_for(ui.state).collapsed.add("box")
-    ui.frames(2)
-    return ui
-
-
-def whole(x: float) -> float:
-    return float(round(x))
-
-
-def key_px(ui, t, k):
-    x, y = ds.key_screen_pos(ui.state, t, k)
-    return whole(x), whole(y)
-
-
-def frames_of(ui, t):
-    return [k.frame for k in ui.state.fcurve(t).keys]
-
-
-def hover_sheet(ui):
-    x0, y0, x1, y1 = ui.rect("timeline:keys")
-    ui.move_mouse(whole(x1 - 40), whole(y1 - 20))
+    return open_tall(open_editor, panel_doc, collapsed=["box"])
 
 
 def select_track_keys(ui, t):
@@ -41,10 +21,21 @@ def select_track_keys(ui, t):
     ui.frames(1)
 
 
+def start_mouse_scale(ui, k):
+    """S with the pointer on key ``k`` of track 0, every key of which is selected, about
+    frame 1 (the current frame, the pivot); returns the key's screen point and the pivot's
+    x."""
+    ui.state.set_frame(1)
+    select_track_keys(ui, 0)
+    start = key_px(ui, 0, k)
+    ui.move_mouse(*start)
+    ui.key("s")
+    return start, float(ds.view_for(ui.state).frame_to_x(1))
+
+
 def typed_scale(ui, text):
     ui.key("s")
-    for ch in text:
-        ui.key({"-": "minus", ".": "period"}.get(ch, f"_{ch}"))
+    type_number(ui, text)
     ui.key("enter")
 
 
@@ -127,13 +118,7 @@ def test_a_scaled_key_landing_on_another_replaces_it(ui):
 
 def test_mouse_scale_follows_the_distance_from_the_pivot(ui):
     state = ui.state
-    view = ds.view_for(state)
-    state.set_frame(1)
-    select_track_keys(ui, 0)
-    start = key_px(ui, 0, 2)  # frame 24
-    ui.move_mouse(*start)
-    ui.key("s")
-    pivot_x = float(view.frame_to_x(1))
+    start, pivot_x = start_mouse_scale(ui, 2)  # frame 24
     target = whole(pivot_x + (start[0] - pivot_x) * 1.5)
     ui.move_mouse(target, start[1])
     factor = (target - pivot_x) / (start[0] - pivot_x)
@@ -147,10 +132,7 @@ def test_mouse_scale_follows_the_distance_from_the_pivot(ui):
 def test_escape_cancels_the_scale(ui):
     state = ui.state
     original = state.text()
-    select_track_keys(ui, 0)
-    start = key_px(ui, 0, 2)
-    ui.move_mouse(*start)
-    ui.key("s")
+    start, _ = start_mouse_scale(ui, 2)
     ui.move_mouse(start[0] + 80, start[1])
     assert frames_of(ui, 0) != [1, 12, 24, 36]
     ui.key("escape")
@@ -172,14 +154,7 @@ def test_zero_or_negative_factor_is_refused(ui, typed):
 
 
 def test_ctrl_rounds_the_mouse_factor_to_tenths(ui):
-    state = ui.state
-    view = ds.view_for(state)
-    state.set_frame(1)
-    select_track_keys(ui, 0)
-    start = key_px(ui, 0, 3)  # frame 36
-    ui.move_mouse(*start)
-    ui.key("s")
-    pivot_x = float(view.frame_to_x(1))
+    start, pivot_x = start_mouse_scale(ui, 3)  # frame 36
     target = whole(pivot_x + (start[0] - pivot_x) * 0.537)
     ui.io.add_key_event(__import__("imgui_bundle").imgui.Key.mod_ctrl, True)
     ui.move_mouse(target, start[1])
@@ -194,9 +169,7 @@ def test_ctrl_rounds_the_mouse_factor_to_tenths(ui):
 # -- S in the Graph Editor ---------------------------------------------------------------
 @pytest.fixture
 def gui(open_editor, panel_doc):
-    ui = open_editor(panel_doc, size=(1280, 1080))
-    ui.frames(2)
-    return ui
+    return open_tall(open_editor, panel_doc)
 
 
 def test_graph_scale_about_the_median_scales_values_and_handles(gui):

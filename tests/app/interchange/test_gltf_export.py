@@ -730,3 +730,23 @@ def test_export_and_import_never_load_gl(tmp_path):
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           cwd=Path(__file__).resolve().parents[3], timeout=120)
     assert proc.returncode == 0, proc.stderr
+
+
+def test_cli_linear_mode_reports_every_channel_with_its_worst_error(tmp_path, capsys):
+    from app.cli import main
+
+    out = tmp_path / "l.glb"
+    rc = main(["export", str(ASSETS / "pendulum.json"), "--gltf", str(out), "--interpolation",
+               "linear", "--verbose", "--frames", "1-24"])
+    assert rc == 0
+    lines = capsys.readouterr().out.splitlines()
+    asset = Asset(out)
+    samplers = asset.json["animations"][0]["samplers"]
+    assert {s["interpolation"] for s in samplers} <= {"LINEAR", "STEP"}
+    channel_lines = [line for line in lines if line.startswith("  ")]
+    assert len(channel_lines) == len(samplers)
+    for line in channel_lines:
+        # "  NODE PATH: LINEAR, N keys, tolerance T, worst error W": W within T
+        tol = float(line.split("tolerance ")[1].split(",")[0].rstrip("°"))
+        worst = float(line.split("worst error ")[1].rstrip("°"))
+        assert 0 < worst <= tol, line

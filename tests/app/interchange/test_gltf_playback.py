@@ -24,6 +24,8 @@ from app.interchange.gltf_export import export_gltf
 from app.scene import SceneEvaluator
 from app.vocabulary import parse_target
 
+# The demos, and the tail: bones moved by physics (the scene's solve, sampled).
+PLAYBACK_DEMOS = (*DEMOS, "tail")
 SHARE = {"auto": 1e-5, "linear": 1e-4}  # default world tolerance / camera height
 POINTS_PER_FRAME = 8
 
@@ -33,7 +35,7 @@ def played(tmp_path_factory):
     """demo → (document, reference poses, frames, {mode: (asset, result)})."""
     out = {}
     base = tmp_path_factory.mktemp("playback")
-    for name in DEMOS:
+    for name in PLAYBACK_DEMOS:
         doc = load(ASSETS / f"{name}.json")
         start, end = float(doc.frame_start), float(doc.frame_end)
         count = int((end - start) * POINTS_PER_FRAME)
@@ -99,7 +101,7 @@ def drawn_point_errors(doc, asset: Asset, poses, frames, nlerp: bool) -> dict[st
 
 @pytest.mark.parametrize("mode", sorted(SHARE))
 @pytest.mark.parametrize("playback", ["slerp", "nlerp"])
-@pytest.mark.parametrize("name", DEMOS)
+@pytest.mark.parametrize("name", PLAYBACK_DEMOS)
 def test_every_drawn_point_stays_within_the_world_tolerance(played, name, mode, playback,
                                                              capsys):
     doc, poses, frames, exports = played[name]
@@ -114,7 +116,7 @@ def test_every_drawn_point_stays_within_the_world_tolerance(played, name, mode, 
     assert len(errors) >= 3  # the playback did look at the drawn things
 
 
-@pytest.mark.parametrize("name", DEMOS)
+@pytest.mark.parametrize("name", PLAYBACK_DEMOS)
 def test_linear_mode_writes_only_linear_and_step_samplers(played, name):
     asset, _ = played[name][3]["linear"]
     kinds = {s.get("interpolation", "LINEAR") for a in asset.json.get("animations", [])
@@ -145,7 +147,7 @@ def test_squash_channels_need_at_most_a_key_per_frame(played):
 
 
 def test_the_linear_files_pass_the_validator(played):
-    files = [played[name][3]["linear"][0].source for name in DEMOS]
+    files = [played[name][3]["linear"][0].source for name in PLAYBACK_DEMOS]
     report = run_validator(files)
     for entry in report["files"]:
         assert not (entry["errors"] or entry["warnings"] or entry["infos"] or entry["hints"]), \

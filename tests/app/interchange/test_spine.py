@@ -374,6 +374,24 @@ def collapsed() -> dict:
     return data
 
 
+def assert_runtime_plays_like_the_scene(out: Path, doc: Document, alpha: bool = False) -> None:
+    """The runtime plays ``out`` (``doc`` exported, frames 1 to 30) at every quarter frame
+    as the scene evaluator poses ``doc``: bones and vertices within 1e-4 of the scene's
+    size (and, with ``alpha``, opacities within 1e-4)."""
+    frames = np.arange(1.0, 30.01, 0.25)
+    frames = frames[np.abs(frames - 10.0) > 1e-9]  # the step itself (either value is right)
+    played = play(out, (frames - 1.0) / doc.fps)
+    bones, vertices, opacity = scene_reference(doc, frames)
+    size = float(doc.camera.height)
+    for bone, expected in bones.items():
+        assert np.max(np.abs(np.array(played["bones"][bone]) - expected)) <= 1e-4 * size, bone
+    for slot, expected in vertices.items():
+        got = np.array(played["vertices"][slot]).reshape(expected.shape)
+        assert np.max(np.abs(got - expected)) <= 1e-4 * size, slot
+        if alpha:
+            assert np.max(np.abs(np.array(played["alpha"][slot]) - opacity[slot])) <= 1e-4, slot
+
+
 @needs_runtime
 @pytest.mark.parametrize("make", [synthetic, collapsed])
 def test_runtime_plays_every_kind_of_channel(tmp_path, make):
@@ -382,17 +400,7 @@ def test_runtime_plays_every_kind_of_channel(tmp_path, make):
     result = export_spine(doc, out)
     assert result.warnings == []
     assert result.exact_timelines > 0 and result.resampled_timelines > 0
-    frames = np.arange(1.0, 30.01, 0.25)
-    frames = frames[np.abs(frames - 10.0) > 1e-9]  # the step itself (either value is right)
-    played = play(out, (frames - 1.0) / doc.fps)
-    bones, vertices, alpha = scene_reference(doc, frames)
-    size = float(doc.camera.height)
-    for bone, expected in bones.items():
-        assert np.max(np.abs(np.array(played["bones"][bone]) - expected)) <= 1e-4 * size, bone
-    for slot, expected in vertices.items():
-        got = np.array(played["vertices"][slot]).reshape(expected.shape)
-        assert np.max(np.abs(got - expected)) <= 1e-4 * size, slot
-        assert np.max(np.abs(np.array(played["alpha"][slot]) - alpha[slot])) <= 1e-4, slot
+    assert_runtime_plays_like_the_scene(out, doc, alpha=True)
 
 
 def anchored() -> dict:
@@ -422,16 +430,7 @@ def test_runtime_plays_object_anchors(tmp_path):
     assert bones["box"]["x"] == pytest.approx(box.props["location.x"] - 0.5)
     assert bones["box"]["y"] == pytest.approx(box.props["location.y"] + 0.25)
     export_spine(doc, out)
-    frames = np.arange(1.0, 30.01, 0.25)
-    frames = frames[np.abs(frames - 10.0) > 1e-9]  # the step itself
-    played = play(out, (frames - 1.0) / doc.fps)
-    bones_ref, vertices, _ = scene_reference(doc, frames)
-    size = float(doc.camera.height)
-    for bone, expected in bones_ref.items():
-        assert np.max(np.abs(np.array(played["bones"][bone]) - expected)) <= 1e-4 * size, bone
-    for slot, expected in vertices.items():
-        got = np.array(played["vertices"][slot]).reshape(expected.shape)
-        assert np.max(np.abs(got - expected)) <= 1e-4 * size, slot
+    assert_runtime_plays_like_the_scene(out, doc)
 
 
 def test_derived_motion_under_a_collapsed_parent_is_one_line_error():
@@ -634,16 +633,7 @@ def test_runtime_plays_object_physics(tmp_path):
     doc = Document.from_dict(data)
     out = tmp_path / "physics.json"
     assert export_spine(doc, out).warnings == []
-    frames = np.arange(1.0, 30.01, 0.25)
-    frames = frames[np.abs(frames - 10.0) > 1e-9]  # the step itself
-    played = play(out, (frames - 1.0) / doc.fps)
-    bones, vertices, _ = scene_reference(doc, frames)
-    size = float(doc.camera.height)
-    for bone, expected in bones.items():
-        assert np.max(np.abs(np.array(played["bones"][bone]) - expected)) <= 1e-4 * size, bone
-    for slot, expected in vertices.items():
-        got = np.array(played["vertices"][slot]).reshape(expected.shape)
-        assert np.max(np.abs(got - expected)) <= 1e-4 * size, slot
+    assert_runtime_plays_like_the_scene(out, doc)
 
 
 @needs_runtime

@@ -246,10 +246,12 @@ class SceneEvaluator:
 
         targets: list[str] = []
         static: list[float] = []
+        sources: list[tuple[Any, str, float]] = []  # whose props, which, its default
 
-        def add(target: str, value: float) -> int:
+        def add(target: str, owner, prop: str, default: float) -> int:
             targets.append(target)
-            static.append(float(value))
+            static.append(float(owner.props.get(prop, default)))
+            sources.append((owner, prop, default))
             return len(targets) - 1
 
         paths = {p.name: p for p in doc.paths}
@@ -260,7 +262,7 @@ class SceneEvaluator:
         for n, i in enumerate(order):
             obj = doc.objects[i]
             rows = {
-                prop: add(f"{obj.name}/{prop}", obj.props.get(prop, default))
+                prop: add(f"{obj.name}/{prop}", obj, prop, default)
                 for prop, default in OBJECT_PROPERTIES.items()
             }
             path, orient = None, False
@@ -295,6 +297,8 @@ class SceneEvaluator:
         self._targets = targets
         self._target_rows = {t: r for r, t in enumerate(targets)}
         self._static = np.asarray(static, dtype=np.float64)
+        self._static_sources = sources
+        self._owners = _owners_key(doc)
 
         # Tracks: one TrackSet for all of them; track k writes row _track_rows[k].
         curves, rows = [], []
@@ -350,11 +354,27 @@ class SceneEvaluator:
         indices : iterable of int
             Track indices (into ``doc.tracks``) whose curves were edited.
         """
-        if self._trackset is None or _structure_key(self.doc) != self._structure:
+        self.sync(indices)
+
+    def sync(self, indices: Iterable[int] = ()) -> None:
+        """Follow any edit of the document, rebuilding only what it needs.
+
+        Static values (an object dragged or typed into Properties without
+        keys) are re-read in place; the curves of ``indices`` (track indices
+        whose keys changed) are re-packed; anything else the evaluator reads
+        (objects, bones, paths, the track list) changing means a full
+        :meth:`rebuild`. The poses are those a rebuild would give.
+        """
+        doc = self.doc
+        if (_owners_key(doc) != self._owners or _structure_key(doc) != self._structure
+                or (self._trackset is None and doc.tracks)):
             self.rebuild()
             return
+        self._static = np.fromiter(
+            (owner.props.get(prop, default) for owner, prop, default in self._static_sources),
+            dtype=np.float64, count=len(self._static_sources))
         for i in sorted(set(indices)):
-            if 0 <= i < len(self._trackset):
+            if self._trackset is not None and 0 <= i < len(self._trackset):
                 self._trackset.refresh_curve(i)
         # any key can move a physics body's driver: the simulated states start over
         self._plan_physics()
@@ -371,7 +391,7 @@ class SceneEvaluator:
                 length=float(bone.length),
                 rest_rotation=float(bone.rest_rotation),
                 rows={
-                    prop: add(f"{obj.name}/{bone.name}/{prop}", bone.props.get(prop, d))
+                    prop: add(f"{obj.name}/{bone.name}/{prop}", bone, prop, d)
                     for prop, d in BONE_PROPERTIES.items()
                 },
             )
@@ -738,22 +758,29 @@ def squash_fade(squash) -> np.ndarray:
     return 1.0 - x * x * (3.0 - 2.0 * x)
 
 
+def _owners_key(doc: Document) -> tuple:
+    """The identity of every object and bone, whose ``props`` the static values are read from."""
+    return tuple((id(o), tuple(map(id, o.bones))) for o in doc.objects)
+
+
 def _structure_key(doc: Document) -> tuple:
-    """Everything :meth:`SceneEvaluator.rebuild` reads except the tracks' keys.
+    """Everything :meth:`SceneEvaluator.rebuild` reads except the tracks' keys and
+    the static values of animatable properties.
 
     Two documents with equal keys evaluate with the same plans, so an edit
-    that leaves this unchanged only needs its curves re-packed.  Tracks count
+    that leaves this unchanged only needs its curves re-packed and its static
+    values re-read (:meth:`SceneEvaluator.sync`).  Tracks count
     by target and curve object (a replaced curve is a structural change).
     """
     def points(values) -> tuple | None:
         return None if values is None else tuple(tuple(v) for v in values)
 
     objects = tuple(
-        (o.name, o.kind, o.parent, tuple(o.props.items()), o.auto_stretch,
+        (o.name, o.kind, o.parent, o.auto_stretch,
          None if o.follow_path is None else (o.follow_path.path, o.follow_path.orient),
          None if o.skin is None else o.skin.armature, tuple(o.anchor), repr(o.physics),
          tuple((b.name, b.parent, tuple(b.head), b.length, b.rest_rotation,
-                tuple(b.props.items()), repr(b.ik), repr(b.physics)) for b in o.bones))
+                repr(b.ik), repr(b.physics)) for b in o.bones))
         for o in doc.objects
     )
     paths = tuple(

@@ -209,7 +209,8 @@ class ImGuiRenderer:
             for region in regions or (None,):
                 framebuffer.clear(*clear, 1.0, viewport=region)
         # A forced frame classifies every triangle afresh (no reuse of earlier frames).
-        self._draw(draw_data, framebuffer, packed, regions, None if force else lists)
+        reaches = [mark[1] for row in frame[10] for mark in row]
+        self._draw(draw_data, framebuffer, packed, regions, None if force else lists, reaches)
         self.frames_drawn += 1
         self.frames_partial += regions is not None
         return True
@@ -295,7 +296,8 @@ class ImGuiRenderer:
         )
         return vtx, idx, cmds, (hash(bytes(vtx)), hash(bytes(idx)), cmds)
 
-    def _draw(self, draw_data, framebuffer, packed, regions=None, lists=None) -> None:
+    def _draw(self, draw_data, framebuffer, packed, regions=None, lists=None,
+              reaches=None) -> None:
         ctx = self.ctx
         fb_w, fb_h = framebuffer.size
         dx, dy = draw_data.display_pos.x, draw_data.display_pos.y
@@ -328,7 +330,8 @@ class ImGuiRenderer:
                    else self._list_classes(lists))
         try:
             for region in regions or (None,):
-                self._draw_commands(commands, classes, (dx, dy), (sx, sy), fb_h, region)
+                self._draw_commands(commands, classes, (dx, dy), (sx, sy), fb_h, region,
+                                    reaches)
         finally:
             ctx.scissor = None
             ctx.disable(moderngl.BLEND)
@@ -404,14 +407,24 @@ class ImGuiRenderer:
         return opaque.astype(np.int8) | (flat.astype(np.int8) << 1)
 
     def _draw_commands(self, cmds, classes: np.ndarray, origin, scale, fb_h: int,
-                       region: tuple | None = None) -> None:
+                       region: tuple | None = None, reaches=None) -> None:
         """Draw the commands in order, each scissored to its clip rectangle (and to
-        ``region``, a GL box, when only part of the frame is redrawn)."""
+        ``region``, a GL box, when only part of the frame is redrawn).
+
+        In a partial redraw a command is cut to its ``reaches`` entry (the box its
+        triangles can touch, see :func:`_reach`) rather than to its whole clip
+        rectangle: the many commands of a panel that share its clip but lie away
+        from the damage are then skipped, and the pixels are the same (a command
+        writes nothing outside its reach).
+        """
         ctx = self.ctx
         current_tex = None
         blending = None
-        for count, offset, tex_id, *clip in cmds:
-            box = _scissor_box(clip, origin, scale, fb_h)
+        for i, (count, offset, tex_id, *clip) in enumerate(cmds):
+            if region is not None and reaches is not None:
+                box = reaches[i]
+            else:
+                box = _scissor_box(clip, origin, scale, fb_h)
             if box is not None and region is not None:
                 box = _intersect(box, region)
             if box is None:

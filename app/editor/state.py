@@ -273,21 +273,21 @@ class EditorState:
         object list changed too (the viewport then rebuilds its GPU geometry;
         otherwise it only re-reads the animation).
 
-        Given tracks only (the common case while dragging keys): just their
-        curves are re-packed in the evaluator, which checks itself that
-        nothing else changed. None, an empty list (the convention for edits
-        to objects, paths or the track list) or ``geometry=True``: the
-        evaluator is rebuilt.
+        Given tracks, or an empty list (the convention for edits to objects,
+        paths or the track list): the evaluator re-packs just those curves
+        and re-reads static values, after checking itself that nothing else
+        changed (else it rebuilds). None or ``geometry=True``: the evaluator
+        is rebuilt.
         """
         tracks = self.doc.tracks
         indices = range(len(tracks)) if track_indices is None else track_indices
         touched = [i for i in indices if 0 <= i < len(tracks)]
         for i in touched:
             track_fcurve(tracks[i]).update()
-        if track_indices is None or geometry or not touched:
+        if track_indices is None or geometry:
             self.scene.rebuild()
-        else:
-            self.scene.tracks_changed(touched)
+        else:  # keys or static values: the evaluator rebuilds only if it must
+            self.scene.sync(touched)
         self.revision += 1
         for i in touched:
             self._curve_changed[track_fcurve(tracks[i])] = self.revision

@@ -273,18 +273,19 @@ class _Exporter:
         follow = obj.follow_path is not None
         orient = follow and obj.follow_path.orient
         base = f"{name}/"
-        # translation
+        # translation (with physics: as simulated, which moves even without keys)
         moves = follow and self.animated(base + "path_offset")
-        if moves or (not follow and self.animated(base + "location.x", base + "location.y")):
-            comps = None if follow else [
+        simulated = self.simulated(obj)
+        if simulated or moves or (not follow and self.animated(base + "location.x",
+                                                               base + "location.y")):
+            comps = None if follow or simulated else [
                 self.component(base + "location.x", p["location.x"]),
                 self.component(base + "location.y", p["location.y"]),
                 Component(None, 1.0, 0.0),
             ]
-            self.channels.append(Channel(
-                node, name, "translation", lambda f, o=obj: self.object_translation(o, f), comps,
-                self.curves_of(base, ("location.x", "location.y", "path_offset")),
-            ))
+            self.channels.append(self.translation_channel(
+                node, obj, comps, self.curves_of(base, ("location.x", "location.y",
+                                                        "path_offset"))))
         # rotation
         turns = orient and self.animated(base + "path_offset")
         if turns or self.animated(base + "rotation"):
@@ -349,15 +350,13 @@ class _Exporter:
                               {"inbetween": {"stretch_of": name}})
         p = obj.props
         follow = obj.follow_path is not None
-        comps = None if follow else [
+        comps = None if follow or self.simulated(obj) else [
             self.component(base + "location.x", p["location.x"]),
             self.component(base + "location.y", p["location.y"]),
             Component(None, 1.0, 0.0),
         ]
         curves = self.curves_of(base, tuple(p for p in obj.props))
-        self.channels.append(Channel(outer, name, "translation",
-                                     lambda f, o=obj: self.object_translation(o, f), comps,
-                                     curves))
+        self.channels.append(self.translation_channel(outer, obj, comps, curves))
         if self.evaluator.is_moving(name):
             inner_name = f"{name}.stretch"
             outer_rotation = Channel(outer, name, "rotation", lambda f: split(f)[0], None,
@@ -476,7 +475,41 @@ class _Exporter:
         local[:, 2, 2] = 1.0
         return local
 
+    @staticmethod
+    def simulated(obj) -> bool:
+        """True when the scene's physics moves the object's location (its lag)."""
+        return getattr(obj, "physics", None) is not None
+
+    def translation_channel(self, node: int, obj, comps, curves: list) -> Channel:
+        """The translation channel of ``obj``'s node: under physics any track may move
+        its driver, and the motion kinks at the substeps (keys go on them)."""
+        if self.simulated(obj):
+            return Channel(node, obj.name, "translation",
+                           lambda f, o=obj: self.object_translation(o, f), None,
+                           [t.fcurve for t in self.doc.tracks], kinks=self.physics_substeps())
+        return Channel(node, obj.name, "translation",
+                       lambda f, o=obj: self.object_translation(o, f), comps, curves)
+
+    def simulated_translation(self, obj, frames: np.ndarray) -> np.ndarray:
+        """(n, 3) location of an object with physics as the scene shows it, lag
+        included: its anchor point's world position in its parent's frame (the node's
+        translation places the anchor, see :meth:`add_object_node`)."""
+        worlds = self.world_many(frames, obj.name)
+        point = worlds[obj.name] @ np.array([*getattr(obj, "anchor", (0.0, 0.0)), 1.0])
+        if obj.parent:
+            parent = worlds[obj.parent]
+            inverse, regular = inverse_2x2(parent[:, :2, :2])
+            if not regular.all():
+                frame = float(np.asarray(frames)[int(np.argmin(regular))])
+                raise ExportError(f"object {obj.name!r}: physics under {obj.parent!r}, which "
+                                  f"is scaled to 0 at frame {frame:g}: no location gives "
+                                  "its simulated position")
+            point = np.einsum("nij,nj->ni", inverse, point[:, :2] - parent[:, :2, 2])
+        return np.column_stack([point[:, :2], np.zeros(len(frames))])
+
     def object_translation(self, obj, frames: np.ndarray) -> np.ndarray:
+        if self.simulated(obj):
+            return self.simulated_translation(obj, np.asarray(frames, dtype=np.float64))
         base, p = f"{obj.name}/", obj.props
         if obj.follow_path is not None:
             # The rider's matrix ends in T(−anchor): its anchor point is the location.
@@ -581,26 +614,29 @@ class _Exporter:
         self.bone_node[(arm.name, bone.name)] = node
         self.points[node] = np.array([[0.0, 0.0], [float(bone.length), 0.0]])
         curves = [t.fcurve for t in self.doc.tracks]  # any track may drive a solve
-        kinks = self.physics_substeps(arm)
+        kinks = self.physics_substeps()
         for k, path in enumerate(("translation", "rotation", "scale")):
             self.channels.append(Channel(
                 node, name, path, lambda f, k=k, b=bone: self.bone_local(arm, b, f)[k],
                 None, curves, kinks=kinks))
 
-    def physics_substeps(self, arm) -> np.ndarray | None:
-        """The frames of the physics substeps of ``arm``'s bones: the scene blends
-        linearly between substeps, so the solved motion kinks there (keys go on them)."""
-        rates = {float(b.physics.step) for b in arm.bones
-                 if getattr(b, "physics", None) is not None}
+    def physics_substeps(self) -> np.ndarray | None:
+        """The frames of the physics substeps inside the range: the scene integrates
+        every body on one grid from ``frame_start`` (the finest ``step`` any asks for)
+        and blends linearly between substeps, so simulated motion kinks there (keys
+        go on them)."""
+        doc = self.doc
+        rates = [float(o.physics.step) for o in doc.objects if self.simulated(o)]
+        rates += [float(b.physics.step) for o in doc.objects for b in getattr(o, "bones", [])
+                  if getattr(b, "physics", None) is not None]
         if not rates:
             return None
-        frames = []
-        for rate in rates:
-            spacing = self.fps / rate  # frames per substep
-            count = int(np.floor((self.end - self.start) / spacing)) + 1
-            frame_count(self.start, self.end, spacing, "the physics substeps")
-            frames.append(self.start + spacing * np.arange(count))
-        return np.unique(np.concatenate(frames))
+        spacing = self.fps / max(rates)  # frames per substep
+        frame_count(self.start, self.end, spacing, "the physics substeps")
+        origin = float(doc.frame_start)
+        k0 = int(np.ceil((self.start - origin) / spacing))
+        k1 = int(np.floor((self.end - origin) / spacing))
+        return origin + spacing * np.arange(k0, k1 + 1, dtype=np.float64)
 
     def bone_local(self, arm, bone, frames: np.ndarray):
         """(translation (n, 3), rotation °, scale (n, 3)) of a bone relative to its

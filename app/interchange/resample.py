@@ -77,8 +77,12 @@ SUB_STEPS = 8
 KINK_CONCENTRATION = 8.0
 # Bisected segments are checked this many times more densely than grid steps.
 BISECTION_CHECKS = 4
-# Zooms locating a kink: each narrows the bracket to 4 sample spacings of 32.
-KINK_ZOOMS = 6
+# Zooms locating a kink: the first, on the free segment's samples, narrows the
+# bracket to 4 sample spacings of 32, each later one to 4 spacings of
+# KINK_ZOOM_DENSITY times as many samples (each call of f may be a scene
+# evaluation, whose cost hardly grows with the samples): 8 · 32³ = 2¹⁸ in all.
+KINK_ZOOMS = 4
+KINK_ZOOM_DENSITY = 4
 # Second differences below this share of the largest are rounding noise.
 KINK_NOISE = 1e-8
 # Zooms locating a jump: each narrows the bracket 32-fold (to 1e-9 frame after 6).
@@ -463,7 +467,12 @@ class _Fitter:
         # Four times the grid's sample density: these short segments exist because
         # of a kink or jump, whose peak error hides between sparse samples.
         t = np.linspace(t0, t1, BISECTION_CHECKS * self.checks + 1)
-        true = self.sample(t)
+        return self.free_segment_on(t, self.sample(t), tol)
+
+    def free_segment_on(self, t: np.ndarray, true: np.ndarray,
+                        tol=None) -> tuple[_Segment | None, float]:
+        """:meth:`free_segment` over given samples ``t`` (m,) and ``true`` (m, d)."""
+        t0, t1 = float(t[0]), float(t[-1])
         if self.mode == "derivative":
             d_in, d_out = one_sided_derivatives(self.f, np.array([t0, t1]))
             seg = self.segment(t, true, d_out[0], d_in[1], tol)
@@ -484,6 +493,17 @@ class _Fitter:
         seg, _ = self.free_segment(t0, t1, tol=np.inf)
         return seg
 
+    def presample(self, t0: float, t1: float) -> None:
+        """Sample ``[t0, t1]`` once on the grid :meth:`sweep_within` uses, and remember
+        every :data:`SUB_STEPS`-th sample as the free segment's own (its times up to
+        rounding): a grid step that fails is most often a fast smooth stretch, whose
+        bisection then calls ``f`` once instead of twice."""
+        per = BISECTION_CHECKS * self.checks
+        dense = self.sample(np.linspace(t0, t1, SUB_STEPS * per + 1))
+        key = np.linspace(t0, t1, per + 1).tobytes()
+        if key not in self.memo:
+            self.memo[key] = dense[::SUB_STEPS]
+
     def bisect(self, t0: float, t1: float) -> list[_Segment]:
         """Segments covering ``[t0, t1]``, split until each fits or is ``min_width`` wide.
 
@@ -496,13 +516,18 @@ class _Fitter:
             return [seg]
         if t1 - t0 <= 2 * self.min_width:
             return [self.forced_segment(t0, t1)]
-        best = self.kink_split(t0, t1)
+        if split == 0.5 * (t0 + t1):
+            # No sharp bend: a fast but smooth stretch (a kink or jump would bend its
+            # samples most, as sub-steps show it if one hides in the curvature).
+            return self.sweep_within(t0, t1)
+        # The jump search first: it tells a jump from anything else on its second
+        # sampling, where the kink search zooms several times before a jump shows
+        # (and no kink split fits across a jump).
+        best = self.jump_split(t0, t1)
         if best is None:
-            best = self.jump_split(t0, t1)
+            best = self.kink_split(t0, t1)
         if best is not None:
             return best
-        if split == 0.5 * (t0 + t1):  # no sharp bend: a fast but smooth stretch
-            return self.sweep_within(t0, t1)
         lo, hi = t0 + self.min_width, t1 - self.min_width
         if not lo <= split <= hi:
             split = 0.5 * (t0 + t1)
@@ -512,20 +537,40 @@ class _Fitter:
         """Segments covering a smooth ``[t0, t1]`` that no single segment meets: the
         greedy reach again, on :data:`SUB_STEPS` sub-steps (halving instead leaves
         each half far inside the tolerance, so about twice the keys)."""
-        points = np.linspace(t0, t1, SUB_STEPS + 1)
+        # One sampling serves every try: on a grid SUB_STEPS times finer than a free
+        # segment's, the try from sub-step i to j takes every (j − i)-th sample, which
+        # are its own BISECTION_CHECKS · checks + 1 samples (up to rounding). Each
+        # call of f may be a scene evaluation, so one call beats up to 36; and the
+        # tries from one sub-step are fitted together, the furthest that fits kept.
+        per = BISECTION_CHECKS * self.checks
+        dense_t = np.linspace(t0, t1, SUB_STEPS * per + 1)
+        dense = self.sample(dense_t)
+        if self.mode == "derivative":
+            d_in, d_out = one_sided_derivatives(self.f, dense_t[::per])
         segments: list[_Segment] = []
         i = 0
         while i < SUB_STEPS:
-            for j in range(SUB_STEPS, i, -1):
-                if i == 0 and j == SUB_STEPS:
-                    continue  # the whole step is known to fail
-                seg, _ = self.free_segment(float(points[i]), float(points[j]))
-                if seg is not None:
-                    segments.append(seg)
-                    i = j
-                    break
+            # Every reach from sub-step i, furthest first (the whole step from 0 is
+            # known to fail), each on its own every (reach − i)-th dense sample.
+            reach = np.arange(SUB_STEPS - (i == 0), i, -1)
+            index = i * per + (reach - i)[:, None] * np.arange(per + 1)  # (tries, per + 1)
+            flat = index.ravel()
+            d0 = d1 = None
+            if self.mode == "derivative":
+                d0, d1 = np.repeat(d_out[i:i + 1], len(reach), axis=0), d_in[reach]
+            ok, b0, a1, _ = _fit_rows(dense_t[flat], dense[flat],
+                                      np.arange(len(reach)) * (per + 1),
+                                      np.full(len(reach), per + 1),
+                                      np.full(len(reach), self.tol), self.mode, self.error,
+                                      d0, d1)
+            if ok.any():
+                r = int(np.argmax(ok))  # the furthest reach that fits
+                lo, hi = index[r, 0], index[r, -1]
+                segments.append(_Segment(float(dense_t[lo]), float(dense_t[hi]), dense[lo],
+                                         dense[hi], b0[r], a1[r]))
+                i = int(reach[r])
             else:
-                segments += self.bisect(float(points[i]), float(points[i + 1]))
+                segments += self.bisect(float(dense_t[i * per]), float(dense_t[(i + 1) * per]))
                 i += 1
         return segments
 
@@ -539,8 +584,9 @@ class _Fitter:
         """
         lo, hi = t0, t1
         p = None
-        for _ in range(KINK_ZOOMS):
-            t = np.linspace(lo, hi, BISECTION_CHECKS * self.checks + 1)
+        for zoom in range(KINK_ZOOMS):
+            density = 1 if zoom == 0 else KINK_ZOOM_DENSITY
+            t = np.linspace(lo, hi, density * BISECTION_CHECKS * self.checks + 1)
             y = self.sample(t)
             bend = y[2:] - 2 * y[1:-1] + y[:-2]  # (m - 2, d), bend[k] is at sample k + 1
             size = np.max(np.abs(bend), axis=1)
@@ -679,6 +725,7 @@ def _sweep(fitters: list[_Fitter]) -> None:
             for r in np.nonzero(first & ~ok)[0]:  # a grid step that cannot be met: bisect it
                 fitter, k = fitters[act[r]], i_a[r]
                 try:
+                    fitter.presample(fitter.cand[k], fitter.cand[k + 1])
                     fitter.segments += fitter.bisect(fitter.cand[k], fitter.cand[k + 1])
                 except NonFiniteError as err:
                     err.fitter = fitter

@@ -1,13 +1,13 @@
-"""The overlays that depend only on the document and the view (motion paths, path
-handles, spacing ticks), kept in a texture and laid over each new frame.
+"""An overlay that depends only on the document and the view, kept in a texture and
+laid over each new frame (the renderer uses it for the spacing ticks).
 
-Playing or scrubbing changes the frame but not these: drawing thousands of ticks
-and trail segments again each frame is the dearest part of a viewport frame on a
-software rasterizer, while laying one texture over the frame costs one pass. The
-layer is redrawn when its key changes (what the overlays were built from, which of
-them, the view, the size). It is drawn into a transparent texture with the same
-premultiplied blend the overlays use on the frame, so laying it over gives the
-picture drawing them directly would (to the rounding of one 8-bit layer).
+Playing or scrubbing changes the frame but not the ticks: drawing thousands of
+ticks and trail segments again each frame is the dearest part of a viewport frame
+on a software rasterizer, while laying one texture over the frame costs one pass.
+The layer is redrawn when its key changes (what it was built from, the view, the
+size). It is drawn into a transparent texture with the same premultiplied blend
+the overlays use on the frame, so laying it over gives the picture drawing them
+directly would (to the rounding of one 8-bit layer).
 """
 
 from __future__ import annotations

@@ -25,6 +25,7 @@ editing the document call :meth:`Renderer.invalidate` (geometry changed) or
 from __future__ import annotations
 
 import dataclasses
+import time
 from collections.abc import Iterable
 from pathlib import Path
 
@@ -43,6 +44,10 @@ from app.vocabulary import parse_target
 
 # How far a ghost is tinted toward its before / after colour (Document.onion).
 ONION_TINT = 0.65
+#: While a drag holds the spacing ticks, they are redrawn at most this often (seconds).
+TICKS_HOLD_SECONDS = 0.1
+#: ... and no sooner than this many times what the last redraw took.
+TICKS_HOLD_COST_FACTOR = 10.0
 CURRENT_DOT_SIZE = 9.0  # the ticks' current-position dot, as app/render/overlays.py draws it
 
 
@@ -87,12 +92,14 @@ class Renderer:
         #: Keep the spacing ticks in a layer redrawn only when they change (the editor's
         #: viewport); off, every frame draws them (renders stay exact).
         self.cache_ticks = False
-        #: While set (a drag in progress), the ticks layer keeps the picture it has for
-        #: the same view: the ticks catch up when the drag ends.
+        #: While set (a drag in progress), the ticks layer is redrawn at most every
+        #: TICKS_HOLD_SECONDS for the same view, not on every mouse move.
         self.hold_ticks = False
         self._ticks_layer: OverlayLayer | None = None
         self._ticks_view: tuple | None = None
         self._ticks_serial = -1
+        self._ticks_drawn_at = 0.0
+        self._ticks_cost = 0.0
         self._animation_serial = 0
 
     # -- document changes ----------------------------------------------------
@@ -189,13 +196,26 @@ class Renderer:
         if self._ticks_layer is None:
             self._ticks_layer = OverlayLayer(self.ctx)
         view = (camera.view_matrix().tobytes(), tuple(size))
-        held = self.hold_ticks and self._ticks_view == view
+        # While a drag holds the ticks they still follow it, a few times a second:
+        # spacing is what the animator watches while dragging a key.
+        # Each refresh waits at least ten times what the last one cost, so a scene
+        # whose ticks are dear does not spend its drag redrawing them.
+        now = time.perf_counter()
+        wait = max(TICKS_HOLD_SECONDS, TICKS_HOLD_COST_FACTOR * self._ticks_cost)
+        held = (self.hold_ticks and self._ticks_view == view
+                and now - self._ticks_drawn_at < wait)
         serial = self._ticks_serial if held else self._animation_serial
-        # The layer is drawn at a pose that places nothing, so the ticks' "current
-        # position" dots (which follow the frame) stay out of it and are drawn on it.
-        self._ticks_layer.draw_over(
-            framebuffer, size, (serial, view),
-            lambda: self._overlays.draw({"ticks"}, dataclasses.replace(pose, world={}), camera))
+        if serial != self._ticks_serial:
+            self._ticks_drawn_at = now
+
+        def draw_ticks() -> None:
+            # Drawn at a pose that places nothing, so the ticks' "current position"
+            # dots (which follow the frame) stay out of the layer and are drawn on it.
+            started = time.perf_counter()
+            self._overlays.draw({"ticks"}, dataclasses.replace(pose, world={}), camera)
+            self._ticks_cost = time.perf_counter() - started
+
+        self._ticks_layer.draw_over(framebuffer, size, (serial, view), draw_ticks)
         self._ticks_view, self._ticks_serial = view, serial
         # The charted objects are those of the last chart build (this serial's); Overlays
         # has no public accessor for them yet (requested from its owner).

@@ -39,6 +39,37 @@ class _Group:
     ends: np.ndarray  # (k,)
     root_parents: np.ndarray  # (k,), -1 for a chain rooted at a root bone
 
+    def __post_init__(self) -> None:
+        # what every frame needs, worked out once per structure
+        self.bones = self.chains.ravel()
+        self.roots = self.chains[:, 0]
+        self.targets = [p.target for p in self.plans]
+        self.poles = [p.pole for p in self.plans if p.pole is not None]
+        self.bends = np.array([p.bend for p in self.plans], dtype=np.float64)
+        self.stretches = np.array([p.stretch for p in self.plans], dtype=bool)
+        self.rooted = self.root_parents >= 0
+        self.update = np.unique(np.concatenate([np.asarray(p.update, dtype=np.intp)
+                                                for p in self.plans]))
+        # the chains composed row by row: (root bones, other bones, their parents)
+        self.rows: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        # set by BonePass: the chain bones' rest data and value-table rows, the mix rows
+        self.rest_data = self.value_rows = self.mix_rows = None
+        self._samples: tuple[np.ndarray, np.ndarray] | None = None  # per_sample's, by size
+
+    def per_sample(self, frames: int) -> tuple[np.ndarray, np.ndarray]:
+        """Bend signs and stretch flags of the chains repeated over ``frames`` samples each
+        (fresh bend signs: the caller overwrites them where a pole decides)."""
+        if self._samples is None or len(self._samples[1]) != len(self.plans) * frames:
+            self._samples = (np.repeat(self.bends, frames), np.repeat(self.stretches, frames))
+        bends, stretches = self._samples
+        return (bends.copy() if self.poles else bends), stretches
+
+    def plan_rows(self, parents: np.ndarray) -> None:
+        for idx in self.chains.T:
+            up = parents[idx]
+            has = up >= 0
+            self.rows.append((idx[~has], idx[has], up[has]))
+
 
 class BonePass:
     """The bone pose of one armature, from the value table to armature-space matrices.
@@ -66,6 +97,27 @@ class BonePass:
         self.levels = [np.flatnonzero(depth == d) for d in range(int(depth.max()) + 1)] \
             if n else []
         self.waves = _waves(constraints, n)
+        for wave in self.waves:
+            for group in wave:
+                group.plan_rows(self.parents)
+                # the chain bones' rest data and value rows, for their local matrices
+                b = group.bones
+                group.rest_data = (self.heads[b, 0, None], self.heads[b, 1, None],
+                                   self.rest[b, None])
+                group.value_rows = tuple(rows[prop][b] for prop in (
+                    "location.x", "location.y", "rotation", "scale.x", "scale.y"))
+                group.mix_rows = rows["ik_mix"][group.ends]
+        self._all_levels = self._level_plan(np.ones(n, dtype=bool))
+        # the bones each wave re-poses after solving: everything below its chains (the
+        # chains themselves are composed by the solve, from parents no wave-mate moves)
+        self._wave_levels = []
+        for wave in self.waves:
+            moved = np.zeros(n, dtype=bool)
+            for group in wave:
+                moved[group.update] = True
+            for group in wave:
+                moved[group.bones] = False
+            self._wave_levels.append(self._level_plan(moved))
 
     # -- forward kinematics -------------------------------------------------
 
@@ -83,21 +135,30 @@ class BonePass:
             values[r["scale.y"][b]],
         )
 
+    def _level_plan(self, only: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        """The bones of mask ``only`` by depth level, as (roots, others, their parents)."""
+        plan = []
+        for level in self.levels:
+            idx = level[only[level]]
+            if len(idx):
+                parents = self.parents[idx]
+                roots = parents < 0
+                plan.append((idx[roots], idx[~roots], parents[~roots]))
+        return plan
+
+    def chain_locals(self, group: _Group, values: np.ndarray, turn: np.ndarray,
+                     stretch: np.ndarray) -> np.ndarray:
+        """:meth:`locals` of a group's chain bones, from the index arrays made once."""
+        hx, hy, rest = group.rest_data
+        lx, ly, rot, sx, sy = group.value_rows
+        b = group.bones
+        return trs_matrices(hx + values[lx], hy + values[ly], rest + values[rot] + turn[b],
+                            values[sx] * stretch[b], values[sy])
+
     def compose(self, local: np.ndarray, space: np.ndarray, only: np.ndarray | None = None):
         """Armature-space matrices parents first, in place (``only``: a mask of bones)."""
-        for level in self.levels:
-            idx = level if only is None else level[only[level]]
-            if not len(idx):
-                continue
-            parents = self.parents[idx]
-            roots = parents < 0
-            if roots.all():
-                space[idx] = local[idx]
-            elif not roots.any():
-                space[idx] = space[parents] @ local[idx]
-            else:
-                space[idx[roots]] = local[idx[roots]]
-                space[idx[~roots]] = space[parents[~roots]] @ local[idx[~roots]]
+        plan = self._all_levels if only is None else self._level_plan(only)
+        _compose_levels(plan, local, space)
 
     # -- the whole pass -----------------------------------------------------
 
@@ -113,75 +174,80 @@ class BonePass:
         local = self.locals(values, turn, stretch)
         space = np.empty_like(local)
         self.compose(local, space)
-        for wave in self.waves:
-            moved = np.zeros(n, dtype=bool)
+        for wave, below in zip(self.waves, self._wave_levels, strict=True):
             for group in wave:
                 self._solve(group, values, local, space, turn, stretch, points_of)
-                for plan in group.plans:
-                    moved[plan.update] = True
-            self.compose(local, space, moved)
+            _compose_levels(below, local, space)
         return space
 
     def _solve(self, group: _Group, values, local, space, turn, stretch, points_of) -> None:
         k, m = group.chains.shape
         frames = values.shape[1]
-        targets = points_of([p.target for p in group.plans], space)  # (k, F, 2)
-        with_pole = [p.pole for p in group.plans if p.pole is not None]
-        pole_points = iter(points_of(with_pole, space) if with_pole else ())
-        poles = [next(pole_points) if p.pole is not None else None for p in group.plans]
+        targets = points_of(group.targets, space)  # (k, F, 2)
+        poles = [None] * k
+        if group.poles:
+            pole_points = iter(points_of(group.poles, space))
+            poles = [next(pole_points) if p.pole is not None else None for p in group.plans]
         # solved in the space of each chain root's parent (None: all in armature space)
         to_parent = None
-        rooted = group.root_parents >= 0
+        rooted = group.rooted
         if rooted.any():
             to_parent = np.tile(np.eye(3), (k, frames, 1, 1))
             to_parent[rooted] = np.linalg.inv(space[group.root_parents[rooted]])
             targets = _apply(to_parent, targets)
-        chain_bones = group.chains.ravel()
-        base_turn = turn[group.chains].copy()  # (k, m, F)
-        roots = group.chains[:, 0]
-        base_stretch = stretch[roots].copy()  # (k, F)
-        total = np.zeros((k, m, frames))
-        factor = np.ones((k, frames))
+        chain_bones = group.bones
+        base_turn = turn[group.chains]  # (k, m, F), a copy (fancy indexing)
+        roots = group.roots
+        base_stretch = stretch[roots]  # (k, F), a copy
+        total = factor = None  # the first pass sets them
         stacked = group.plans[0]
         active = np.ones((k, frames), dtype=bool)
+        end_length = self.lengths[group.ends, None, None]
+        joints = np.empty((k, frames, m + 1, 2))
         for _ in range(IK_PASSES):
-            joints = np.concatenate(
-                [space[group.chains, :, :2, 2].transpose(0, 2, 1, 3),  # (k, F, m, 2)
-                 (space[group.ends] @ np.array([0.0, 0.0, 1.0])
-                  + space[group.ends][..., :, 0] * self.lengths[group.ends, None, None]
-                  )[:, :, None, :2]], axis=2)
-            if to_parent is not None:
-                joints = _apply(to_parent[:, :, None], joints)
-            degrees, more = _solve_stacked(group, stacked, joints, targets, poles, to_parent)
+            chain_space = space[group.chains]  # (k, m, F, 3, 3)
+            joints[:, :, :m] = chain_space[..., :2, 2].transpose(0, 2, 1, 3)
+            end = chain_space[:, -1]  # the end bone's tail: its head + length along its x
+            joints[:, :, m] = end[..., :2, 2] + end[..., :2, 0] * end_length
+            solve_in = joints if to_parent is None else _apply(to_parent[:, :, None], joints)
+            degrees, more = _solve_stacked(group, stacked, solve_in, targets, poles, to_parent)
             # row by row (chain and frame), so that a frame's pose never depends on the
             # other frames of the batch
-            degrees = degrees * active[:, None, :]
-            total += degrees
-            factor *= np.where(active, more, 1.0)
+            if _:
+                degrees = degrees * active[:, None, :]
+                total += degrees
+                factor *= np.where(active, more, 1.0)
+            else:  # every row is active on the first pass
+                total, factor = degrees, more
             turn[group.chains] = base_turn + total
-            stretch[roots] = base_stretch * factor
-            local[chain_bones] = self.locals(values, turn, stretch, chain_bones)
+            if group.stretches.any():
+                stretch[roots] = base_stretch * factor
+            chain_local = self.chain_locals(group, values, turn, stretch)
+            local[chain_bones] = chain_local
             self._compose_chains(group, local, space)
-            active &= ~_uniform_rows(local[group.chains])
+            active &= ~_uniform_rows(chain_local.reshape(k, m, frames, 3, 3))
             active &= np.abs(degrees).max(axis=1) >= 1e-10
             if not active.any():
                 break
-        mix = np.clip(values[self.rows["ik_mix"][group.ends]], 0.0, 1.0)  # (k, F)
+        mix = np.minimum(np.maximum(values[group.mix_rows], 0.0), 1.0)
         if (mix == 1.0).all():
             return  # the chains are posed already
         turn[group.chains] = base_turn + total * mix[:, None, :]
         stretch[roots] = base_stretch * ((factor - 1.0) * mix + 1.0)
-        local[chain_bones] = self.locals(values, turn, stretch, chain_bones)
+        local[chain_bones] = self.chain_locals(group, values, turn, stretch)
         self._compose_chains(group, local, space)
 
     def _compose_chains(self, group: _Group, local, space) -> None:
-        for row in range(group.chains.shape[1]):
-            idx = group.chains[:, row]
-            parents = self.parents[idx]
-            has = parents >= 0
-            space[idx[~has]] = local[idx[~has]]
-            if has.any():
-                space[idx[has]] = space[parents[has]] @ local[idx[has]]
+        _compose_levels(group.rows, local, space)
+
+
+def _compose_levels(plan, local: np.ndarray, space: np.ndarray) -> None:
+    """Compose (roots, others, their parents) steps in order, in place."""
+    for roots, idx, parents in plan:
+        if len(roots):
+            space[roots] = local[roots]
+        if len(idx):
+            space[idx] = space[parents] @ local[idx]
 
 
 def _apply(matrices: np.ndarray, points: np.ndarray) -> np.ndarray:
@@ -195,16 +261,15 @@ def _solve_stacked(group: _Group, plan: IKPlan, joints, targets, poles, to_paren
     m = group.chains.shape[1]
     flat_joints = joints.reshape(k * frames, m + 1, 2)
     flat_targets = targets.reshape(k * frames, 2)
-    bends = np.repeat([p.bend for p in group.plans], frames)
+    bends, stretches = group.per_sample(frames)
     for i, pole in enumerate(poles):
         if pole is not None:  # the pole decides the bend of its chain, frame by frame
             s = slice(i * frames, (i + 1) * frames)
             if to_parent is not None:
                 pole = _apply(to_parent[i], pole)
             bends[s] = bend_from_pole(flat_joints[s, 0], flat_targets[s], pole)
-    stretches = np.repeat([p.stretch for p in group.plans], frames)
-    degrees, factor = solve_chain(plan, flat_joints, flat_targets, None,
-                                  np.ones(k * frames), bend=bends, stretch=stretches)
+    degrees, factor = solve_chain(plan, flat_joints, flat_targets, None, None, bend=bends,
+                                  stretch=stretches)
     return degrees.reshape(m, k, frames).transpose(1, 0, 2), factor.reshape(k, frames)
 
 

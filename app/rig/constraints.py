@@ -124,7 +124,7 @@ def solve_chain(plan: IKPlan, joints: np.ndarray, target: np.ndarray, pole: np.n
     joints : (F, m+1, 2) the chain's joints in the FK pose (each bone's head, then the end
         bone's tail), all in one space
     target, pole : (F, 2) in that space (pole None: the bend sign)
-    mix : (F,) 0 = FK, 1 = IK
+    mix : (F,) 0 = FK, 1 = IK (None: 1 everywhere)
     bend, stretch : per-sample bend signs and stretch flags (None: the plan's), so that
         several chains of one length can be solved as one batch
 
@@ -142,8 +142,8 @@ def solve_chain(plan: IKPlan, joints: np.ndarray, target: np.ndarray, pole: np.n
         d = target - root
         new = np.arctan2(d[:, 1], d[:, 0])[:, None]
     elif m == 2:
-        l1 = np.linalg.norm(joints[:, 1] - joints[:, 0], axis=1)
-        l2 = np.linalg.norm(joints[:, 2] - joints[:, 1], axis=1)
+        l1 = _norm(joints[:, 1] - joints[:, 0])
+        l2 = _norm(joints[:, 2] - joints[:, 1])
         if pole is not None:
             bend = bend_from_pole(root, target, pole)
         elif bend is None:
@@ -153,13 +153,25 @@ def solve_chain(plan: IKPlan, joints: np.ndarray, target: np.ndarray, pole: np.n
     else:
         new = chain_angles(fabrik(joints, target))
     turn = wrap_angle(new - old)  # absolute change of each bone's direction
-    local = np.diff(np.concatenate([np.zeros((len(turn), 1)), turn], axis=1), axis=1)
-    mix = np.clip(np.asarray(mix, dtype=np.float64), 0.0, 1.0)
-    degrees = np.degrees(wrap_angle(local)).T * mix[None, :]
-    stretch = np.full(len(mix), plan.stretch) if stretch is None else np.asarray(stretch)
-    factor = np.ones(len(mix))
+    local = turn.copy()  # each bone's turn less its parent's
+    local[:, 1:] -= turn[:, :-1]
+    degrees = np.degrees(wrap_angle(local)).T
+    if mix is not None:
+        mix = np.minimum(np.maximum(np.asarray(mix, dtype=np.float64), 0.0), 1.0)
+        degrees = degrees * mix[None, :]
+    else:
+        mix = 1.0
+    samples = len(joints)
+    stretch = np.full(samples, plan.stretch) if stretch is None else np.asarray(stretch)
+    factor = np.ones(samples)
     if stretch.any():
         reach = np.linalg.norm(np.diff(joints, axis=1), axis=2).sum(axis=1)
         far = stretch_factor(reach, np.linalg.norm(target - root, axis=1), mix)
         factor = np.where(stretch, far, 1.0)
     return degrees, factor
+
+
+def _norm(v: np.ndarray) -> np.ndarray:
+    """Lengths of (F, 2) vectors, the same sum of squares as ``np.linalg.norm(v, axis=1)``
+    without its per-call overhead."""
+    return np.sqrt(v[:, 0] * v[:, 0] + v[:, 1] * v[:, 1])

@@ -82,7 +82,7 @@ def two_bone(root, l1, l2, target, bend):
     tx, ty = t[..., 0], t[..., 1]
     d2 = tx * tx + ty * ty
     cos2 = (d2 - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
-    angle2 = np.arccos(np.clip(cos2, -1.0, 1.0)) * bend
+    angle2 = np.arccos(np.minimum(np.maximum(cos2, -1.0), 1.0)) * bend
     a = l1 + l2 * np.cos(angle2)
     b = l2 * np.sin(angle2)
     angle1 = np.arctan2(ty * a - tx * b, tx * a + ty * b)
@@ -126,42 +126,117 @@ def fabrik(joints, target, tolerance: float = FABRIK_TOLERANCE,
 
     limit = tolerance * reach
     n = lengths.shape[1]
-    # the chains still being solved, compacted: finished ones are written back and dropped
+    # The chains still being solved, compacted (finished ones are written back and
+    # dropped), laid out joint-major as (n+1, 2, B) and lengths as (n, B): each step of a
+    # pass is then a handful of ufuncs on contiguous rows, the per-call overhead that
+    # dominates small batches.
     rows = np.flatnonzero(~out_of_reach)
-    q, goal, lens = p[rows], target[rows], lengths[rows]
-    base, row_reach, row_limit = root[rows], reach[rows], limit[rows]
-    for _ in range(max_passes + 1):
-        error = _distance(q[:, -1], goal)
-        if n >= 2:
-            # FABRIK converges linearly; once near, the last two bones are placed
-            # exactly (law of cosines, keeping their bend) from the joint before them.
-            near = (error > row_limit) & (error <= FINISH_FRACTION * row_reach)
-            if near.any():
-                q[near] = _finish_two(q[near], goal[near], lens[near])
-                error = _distance(q[:, -1], goal)
-        done = error <= row_limit
-        if done.any():
-            p[rows[done]] = q[done]
-            keep = ~done
-            rows, q, goal, lens = rows[keep], q[keep], goal[keep], lens[keep]
-            base, row_reach, row_limit = base[keep], row_reach[keep], row_limit[keep]
-        if not len(rows) or _ == max_passes:
-            break
-        # forward: end onto the target, each joint back along the chain at bone length
-        q[:, -1] = goal
-        for i in range(n - 1, -1, -1):
-            q[:, i] = _place(q[:, i + 1], q[:, i], lens[:, i])
-        # backward: root back in place, each joint forward at bone length
-        q[:, 0] = base
-        for i in range(n):
-            q[:, i + 1] = _place(q[:, i], q[:, i + 1], lens[:, i])
-    p[rows] = q  # any left at the pass limit: as far as they got
+    q = np.ascontiguousarray(p[rows].transpose(1, 2, 0))
+    goal = np.ascontiguousarray(target[rows].T)
+    lens = np.ascontiguousarray(lengths[rows].T)
+    base, row_reach, row_limit = q[0].copy(), reach[rows], limit[rows]
+    row_near = FINISH_FRACTION * row_reach
+    # one comparison a pass tells whether any chain is near or done (mostly none is)
+    row_gate = np.maximum(row_near if n >= 2 else row_limit, row_limit)
+    steps = _Steps(q, goal, base, lens)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for _ in range(max_passes + 1):
+            error = steps.error()
+            if _ < max_passes and len(rows) and not (error <= row_gate).any():
+                steps.run()
+                continue
+            if n >= 2:
+                # FABRIK converges linearly; once near, the last two bones are placed
+                # exactly (law of cosines, keeping their bend) from the joint before them.
+                near = (error > row_limit) & (error <= row_near)
+                if near.any():
+                    finished = _finish_two(q[:, :, near].transpose(2, 0, 1), goal[:, near].T,
+                                           lens[:, near].T)
+                    q[:, :, near] = finished.transpose(1, 2, 0)
+                    error = steps.error()
+            done = error <= row_limit
+            if done.any():
+                p[rows[done]] = q[:, :, done].transpose(2, 0, 1)
+                keep = ~done
+                rows, q, goal, lens = rows[keep], q[:, :, keep], goal[:, keep], lens[:, keep]
+                base, row_limit, row_near = base[:, keep], row_limit[keep], row_near[keep]
+                row_gate = row_gate[keep]
+                steps = _Steps(q, goal, base, lens)
+            if not len(rows) or _ == max_passes:
+                break
+            steps.run()
+    p[rows] = q.transpose(2, 0, 1)  # any left at the pass limit: as far as they got
     return p
 
 
-def _distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    d = a - b
-    return np.hypot(d[:, 0], d[:, 1])
+class _Steps:
+    """FABRIK passes in place on joint-major rows ``q`` (n+1, 2, B), with every row view and
+    scratch buffer made once: a step is then five ufunc calls and nothing else."""
+
+    def __init__(self, q, goal, base, lens):
+        self.q, self.goal, self.base, self.lens = q, goal, base, lens
+        n = len(lens)
+        rows, lrows = list(q), list(lens)
+        self.v = np.empty_like(goal)
+        self.v0, self.v1 = self.v
+        self.d = np.empty(goal.shape[1])
+        # (moved joint, its anchor, bone length): forward from the end, then backward
+        self.forward = [(rows[i], rows[i + 1], lrows[i]) for i in range(n - 1, -1, -1)]
+        self.backward = [(rows[i + 1], rows[i], lrows[i]) for i in range(n)]
+        self.end, self.root = rows[-1], rows[0]
+
+    def error(self) -> np.ndarray:
+        """The distance of each chain's end from its target (a new array)."""
+        np.subtract(self.end, self.goal, self.v)
+        return np.hypot(self.v0, self.v1)
+
+    def run(self) -> None:
+        """One forward and one backward pass."""
+        before = self.q.copy()
+        self._fast()
+        if not np.isfinite(self.q).all():
+            # a bone of zero length somewhere (or a non-finite input): the same pass
+            # again, step by step, with the +x fallback where a joint meets its anchor
+            self.q[...] = before
+            _pass_with(self.q, self.goal, self.base, self.lens, len(self.lens), _place_safe)
+
+    def _fast(self) -> None:
+        v, v0, v1, d = self.v, self.v0, self.v1, self.d
+        # forward: end onto the target, each joint back along the chain at bone length;
+        # backward: root back in place, each joint forward at bone length.  The point at
+        # ``length`` from the anchor toward the joint: anchor + v · (length / |v|).
+        self.end[...] = self.goal
+        for joint, anchor, length in self.forward:
+            np.subtract(joint, anchor, v)
+            np.divide(length, np.hypot(v0, v1, d), d)
+            np.add(anchor, np.multiply(v, d, v), joint)
+        self.root[...] = self.base
+        for joint, anchor, length in self.backward:
+            np.subtract(joint, anchor, v)
+            np.divide(length, np.hypot(v0, v1, d), d)
+            np.add(anchor, np.multiply(v, d, v), joint)
+
+
+def _pass_with(q, goal, base, lens, n, place) -> None:
+    """One pass step by step with ``place`` (the careful fallback of :class:`_Steps`)."""
+    q[-1] = goal
+    for i in range(n - 1, -1, -1):
+        q[i] = place(q[i + 1], q[i], lens[i])
+    q[0] = base
+    for i in range(n):
+        q[i + 1] = place(q[i], q[i + 1], lens[i])
+
+
+def _place_safe(anchor: np.ndarray, toward: np.ndarray, length: np.ndarray) -> np.ndarray:
+    """The point at ``length`` from ``anchor`` toward ``toward``, rows (2, B); +x where
+    they coincide."""
+    v = toward - anchor
+    d = np.hypot(v[0], v[1])
+    if (d > 0).all():
+        return anchor + v * (length / d)
+    safe = np.where(d > 0, d, 1.0)
+    unit = np.where(d > 0, v / safe, np.array([[1.0], [0.0]]))
+    return anchor + unit * length
 
 
 def _finish_two(p: np.ndarray, target: np.ndarray, lengths: np.ndarray) -> np.ndarray:
@@ -182,21 +257,10 @@ def _finish_two(p: np.ndarray, target: np.ndarray, lengths: np.ndarray) -> np.nd
     return out
 
 
-def _place(anchor: np.ndarray, toward: np.ndarray, length: np.ndarray) -> np.ndarray:
-    """The point at ``length`` from ``anchor`` in the direction of ``toward`` (+x when
-    they coincide)."""
-    v = toward - anchor
-    d = np.hypot(v[:, 0], v[:, 1])
-    if (d > 0).all():
-        return anchor + v * (length / d)[:, None]
-    safe = np.where(d > 0, d, 1.0)
-    unit = np.where(d[:, None] > 0, v / safe[:, None], [1.0, 0.0])
-    return anchor + unit * length[:, None]
-
-
 def chain_angles(joints: np.ndarray) -> np.ndarray:
     """Absolute direction of each bone of a chain of joints, (B, n+1, 2) → (B, n) radians."""
-    v = np.diff(np.asarray(joints, dtype=np.float64), axis=1)
+    joints = np.asarray(joints, dtype=np.float64)
+    v = joints[:, 1:] - joints[:, :-1]
     return np.arctan2(v[..., 1], v[..., 0])
 
 

@@ -178,6 +178,29 @@ class BoneChains:
             slots = np.array([self.slot[j] for j in level if self.slot[j] is not None],
                              dtype=np.intp)
             self._levels.append((level, own, slots))
+        # the same for :meth:`shown`, in positions of ``self._order`` (the affected bones
+        # level after level, so that a level is a slice): per level (start, stop, parent
+        # positions, has, mine), with the common cases marked (has None: every bone's parent
+        # is affected, False: none is; mine True: every bone is a physics bone, None: none
+        # is) so that a frame pays for no masks it does not need
+        self._order = np.concatenate([level for level, _, _ in self._levels]) \
+            if self._levels else np.zeros(0, dtype=np.intp)
+        where = {int(j): i for i, j in enumerate(self._order)}
+        physics_positions, self._shown_levels = [], []
+        start = 0
+        for level, own, _slots in self._levels:
+            stop = start + len(level)
+            up = np.array([where.get(self.parents[j], -1) for j in level], dtype=np.intp)
+            has = up >= 0
+            physics_positions += [start + i for i in np.flatnonzero(own)]
+            self._shown_levels.append((
+                start, stop, np.maximum(up, 0),
+                None if has.all() else (False if not has.any() else has),
+                True if own.all() else (None if not own.any() else own)))
+            start = stop
+        self._physics_positions = np.array(physics_positions, dtype=np.intp)
+        self._physics_slots = np.array([self.slot[j] for j in
+                                        self._order[self._physics_positions]], dtype=np.intp)
         self.parents = np.asarray(self.parents, dtype=np.intp)
         self.lengths_array = np.asarray(self.lengths, dtype=np.float64)
 
@@ -203,34 +226,53 @@ class BoneChains:
         """
         out = worlds.copy()
         frames = worlds.shape[1]
-        n = len(self.parents)
-        theta = np.zeros((n, frames))
-        tx = np.zeros((n, frames))
-        ty = np.zeros((n, frames))
-        for level, own, slots in self._levels:
-            parents = self.parents[level]
-            has = parents >= 0
-            th = np.where(has[:, None], theta[np.maximum(parents, 0)], 0.0)
-            x = np.where(has[:, None], tx[np.maximum(parents, 0)], 0.0)
-            y = np.where(has[:, None], ty[np.maximum(parents, 0)], 0.0)
-            if own.any():
-                c, s = np.cos(th[own]), np.sin(th[own])
-                heads = worlds[level[own], :, :2, 2]
-                hx = c * heads[..., 0] - s * heads[..., 1] + x[own]
-                hy = s * heads[..., 0] + c * heads[..., 1] + y[own]
-                turn = angles[:, slots].T * mixes[level[own]]
+        order = self._order
+        n = len(order)
+        theta = np.empty((n, frames))
+        tx = np.empty((n, frames))
+        ty = np.empty((n, frames))
+        # the driven heads and the mixed turns of every physics bone, gathered once
+        bones = order[self._physics_positions]
+        heads = np.zeros((n, frames, 2))
+        heads[self._physics_positions] = worlds[bones, :, :2, 2]
+        turns = np.zeros((n, frames))
+        turns[self._physics_positions] = angles[:, self._physics_slots].T * mixes[bones]
+        for start, stop, parents, has, mine in self._shown_levels:
+            # the parent's correction (none above a root); masks only where a level mixes
+            if has is None:
+                th, x, y = theta[parents], tx[parents], ty[parents]
+            elif has is False:
+                th, x, y = (np.zeros((stop - start, frames)) for _ in range(3))
+            else:
+                th, x, y = (np.where(has[:, None], v[parents], 0.0) for v in (theta, tx, ty))
+            if mine is not None:
+                # each physics bone turns by its offset about its shown head
+                own = slice(None) if mine is True else mine
+                t0, x0, y0 = th[own], x[own], y[own]
+                c, s = np.cos(t0), np.sin(t0)
+                head = heads[start:stop][own]
+                hx = c * head[..., 0] - s * head[..., 1] + x0
+                hy = s * head[..., 0] + c * head[..., 1] + y0
+                turn = turns[start:stop][own]
                 tc, ts = np.cos(turn), np.sin(turn)
-                rx, ry = x[own] - hx, y[own] - hy
-                th[own] = th[own] + turn
-                x[own] = tc * rx - ts * ry + hx
-                y[own] = ts * rx + tc * ry + hy
-            theta[level], tx[level], ty[level] = th, x, y
-            c, s = np.cos(th), np.sin(th)
-            d = np.zeros((len(level), frames, 3, 3))
-            d[..., 0, 0], d[..., 0, 1], d[..., 0, 2] = c, -s, x
-            d[..., 1, 0], d[..., 1, 1], d[..., 1, 2] = s, c, y
-            d[..., 2, 2] = 1.0
-            out[level] = d @ worlds[level]
+                rx, ry = x0 - hx, y0 - hy
+                t1, x1, y1 = t0 + turn, tc * rx - ts * ry + hx, ts * rx + tc * ry + hy
+                if mine is True:
+                    th, x, y = t1, x1, y1
+                else:
+                    th[own], x[own], y[own] = t1, x1, y1
+            theta[start:stop], tx[start:stop], ty[start:stop] = th, x, y
+        # R(Θ)·W + t for every affected bone at once (the correction is a rotation and a
+        # translation), written out
+        w = worlds[order]
+        c, s = np.cos(theta)[..., None], np.sin(theta)[..., None]
+        shown = np.empty_like(w)
+        shown[..., 0, :] = c * w[..., 0, :] - s * w[..., 1, :]
+        shown[..., 1, :] = s * w[..., 0, :] + c * w[..., 1, :]
+        shown[..., 2, :] = w[..., 2, :]
+        shown[..., 0, 2] += tx * w[..., 2, 2]
+        shown[..., 1, 2] += ty * w[..., 2, 2]
+        out[order] = shown
         return out
 
     def step(self, state: BoneState, worlds: np.ndarray, mixes: np.ndarray,

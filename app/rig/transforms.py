@@ -16,9 +16,12 @@ def trs_matrices(tx, ty, rotation_deg, sx, sy) -> np.ndarray:
     -------
     (*B, 3, 3) float64 array.
     """
-    tx, ty, rotation_deg, sx, sy = np.broadcast_arrays(
-        *(np.asarray(v, dtype=np.float64) for v in (tx, ty, rotation_deg, sx, sy))
-    )
+    args = (tx, ty, rotation_deg, sx, sy)
+    shape = np.shape(tx)
+    if not all(type(v) is np.ndarray and v.dtype == np.float64 and v.shape == shape
+               for v in args):  # (the common case, equal float arrays, needs no work)
+        args = np.broadcast_arrays(*(np.asarray(v, dtype=np.float64) for v in args))
+    tx, ty, rotation_deg, sx, sy = args
     r = np.radians(rotation_deg)
     c, s = np.cos(r), np.sin(r)
     m = np.zeros(tx.shape + (3, 3))

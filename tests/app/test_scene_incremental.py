@@ -76,7 +76,7 @@ def test_random_key_edits_match_a_fresh_evaluator(asset):
         assert_matches_fresh(scene, doc)
 
 
-def test_structural_changes_fall_back_to_a_rebuild():
+def test_static_values_are_followed_without_a_rebuild():
     doc = load(ASSETS_DIR / "ball.json")
     scene = SceneEvaluator(doc)
     # a static property of an object changes along with a track's keys
@@ -85,11 +85,33 @@ def test_structural_changes_fall_back_to_a_rebuild():
     doc.tracks[0].fcurve.update()
     before = scene._trackset
     scene.tracks_changed([0])
+    assert scene._trackset is before
+    assert_matches_fresh(scene, doc)
+    # and a bone's static rotation, with no key edited at all
+    lamp = load(ASSETS_DIR / "lamp.json")
+    rig = SceneEvaluator(lamp)
+    arm = next(o for o in lamp.objects if o.kind == "armature")
+    arm.bones[-1].props["rotation"] += 20.0
+    rig.sync()
+    assert_matches_fresh(rig, lamp)
+
+
+def test_structural_changes_fall_back_to_a_rebuild():
+    doc = load(ASSETS_DIR / "ball.json")
+    scene = SceneEvaluator(doc)
+    before = scene._trackset
+    doc.objects[0].auto_stretch = 0.5
+    scene.sync()
     assert scene._trackset is not before
     assert_matches_fresh(scene, doc)
     # a track goes: the remaining rows must follow
     del doc.tracks[1]
     scene.tracks_changed([0])
+    assert_matches_fresh(scene, doc)
+    # an object replaced by an equal one: its props are read from the new one
+    doc.objects[0] = doc.copy().objects[0]
+    doc.objects[0].props["location.y"] -= 2.0
+    scene.sync()
     assert_matches_fresh(scene, doc)
 
 
@@ -106,8 +128,15 @@ def test_touch_with_tracks_is_incremental_and_exact():
     state.touch({3})
     assert state.scene._trackset is trackset
     assert_matches_fresh(state.scene, state.doc)
-    # the empty list is the convention for edits outside the tracks: full rebuild
+    # the empty list is the convention for edits outside the tracks: a static value
+    # is re-read in place, a structural edit rebuilds
     state.doc.objects[0].props["opacity"] = 0.25
+    state.touch([])
+    assert state.scene._trackset is trackset
+    assert_matches_fresh(state.scene, state.doc)
+    state.doc.objects[0].z += 1.0
+    state.doc.objects[0].parent = None
+    state.doc.objects[0].auto_stretch = 0.1
     state.touch([])
     assert state.scene._trackset is not trackset
     assert_matches_fresh(state.scene, state.doc)

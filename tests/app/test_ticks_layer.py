@@ -1,6 +1,6 @@
 """The editor's cached spacing-ticks layer (Renderer.cache_ticks): the picture equals the
 uncached one at every frame (to the rounding of one 8-bit layer), it is redrawn only when
-the document or the view changes, and hold_ticks keeps it through a drag."""
+the document or the view changes; hold_ticks spaces those redraws out during a drag."""
 
 import numpy as np
 import pytest
@@ -43,7 +43,10 @@ def test_cached_ticks_look_like_drawn_ticks_at_every_frame(gl_ctx):
     cached.release()
 
 
-def test_an_edit_redraws_the_layer_unless_held(gl_ctx):
+def test_an_edit_redraws_the_layer_unless_held(gl_ctx, monkeypatch):
+    import app.render.renderer as renderer_module
+
+    monkeypatch.setattr(renderer_module, "TICKS_HOLD_SECONDS", 1e9)  # no refresh in the test
     doc = _doc()
     renderer = Renderer(gl_ctx, doc)
     renderer.cache_ticks = True
@@ -61,5 +64,26 @@ def test_an_edit_redraws_the_layer_unless_held(gl_ctx):
     exact = _render(fresh, _texture_target(gl_ctx), 4)
     assert np.abs(after - exact).max() <= ROUNDING
     assert (np.abs(after - held) > ROUNDING).any()  # the held picture was the old one
+    renderer.release()
+    fresh.release()
+
+
+def test_a_held_layer_still_follows_the_drag_a_few_times_a_second(gl_ctx, monkeypatch):
+    import app.render.renderer as renderer_module
+
+    monkeypatch.setattr(renderer_module, "TICKS_HOLD_SECONDS", 0.0)  # every frame is "late"
+    monkeypatch.setattr(renderer_module, "TICKS_HOLD_COST_FACTOR", 0.0)
+    doc = _doc()
+    renderer = Renderer(gl_ctx, doc)
+    renderer.cache_ticks = True
+    target = _texture_target(gl_ctx)
+    _render(renderer, target, 4)
+    renderer.hold_ticks = True
+    _edit_key(doc, "a/location.x", 1, 1.5)
+    renderer.invalidate_animation()
+    during = _render(renderer, target, 4)
+    assert renderer._ticks_layer.redraws == 2
+    fresh = Renderer(gl_ctx, doc)
+    assert np.abs(during - _render(fresh, _texture_target(gl_ctx), 4)).max() <= ROUNDING
     renderer.release()
     fresh.release()

@@ -195,3 +195,47 @@ def test_an_anchored_object_and_its_child_follow_the_pose(tmp_path):
                       "frame_end": 48.0}
     report = run_validator([path])
     assert not report["files"][0]["messages"], report["files"][0]["messages"][:3]
+
+
+def test_an_object_with_physics_plays_its_simulated_lag(tmp_path):
+    # Object physics (format v2) moves the anchor away from its keyed and parented
+    # motion: the node's translation must be the simulated location, not the keys.
+    swing = [{"frame": 1, "value": 0.0}, {"frame": 12, "value": 60.0, "interpolation": "sine"},
+             {"frame": 30, "value": -40.0}]
+    physics = {"inertia": 0.5, "strength": 60.0, "damping": 0.8, "mass": 1.0,
+               "gravity": 2.0, "wind": 0.0, "step": 60.0}
+
+    def document(with_physics: bool) -> Document:
+        return Document.from_dict({
+            "format": "inbetween", "version": 2, "fps": 24, "frame_start": 1, "frame_end": 30,
+            "camera": {"center": [0.0, 0.0], "height": 8.0},
+            "objects": [
+                {"name": "arm", "kind": "rectangle", "width": 3.0, "height": 0.2},
+                {"name": "weight", "kind": "circle", "radius": 0.3, "parent": "arm",
+                 "location.x": 2.5, "anchor": [0.1, 0.0],
+                 "physics": physics if with_physics else None},
+                {"name": "tag", "kind": "rectangle", "width": 0.2, "height": 0.2,
+                 "parent": "weight", "location.y": -0.5},
+            ],
+            "tracks": [{"target": "arm/rotation", "keys": swing},
+                       {"target": "arm/location.x", "keys": [{"frame": 1, "value": 0.0},
+                                                             {"frame": 30, "value": 1.0}]}],
+        })
+
+    doc = document(True)
+    path = tmp_path / "lag.glb"
+    export_gltf(doc, path)
+    asset = Asset(path)
+    frames = np.linspace(1, 30, 29 * 8 + 1) + 1 / 16
+    frames = frames[frames <= 30]
+    poses = [pose_report(SceneEvaluator(doc), float(f), vertices=True) for f in frames]
+    keyed = [pose_report(SceneEvaluator(document(False)), float(f)) for f in frames]
+    lag = max(np.linalg.norm(np.array(p["objects"]["weight"]["matrix"])[:2, 2]
+                             - np.array(k["objects"]["weight"]["matrix"])[:2, 2])
+              for p, k in zip(poses, keyed, strict=True))
+    tolerance = 1e-5 * 8.0
+    assert lag > 1000 * tolerance  # the simulation does move it away from the keys
+    for playback in (False, True):
+        errors = drawn_point_errors(doc, asset, poses, frames, nlerp=playback)
+        assert set(errors) == {"arm", "weight", "tag"}
+        assert max(errors.values()) <= tolerance, errors

@@ -43,7 +43,12 @@ functions in lockstep: each round, every unfinished function proposes its
 next segment and all of them are fitted together, a cache-sized chunk of
 concatenated samples at a time (``np.add.reduceat`` per segment), so ten
 thousand channels cost about as many numpy calls as one. Fitting a function
-alone or among others gives the same keys.
+alone or among others gives the same keys. Bisection calls ``f`` itself (a
+scene evaluation, whose cost is mostly per call), so it calls it seldom: a
+failing grid step is sampled once on the sub-step grid, which serves its free
+segment and every sub-step try of a smooth stretch; a smooth stretch skips the
+kink and jump searches, and the jump search (which tells a jump on its second
+sampling) goes before the kink search.
 """
 
 from __future__ import annotations
@@ -460,17 +465,19 @@ class _Fitter:
 
     # -- bisection of a grid step that cannot be met --------------------------
 
-    def free_segment(self, t0: float, t1: float, tol=None) -> tuple[_Segment | None, float]:
+    def free_segment(self, t0: float, t1: float,
+                     tol=None) -> tuple[_Segment | None, float | None]:
         """The segment from t0 to t1 (or None), and where to split it if it fails:
         at the sample where the curve bends most (a kink or jump lies within one
-        sample of it), so bisection homes in on it eight times faster than halving."""
+        sample of it), so bisection homes in on it eight times faster than halving;
+        None where no sample bends much more than the others (a smooth stretch)."""
         # Four times the grid's sample density: these short segments exist because
         # of a kink or jump, whose peak error hides between sparse samples.
         t = np.linspace(t0, t1, BISECTION_CHECKS * self.checks + 1)
         return self.free_segment_on(t, self.sample(t), tol)
 
     def free_segment_on(self, t: np.ndarray, true: np.ndarray,
-                        tol=None) -> tuple[_Segment | None, float]:
+                        tol=None) -> tuple[_Segment | None, float | None]:
         """:meth:`free_segment` over given samples ``t`` (m,) and ``true`` (m, d)."""
         t0, t1 = float(t[0]), float(t[-1])
         if self.mode == "derivative":
@@ -481,10 +488,9 @@ class _Fitter:
         bend = np.max(np.abs(true[2:] - 2 * true[1:-1] + true[:-2]), axis=1)
         peak = int(np.argmax(bend))
         if bend[peak] <= KINK_CONCENTRATION * np.median(bend):
-            # No sample bends much more than the others: a smooth but fast stretch,
-            # which halves fit soonest (splitting at the largest bend would peel
-            # off thin slivers one at a time).
-            return seg, 0.5 * (t0 + t1)
+            # No sample bends much more than the others: a smooth but fast stretch
+            # (splitting at the largest bend would peel off thin slivers one at a time).
+            return seg, None
         return seg, float(t[1 + peak])
 
     def forced_segment(self, t0: float, t1: float) -> _Segment:
@@ -492,6 +498,22 @@ class _Fitter:
         (a jump cannot be met by any cubic)."""
         seg, _ = self.free_segment(t0, t1, tol=np.inf)
         return seg
+
+    def sample_spans(self, *spans: tuple[float, float]) -> None:
+        """Sample the free segments over consecutive ``spans`` ((t0, t1), in order) in
+        one call of ``f``, for :meth:`sample` to find: the pieces beside a kink or
+        a jump are tried together. Their times stay in order, as ``f`` gets them
+        elsewhere."""
+        times = [np.linspace(a, b, BISECTION_CHECKS * self.checks + 1) for a, b in spans]
+        todo = [t for t in times if t.tobytes() not in self.memo]
+        if not todo:
+            return
+        values = _call(self.f, np.concatenate(todo))
+        n = len(todo[0])
+        for k, t in enumerate(todo):
+            if len(self.memo) >= MEMO_SIZE:
+                self.memo.pop(next(iter(self.memo)))
+            self.memo[t.tobytes()] = values[k * n:(k + 1) * n]
 
     def presample(self, t0: float, t1: float) -> None:
         """Sample ``[t0, t1]`` once on the grid :meth:`sweep_within` uses, and remember
@@ -516,7 +538,7 @@ class _Fitter:
             return [seg]
         if t1 - t0 <= 2 * self.min_width:
             return [self.forced_segment(t0, t1)]
-        if split == 0.5 * (t0 + t1):
+        if split is None:
             # No sharp bend: a fast but smooth stretch (a kink or jump would bend its
             # samples most, as sub-steps show it if one hides in the curvature).
             return self.sweep_within(t0, t1)
@@ -606,6 +628,7 @@ class _Fitter:
             lo, hi = max(t0, p - 2 * h), min(t1, p + 2 * h)
         if p is None or not t0 + self.min_width <= p <= t1 - self.min_width:
             return None
+        self.sample_spans((t0, p), (p, t1))
         left, _ = self.free_segment(t0, p)
         right, _ = self.free_segment(p, t1)
         return [left, right] if left is not None and right is not None else None
@@ -626,6 +649,7 @@ class _Fitter:
         p = hi  # the first time that has the value after the jump (to 1e-9 frame)
         if not t0 + 2 * self.min_width <= p <= t1 - self.min_width:
             return None
+        self.sample_spans((t0, p - self.min_width), (p - self.min_width, p), (p, t1))
         left, _ = self.free_segment(t0, p - self.min_width)
         right, _ = self.free_segment(p, t1)
         if left is None or right is None:

@@ -225,6 +225,9 @@ class BonePass:
             chain_local = self.chain_locals(group, values, turn, stretch)
             local[chain_bones] = chain_local
             self._compose_chains(group, local, space)
+            if _uniform_scales(values[group.value_rows[3]] * stretch[chain_bones],
+                               values[group.value_rows[4]], chain_local):
+                break  # no row needs another pass
             active &= ~_uniform_rows(chain_local.reshape(k, m, frames, 3, 3))
             active &= np.abs(degrees).max(axis=1) >= 1e-10
             if not active.any():
@@ -305,6 +308,16 @@ def _waves(constraints: list[IKPlan], n_bones: int) -> list[list[_Group]]:
                                  np.array([p.root_parent for p in plans], dtype=np.intp)))
         out.append(groups)
     return out
+
+
+def _uniform_scales(sx: np.ndarray, sy: np.ndarray, matrices: np.ndarray) -> bool:
+    """Whether every matrix is a rotation times a uniform scale because its x and y scales
+    are equal (finite and below 1e150, so that no square overflows): then
+    :func:`_uniform_rows` is true everywhere, exactly (its two column lengths are the same
+    two squares summed in either order, its dot product ``-P + P``), found with fewer
+    operations."""
+    return bool((sx == sy).all() and (np.abs(sx) < 1e150).all()
+                and np.isfinite(matrices).all())
 
 
 def _uniform_rows(matrices: np.ndarray) -> np.ndarray:

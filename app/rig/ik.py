@@ -180,8 +180,10 @@ class _Steps:
         self.v = np.empty_like(goal)
         self.v0, self.v1 = self.v
         self.d = np.empty(goal.shape[1])
-        # (moved joint, its anchor, bone length): forward from the end, then backward
-        self.forward = [(rows[i], rows[i + 1], lrows[i]) for i in range(n - 1, -1, -1)]
+        # (moved joint, its anchor, bone length): forward from the end, then backward.  The
+        # forward pass stops short of the root: the backward pass puts it back in place
+        # before anything reads it, so its forward step would be thrown away.
+        self.forward = [(rows[i], rows[i + 1], lrows[i]) for i in range(n - 1, 0, -1)]
         self.backward = [(rows[i + 1], rows[i], lrows[i]) for i in range(n)]
         self.end, self.root = rows[-1], rows[0]
 

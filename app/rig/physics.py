@@ -237,7 +237,23 @@ class BoneChains:
         heads[self._physics_positions] = worlds[bones, :, :2, 2]
         turns = np.zeros((n, frames))
         turns[self._physics_positions] = angles[:, self._physics_slots].T * mixes[bones]
+        head_x, head_y = heads[..., 0], heads[..., 1]
         for start, stop, parents, has, mine in self._shown_levels:
+            if has is None and mine is True:
+                # the common level: every bone a physics bone under an affected parent;
+                # the same arithmetic as below, written straight into its rows
+                t0, x0, y0 = theta[parents], tx[parents], ty[parents]
+                c, s = np.cos(t0), np.sin(t0)
+                hx, hy = head_x[start:stop], head_y[start:stop]
+                hx = c * hx - s * hy + x0
+                hy = s * head_x[start:stop] + c * hy + y0
+                turn = turns[start:stop]
+                tc, ts = np.cos(turn), np.sin(turn)
+                rx, ry = x0 - hx, y0 - hy
+                np.add(t0, turn, theta[start:stop])
+                np.add(tc * rx - ts * ry, hx, tx[start:stop])
+                np.add(ts * rx + tc * ry, hy, ty[start:stop])
+                continue
             # the parent's correction (none above a root); masks only where a level mixes
             if has is None:
                 th, x, y = theta[parents], tx[parents], ty[parents]

@@ -16,12 +16,13 @@ def trs_matrices(tx, ty, rotation_deg, sx, sy) -> np.ndarray:
     -------
     (*B, 3, 3) float64 array.
     """
-    args = (tx, ty, rotation_deg, sx, sy)
-    shape = np.shape(tx)
-    if not all(type(v) is np.ndarray and v.dtype == np.float64 and v.shape == shape
-               for v in args):  # (the common case, equal float arrays, needs no work)
-        args = np.broadcast_arrays(*(np.asarray(v, dtype=np.float64) for v in args))
-    tx, ty, rotation_deg, sx, sy = args
+    # the common case, float arrays of one shape, needs no conversion (checked inline:
+    # this runs for every object and bone group of every frame)
+    if not (type(tx) is type(ty) is type(rotation_deg) is type(sx) is type(sy) is np.ndarray
+            and tx.dtype == ty.dtype == rotation_deg.dtype == sx.dtype == sy.dtype == np.float64
+            and tx.shape == ty.shape == rotation_deg.shape == sx.shape == sy.shape):
+        tx, ty, rotation_deg, sx, sy = np.broadcast_arrays(
+            *(np.asarray(v, dtype=np.float64) for v in (tx, ty, rotation_deg, sx, sy)))
     r = np.radians(rotation_deg)
     c, s = np.cos(r), np.sin(r)
     m = np.zeros(tx.shape + (3, 3))

@@ -87,6 +87,22 @@ def test_fabrik_reaches_random_reachable_targets_to_1e_9_of_the_chain():
         assert (error <= 1e-9 * reach).all(), error.max() / reach
 
 
+def test_fabrik_solves_a_target_placed_exactly_on_a_joint():
+    """The first forward step then puts the end on the joint before it (a joint on its
+    anchor, no direction): the careful step must keep every bone's length and the pose
+    finite, and the chain must still reach the target."""
+    rng = np.random.default_rng(11)
+    joints, lengths = _random_chain(rng, 16, 4)
+    target = joints[:, -2].copy()  # the end bone's head
+    solved = fabrik(joints, target)
+    assert np.isfinite(solved).all()
+    np.testing.assert_array_equal(solved[:, 0], joints[:, 0])
+    np.testing.assert_allclose(np.linalg.norm(np.diff(solved, axis=1), axis=2), lengths,
+                               rtol=1e-12)
+    error = np.linalg.norm(solved[:, -1] - target, axis=1)
+    assert (error <= 1e-9 * lengths.sum(axis=1)).all()
+
+
 def test_fabrik_points_straight_at_unreachable_targets():
     rng = np.random.default_rng(3)
     joints, lengths = _random_chain(rng, 32, 5)

@@ -14,7 +14,10 @@ def _gl_current(gl_ctx):
     make_current(gl_ctx)
 
 
-EXPECTED_PROGRAMS = {"lines", "markers", "grid", "mesh_flat", "mesh_textured", "mesh_skinned"}
+EXPECTED_PROGRAMS = {"lines", "markers", "grid", "mesh_flat", "mesh_textured", "mesh_skinned",
+                     "layer_composite"}
+#: Full-screen passes and the uniform each one must expose.
+FULL_SCREEN_UNIFORMS = {"grid": "u_ndc_to_world", "layer_composite": "u_layer"}
 
 
 def test_every_program_is_shipped():
@@ -25,7 +28,10 @@ def test_every_program_is_shipped():
 def test_program_compiles_and_links(gl_ctx, name):
     program = load_program(gl_ctx, name)
     assert isinstance(program, moderngl.Program)
-    assert "u_view" in program or name == "grid"
+    # World-space programs take the view matrix; the full-screen passes take what they
+    # draw from instead (the grid its camera, the layer compositor its texture).
+    expected = FULL_SCREEN_UNIFORMS.get(name, "u_view")
+    assert expected in program
 
 
 def test_variants_compile(gl_ctx):

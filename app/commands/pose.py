@@ -105,9 +105,10 @@ def format_json(value, indent: int = 0) -> str:
 def pose_report(evaluator, frame: float, vertices: bool = False) -> dict:
     """The JSON-ready description of ``evaluator``'s document at ``frame``.
 
-    ``{"frame", "objects": {name: {"kind", "matrix", "location" (the world position
-    of the object's pivot, its anchor), "rotation", "scale", "opacity"}}, "bones": {armature: {bone: {"head", "tail"}}},
-    "vertices": {mesh: [[x, y], ...]}}`` (``vertices`` only when asked).
+    ``{"frame", "objects": {name: {"kind", "matrix", "location", "rotation", "scale",
+    "opacity"}}, "bones": {armature: {bone: {"head", "tail"}}}, "vertices": {mesh:
+    [[x, y], ...]}}`` (``vertices`` only when asked). ``location`` is the world
+    position of the object's pivot (its anchor).
     """
     import numpy as np
 

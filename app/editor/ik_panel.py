@@ -17,6 +17,7 @@ import numpy as np
 from imgui_bundle import imgui
 
 from app.editor import edits as commands
+from app.editor import menu_items
 from app.editor import panel_common as pc
 from app.editor.edits import EditRefused
 from app.editor.ik_tools import add_ik, bake_rig, remove_ik
@@ -120,22 +121,11 @@ ITEMS: tuple[tuple[str, str, Callable[[EditorState], str]], ...] = (
 
 
 def run_item(state: EditorState, label: str) -> None:
-    action = next(a for lab, _k, a in ITEMS if lab == label)
-    try:
-        text = action(state)
-    except (EditRefused, DocumentError) as exc:
-        state.notify(str(exc))
-        return
-    if text:
-        state.notify(text)
+    menu_items.run_item(state, ITEMS, label)
 
 
 def draw_items(state: EditorState, prefix: str = "pose:") -> None:
-    for label, keys, _action in ITEMS:
-        clicked = imgui.menu_item(label, keys_for(keys) if keys else "", False)[0]
-        state.record_item(f"{prefix}{label}")
-        if clicked:
-            run_item(state, label)
+    menu_items.draw_items(state, ITEMS, prefix)
 
 
 def popups(state: EditorState) -> None:

@@ -8,12 +8,10 @@ from collections.abc import Callable
 
 from imgui_bundle import imgui
 
-from app.editor import object_ops, skin_ops
+from app.editor import menu_items, object_ops, skin_ops
 from app.editor.add_objects import follow, unfollow
 from app.editor.edits import EditRefused
-from app.editor.shortcuts import keys_for
 from app.editor.state import EditorState
-from app.validation import DocumentError
 
 PARENT_POPUP = "Parent##viewport"
 
@@ -99,22 +97,11 @@ ITEMS: tuple[tuple[str, str, Callable[[EditorState], str]], ...] = (
 
 
 def run_item(state: EditorState, label: str) -> None:
-    action = next(a for lab, _k, a in ITEMS if lab == label)
-    try:
-        text = action(state)
-    except (EditRefused, DocumentError) as exc:
-        state.notify(str(exc))
-        return
-    if text:
-        state.notify(text)
+    menu_items.run_item(state, ITEMS, label)
 
 
 def draw_items(state: EditorState, prefix: str = "object:") -> None:
-    for label, keys, _action in ITEMS:
-        clicked = imgui.menu_item(label, keys_for(keys) if keys else "", False)[0]
-        state.record_item(f"{prefix}{label}")
-        if clicked:
-            run_item(state, label)
+    menu_items.draw_items(state, ITEMS, prefix)
 
 
 def open_parent_popup() -> None:

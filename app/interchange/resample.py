@@ -727,6 +727,60 @@ def _sweep(fitters: list[_Fitter]) -> None:
     phase = np.where(last > 0, _FIRST, _DONE)
     good_b0 = np.zeros((n, values.shape[1]))
     good_a1 = np.zeros_like(good_b0)
+    def advance(act, first, j, ok, b0, a1, worst) -> None:
+        """Book one try per fitter in ``act`` and choose its next one."""
+        i_a = i[act]
+        good[act[ok]] = j[ok]
+        good_b0[act[ok]], good_a1[act[ok]] = b0[ok], a1[ok]
+        bad[act[~ok & ~first]] = j[~ok & ~first]
+        miss[act[~ok & ~first]] = (worst / tol[act])[~ok & ~first]
+        tries[act] += 1
+        for r in np.nonzero(first & ~ok)[0]:  # a grid step that cannot be met: bisect it
+            fitter, k = fitters[act[r]], i_a[r]
+            try:
+                fitter.presample(fitter.cand[k], fitter.cand[k + 1])
+                fitter.segments += fitter.bisect(fitter.cand[k], fitter.cand[k + 1])
+            except NonFiniteError as err:
+                err.fitter = fitter
+                raise
+        i[act[first & ~ok]] += 1
+        # The next reach, predicted from this try's error.
+        g, b, lst = good[act] - i_a, bad[act] - i_a, last[act] - i_a
+        ratio = (tol[act] / worst) ** (1.0 / ERROR_ORDER)
+        ratio = np.where(np.isfinite(ratio), ratio, GROWTH[1])
+        tried = j - i_a
+        grow = np.where(first, np.minimum(ratio, FIRST_GROWTH), np.clip(ratio, *GROWTH))
+        if_open = np.where(first & (previous[act] > 0), previous[act],
+                           np.ceil(tried * np.maximum(grow, 1.0)).astype(np.int64))
+        gap = b - g
+        hard = ~(miss[act] <= HARD_MISS)
+        margin = np.maximum(1, gap // 8)
+        aimed = np.floor(tried * ratio * AIM).astype(np.int64)
+        if_bracket = np.where(hard, g + gap // 2, np.clip(aimed, g + margin, b - margin))
+        bracketed = ~first & (bad[act] > i_a)
+        reach = np.where(bracketed, if_bracket, np.minimum(if_open, lst))
+        close = gap <= np.where(hard, 1, np.maximum(1, g * SETTLE_SHARE))
+        settled = ok & (g >= lst)
+        settled |= ~first & bracketed & close
+        settled |= ~first & (tries[act] >= MAX_TRIES)
+        tries[act[first & ok & ~settled]] = 1
+        proposal[act] = i_a + np.maximum(reach, 1)
+        nxt = np.where(first & ~ok, _FIRST, _SEARCH)
+        for r in np.nonzero(settled)[0]:
+            p = act[r]
+            fitter, k0, k1 = fitters[p], i[p], good[p]
+            fitter.segments.append(_Segment(
+                float(fitter.cand[k0]), float(fitter.cand[k1]),
+                fitter.widen(fitter.values[k0 * checks], True),
+                fitter.widen(fitter.values[k1 * checks], True),
+                fitter.widen(good_b0[p], False), fitter.widen(good_a1[p], False)))
+        previous[act[settled]] = good[act[settled]] - i[act[settled]]
+        i[act[settled]] = good[act[settled]]
+        tries[act[settled]] = 0
+        bad[act[settled]] = 0  # a new key: nothing is known to fail from it yet
+        nxt = np.where(settled, _FIRST, nxt)
+        phase[act] = np.where(i[act] >= last[act], _DONE, nxt)
+
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         while True:
             act = np.nonzero(phase != _DONE)[0]
@@ -735,63 +789,31 @@ def _sweep(fitters: list[_Fitter]) -> None:
             first = phase[act] == _FIRST
             i_a = i[act]
             j = np.where(first, i_a + 1, proposal[act])
+            # A key's grid-step test is usually met, and its first search try is
+            # then known (the previous key's reach): try that in the same round
+            # too, so each key costs one round less. Whatever the grid step gives,
+            # the search goes on exactly as if the tries came one round apart.
+            spec = np.nonzero(first & (previous[act] > 0) & (i_a + 1 < last[act]))[0]
+            spec_j = i_a[spec] + np.maximum(np.minimum(previous[act[spec]],
+                                                       last[act[spec]] - i_a[spec]), 1)
+            rows = np.concatenate([act, act[spec]])
+            to = np.concatenate([j, spec_j])
             d0 = d1 = None
             if mode == "derivative":
-                d0, d1 = d_out[cand_offset[act] + i_a], d_in[cand_offset[act] + j]
-            ok, b0, a1, worst = _fit_ranges(times, values, offset[act] + i_a * checks,
-                                            offset[act] + j * checks, tol[act], mode, error,
+                d0 = d_out[cand_offset[rows] + i[rows]]
+                d1 = d_in[cand_offset[rows] + to]
+            ok, b0, a1, worst = _fit_ranges(times, values, offset[rows] + i[rows] * checks,
+                                            offset[rows] + to * checks, tol[rows], mode, error,
                                             d0, d1)
-            good[act[ok]] = j[ok]
-            good_b0[act[ok]], good_a1[act[ok]] = b0[ok], a1[ok]
-            bad[act[~ok & ~first]] = j[~ok & ~first]
-            miss[act[~ok & ~first]] = (worst / tol[act])[~ok & ~first]
-            tries[act] += 1
-            for r in np.nonzero(first & ~ok)[0]:  # a grid step that cannot be met: bisect it
-                fitter, k = fitters[act[r]], i_a[r]
-                try:
-                    fitter.presample(fitter.cand[k], fitter.cand[k + 1])
-                    fitter.segments += fitter.bisect(fitter.cand[k], fitter.cand[k + 1])
-                except NonFiniteError as err:
-                    err.fitter = fitter
-                    raise
-            i[act[first & ~ok]] += 1
-            # The next reach, predicted from this try's error.
-            g, b, lst = good[act] - i_a, bad[act] - i_a, last[act] - i_a
-            ratio = (tol[act] / worst) ** (1.0 / ERROR_ORDER)
-            ratio = np.where(np.isfinite(ratio), ratio, GROWTH[1])
-            tried = j - i_a
-            grow = np.where(first, np.minimum(ratio, FIRST_GROWTH),
-                            np.clip(ratio, *GROWTH))
-            if_open = np.where(first & (previous[act] > 0), previous[act],
-                               np.ceil(tried * np.maximum(grow, 1.0)).astype(np.int64))
-            gap = b - g
-            hard = ~(miss[act] <= HARD_MISS)
-            margin = np.maximum(1, gap // 8)
-            aimed = np.floor(tried * ratio * AIM).astype(np.int64)
-            if_bracket = np.where(hard, g + gap // 2, np.clip(aimed, g + margin, b - margin))
-            bracketed = ~first & (bad[act] > i_a)
-            reach = np.where(bracketed, if_bracket, np.minimum(if_open, lst))
-            close = gap <= np.where(hard, 1, np.maximum(1, g * SETTLE_SHARE))
-            settled = ok & (g >= lst)
-            settled |= ~first & bracketed & close
-            settled |= ~first & (tries[act] >= MAX_TRIES)
-            tries[act[first & ok & ~settled]] = 1
-            proposal[act] = i_a + np.maximum(reach, 1)
-            nxt = np.where(first & ~ok, _FIRST, _SEARCH)
-            for r in np.nonzero(settled)[0]:
-                p = act[r]
-                fitter, k0, k1 = fitters[p], i[p], good[p]
-                fitter.segments.append(_Segment(
-                    float(fitter.cand[k0]), float(fitter.cand[k1]),
-                    fitter.widen(fitter.values[k0 * checks], True),
-                    fitter.widen(fitter.values[k1 * checks], True),
-                    fitter.widen(good_b0[p], False), fitter.widen(good_a1[p], False)))
-            previous[act[settled]] = good[act[settled]] - i[act[settled]]
-            i[act[settled]] = good[act[settled]]
-            tries[act[settled]] = 0
-            bad[act[settled]] = 0  # a new key: nothing is known to fail from it yet
-            nxt = np.where(settled, _FIRST, nxt)
-            phase[act] = np.where(i[act] >= last[act], _DONE, nxt)
+            n_act = len(act)
+            advance(act, first, j, ok[:n_act], b0[:n_act], a1[:n_act], worst[:n_act])
+            # The speculative tries of fitters now searching from that same key.
+            use = (phase[act[spec]] == _SEARCH) & (i[act[spec]] == i_a[spec]) \
+                & (proposal[act[spec]] == spec_j)
+            if use.any():
+                s_rows = n_act + np.nonzero(use)[0]
+                advance(act[spec[use]], np.zeros(int(use.sum()), dtype=bool), spec_j[use],
+                        ok[s_rows], b0[s_rows], a1[s_rows], worst[s_rows])
 
 
 def fit_many(problems: Sequence[FitProblem],

@@ -150,12 +150,14 @@ def fabrik(joints, target, tolerance: float = FABRIK_TOLERANCE,
                 # exactly (law of cosines, keeping their bend) from the joint before them.
                 near = (error > row_limit) & (error <= row_near)
                 if near.any():
+                    q = steps.q
                     finished = _finish_two(q[:, :, near].transpose(2, 0, 1), goal[:, near].T,
                                            lens[:, near].T)
                     q[:, :, near] = finished.transpose(1, 2, 0)
                     error = steps.error()
             done = error <= row_limit
             if done.any():
+                q = steps.q
                 p[rows[done]] = q[:, :, done].transpose(2, 0, 1)
                 keep = ~done
                 rows, q, goal, lens = rows[keep], q[:, :, keep], goal[:, keep], lens[:, keep]
@@ -165,58 +167,79 @@ def fabrik(joints, target, tolerance: float = FABRIK_TOLERANCE,
             if not len(rows) or _ == max_passes:
                 break
             steps.run()
-    p[rows] = q.transpose(2, 0, 1)  # any left at the pass limit: as far as they got
+    p[rows] = steps.q.transpose(2, 0, 1)  # any left at the pass limit: as far as they got
     return p
 
 
 class _Steps:
-    """FABRIK passes in place on joint-major rows ``q`` (n+1, 2, B), with every row view and
-    scratch buffer made once: a step is then five ufunc calls and nothing else."""
+    """FABRIK passes on joint-major rows (n+1, 2, B), with every row view and scratch buffer
+    made once: a step is then five ufunc calls and nothing else.
+
+    Two buffers take turns: a pass reads the pose from ``q`` and writes the next into the
+    spare one, so the pose before the pass survives (for the careful fallback) without a
+    copy.  ``q`` is the current pose; the caller may change it in place between passes."""
 
     def __init__(self, q, goal, base, lens):
-        self.q, self.goal, self.base, self.lens = q, goal, base, lens
-        n = len(lens)
-        rows, lrows = list(q), list(lens)
+        self.q, self.spare = q, np.empty_like(q)
+        self.goal, self.base, self.lens = goal, base, lens
         self.v = np.empty_like(goal)
         self.v0, self.v1 = self.v
         self.d = np.empty(goal.shape[1])
-        # (moved joint, its anchor, bone length): forward from the end, then backward.  The
-        # forward pass stops short of the root: the backward pass puts it back in place
-        # before anything reads it, so its forward step would be thrown away.
-        self.forward = [(rows[i], rows[i + 1], lrows[i]) for i in range(n - 1, 0, -1)]
-        self.backward = [(rows[i + 1], rows[i], lrows[i]) for i in range(n)]
-        self.end, self.root = rows[-1], rows[0]
+        self._plans = {}  # id of the buffer read → its pass's row views, made when first run
+        self._error = None  # the error of ``q`` as the last pass left it, until read
+
+    def _plan(self, old, new):
+        """Row views for a pass from ``old`` into ``new``: (joint read, anchor, bone length,
+        joint written) forward from the end, then backward.  The forward pass stops short of
+        the root: the backward pass puts it back in place before anything reads it."""
+        n = len(self.lens)
+        o, w, lrows = list(old), list(new), list(self.lens)
+        forward = [(o[i], w[i + 1], lrows[i], w[i]) for i in range(n - 1, 0, -1)]
+        backward = [(w[i + 1], w[i], lrows[i], w[i + 1]) for i in range(n)]
+        return forward, backward, w[-1], w[0]
 
     def error(self) -> np.ndarray:
         """The distance of each chain's end from its target (a new array)."""
-        np.subtract(self.end, self.goal, self.v)
+        error, self._error = self._error, None
+        if error is not None:
+            return error
+        np.subtract(self.q[-1], self.goal, self.v)
         return np.hypot(self.v0, self.v1)
 
     def run(self) -> None:
         """One forward and one backward pass."""
-        before = self.q.copy()
-        self._fast()
-        if not np.isfinite(self.q).all():
-            # a bone of zero length somewhere (or a non-finite input): the same pass
-            # again, step by step, with the +x fallback where a joint meets its anchor
-            self.q[...] = before
-            _pass_with(self.q, self.goal, self.base, self.lens, len(self.lens), _place_safe)
+        old, new = self.q, self.spare
+        plan = self._plans.get(id(old))
+        if plan is None:
+            plan = self._plans[id(old)] = self._plan(old, new)
+        self._fast(*plan)
+        self.q, self.spare = new, old
+        error = self.error()
+        # A non-finite joint anywhere (a bone of zero length meeting its anchor, or a
+        # non-finite input) spreads along the backward pass to the end, so the end's error
+        # tells.  Then the same pass again, step by step, with the +x fallback where a
+        # joint meets its anchor, from the pose before it (still in ``old``).
+        if np.isfinite(error).all():
+            self._error = error
+            return
+        new[...] = old
+        _pass_with(new, self.goal, self.base, self.lens, len(self.lens), _place_safe)
 
-    def _fast(self) -> None:
+    def _fast(self, forward, backward, end, root) -> None:
         v, v0, v1, d = self.v, self.v0, self.v1, self.d
         # forward: end onto the target, each joint back along the chain at bone length;
         # backward: root back in place, each joint forward at bone length.  The point at
         # ``length`` from the anchor toward the joint: anchor + v · (length / |v|).
-        self.end[...] = self.goal
-        for joint, anchor, length in self.forward:
+        end[...] = self.goal
+        for joint, anchor, length, out in forward:
             np.subtract(joint, anchor, v)
             np.divide(length, np.hypot(v0, v1, d), d)
-            np.add(anchor, np.multiply(v, d, v), joint)
-        self.root[...] = self.base
-        for joint, anchor, length in self.backward:
+            np.add(anchor, np.multiply(v, d, v), out)
+        root[...] = self.base
+        for joint, anchor, length, out in backward:
             np.subtract(joint, anchor, v)
             np.divide(length, np.hypot(v0, v1, d), d)
-            np.add(anchor, np.multiply(v, d, v), joint)
+            np.add(anchor, np.multiply(v, d, v), out)
 
 
 def _pass_with(q, goal, base, lens, n, place) -> None:

@@ -238,6 +238,8 @@ class Fuzzer:
             ["export", str(path), "--baked", str(self.out_dir / "frame.json"), "--frames", "1-4"],
             ["export", str(path), "--baked", str(self.out_dir / "baked.json"), "--frames", "1-4"],
             ["export", str(path), "--gltf", str(self.out_dir / "out.glb")],
+            ["tracks", "decimate", str(path), "--error", "0.01",
+             "-o", str(self.out_dir / "tracks.json")],
         ])
 
     def gltf_case(self, choices) -> None:

@@ -724,7 +724,7 @@ class SceneEvaluator:
             if trajectory is None:
                 trajectory = self._bone_springs[armature] = self._bone_trajectory(armature)
             angles = trajectory.sample(self._substeps(frames))
-            mixes = np.clip(values[arm.bone_pass.rows["physics_mix"]], 0.0, 1.0)
+            mixes = np.minimum(np.maximum(values[arm.bone_pass.rows["physics_mix"]], 0.0), 1.0)
             world = arm.chains.shown(world, angles, mixes)
         return world
 
@@ -738,8 +738,10 @@ class SceneEvaluator:
         if objects:
             rows, idx = (list(v) for v in zip(*objects, strict=True))
             anchors = np.array([[*self._plans[i].anchor, 1.0] for i in idx])
-            points = np.einsum("kfij,kj->kfi", object_world[idx], anchors)  # world space
-            out[rows] = np.einsum("fij,kfj->kfi", to_armature, points)[..., :2]
+            # world space, then armature space: matmul on stacked columns (einsum's setup
+            # costs more than the product on these few points)
+            points = object_world[idx] @ anchors[:, None, :, None]
+            out[rows] = (to_armature @ points)[..., :2, 0]
         for r, (kind, name) in enumerate(refs):
             if kind == "bone":
                 out[r] = space[arm.bone_index[name], :, :2, 2]

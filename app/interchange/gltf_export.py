@@ -326,7 +326,7 @@ class _Exporter:
 
             def own(f, o=obj):
                 q = self.clamp_squash(self.values(f"{o.name}/squash", o.props["squash"], f))
-                return self.object_rotation(o, f), self.object_scale(o, f), q
+                return self.object_rotation(o, f), self.object_scale(o, f, q), q
 
             split = VelocityStretch(world, own, self.start, self.end)
             # The inner scale is the object's own (squash included): no world chain.
@@ -549,9 +549,12 @@ class _Exporter:
         angle = ref.align(frames, raw(frames))
         return np.where(np.isfinite(angle), angle, ref.reference(frames))
 
-    def object_scale(self, obj, frames: np.ndarray) -> np.ndarray:
+    def object_scale(self, obj, frames: np.ndarray, q: np.ndarray | None = None) -> np.ndarray:
+        """(n, 3) scale with squash ``q`` (n,) applied; ``q``: the clamped squash at
+        ``frames`` when the caller has it already (else it is evaluated here)."""
         base, p = f"{obj.name}/", obj.props
-        q = self.clamp_squash(self.values(base + "squash", p["squash"], frames))
+        if q is None:
+            q = self.clamp_squash(self.values(base + "squash", p["squash"], frames))
         sx = self.values(base + "scale.x", p["scale.x"], frames) / q
         sy = self.values(base + "scale.y", p["scale.y"], frames) * q
         return np.column_stack([sx, sy, np.ones(len(frames))])

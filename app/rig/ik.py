@@ -21,6 +21,8 @@ into that sign (the elbow goes to the pole's side of the root→target line).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 #: FABRIK stops when the end is this close to the target, as a fraction of the
@@ -35,6 +37,11 @@ FABRIK_MAX_PASSES = 2000
 #: never jumps between frames: from 1e-2 the finished poses of nearby targets differed
 #: by a third of the chain.
 FINISH_FRACTION = 1e-6
+
+# the ufunc reductions themselves, without ndarray.any/sum's Python-level wrappers: a
+# FABRIK pass is a few dozen calls on arrays of a few elements, where those wrappers show
+_any = np.logical_or.reduce
+_sum = np.add.reduce
 
 
 def wrap_angle(a):
@@ -142,7 +149,7 @@ def fabrik(joints, target, tolerance: float = FABRIK_TOLERANCE,
     with np.errstate(divide="ignore", invalid="ignore"):
         for _ in range(max_passes + 1):
             error = steps.error()
-            if _ < max_passes and len(rows) and not (error <= row_gate).any():
+            if _ < max_passes and len(rows) and not _any(np.less_equal(error, row_gate)):
                 steps.run()
                 continue
             if n >= 2:
@@ -219,7 +226,9 @@ class _Steps:
         # non-finite input) spreads along the backward pass to the end, so the end's error
         # tells.  Then the same pass again, step by step, with the +x fallback where a
         # joint meets its anchor, from the pose before it (still in ``old``).
-        if np.isfinite(error).all():
+        # (a sum: one call; one that overflows only sends a finite pass the careful way,
+        # which gives the same result wherever no joint meets its anchor)
+        if math.isfinite(_sum(error)):
             self._error = error
             return
         new[...] = old

@@ -409,7 +409,10 @@ class Trajectory:
 
     def sample(self, counts: np.ndarray) -> np.ndarray:
         """Values at fractional substep counts (linear between substeps; before 0: rest)."""
-        counts = np.maximum(np.asarray(counts, dtype=np.float64), 0.0)
+        counts = np.asarray(counts, dtype=np.float64)
+        if counts.shape == (1,):
+            return self._sample_one(float(counts[0]))
+        counts = np.maximum(counts, 0.0)
         # beyond the limit (or not finite): refused by _extend, before any allocation
         counts = np.where(np.isfinite(counts), counts, MAX_PHYSICS_SUBSTEPS + 1.0)
         counts = np.minimum(counts, MAX_PHYSICS_SUBSTEPS + 1.0)
@@ -421,3 +424,18 @@ class Trajectory:
         self._extend(int(low.max()) + 1)
         frac = (counts - low).reshape((-1,) + (1,) * (self._values.ndim - 1))
         return self._values[low] * (1.0 - frac) + self._values[low + 1] * frac
+
+    def _sample_one(self, count: float) -> np.ndarray:
+        """:meth:`sample` of one count (a scrubbed frame) in Python floats: the same
+        arithmetic, step for step, without a dozen array calls on one element."""
+        count = max(count, 0.0)
+        count = min(count, MAX_PHYSICS_SUBSTEPS + 1.0) if math.isfinite(count) else (
+            MAX_PHYSICS_SUBSTEPS + 1.0)
+        nearest = float(round(count))  # half to even, as np.round
+        if abs(count - nearest) < 1e-9:
+            count = nearest
+        low = math.floor(count)
+        self._extend(low + 1)
+        frac = count - low
+        return (self._values[low:low + 1] * (1.0 - frac)
+                + self._values[low + 1:low + 2] * frac)

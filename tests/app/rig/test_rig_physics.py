@@ -157,6 +157,24 @@ def test_trajectory_is_the_same_in_any_order():
         0.75 * math.sin(1.2) ** 2 + 0.25 * math.sin(1.3) ** 2)
 
 
+def test_one_count_alone_samples_as_it_does_in_a_batch():
+    # a scrubbed frame takes a one-count path; it must give the batch's value bit for bit,
+    # also before the start (rest), on rounding noise around a substep and on halves
+    def advance(k0, k1):
+        k = np.arange(k0, k1, dtype=np.float64)
+        return np.stack([np.sin(0.37 * k), np.cos(0.11 * k) / 3.0], axis=1)
+
+    counts = np.concatenate([np.random.default_rng(1).uniform(-3, 400, 200),
+                             [-1.0, 0.0, 5 - 1e-10, 7 + 5e-10, 7 + 5e-9, 2.5, 3.5, 1e-300]])
+    batch = Trajectory(np.zeros(2), advance).sample(counts)
+    alone = Trajectory(np.zeros(2), advance)
+    for c, expected in zip(counts, batch, strict=True):
+        got = alone.sample([c])
+        assert got.shape == (1, 2)
+        np.testing.assert_array_equal(got[0], expected)
+    assert alone.sample([-1.0])[0].tolist() == [0.0, 0.0]  # before the start: rest
+
+
 def test_a_frame_too_far_from_the_start_is_refused_before_simulating():
     from app.limits import LimitError
     from app.rig.physics import MAX_PHYSICS_SUBSTEPS

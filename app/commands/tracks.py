@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import fnmatch
 
+from app.commands import tracks_jump
 from app.commands.arguments import finite_number, frame_number, frame_range, positive_number
 
 OPERATIONS = ("smooth", "decimate", "clean", "bake", "filter-angles", "scale", "insert-time",
@@ -48,7 +49,7 @@ def _common(parser, targets: bool = True) -> None:
 
 def register(subparsers) -> None:
     parser = subparsers.add_parser(
-        "tracks", help="smooth, decimate, clean, bake, filter or retime tracks",
+        "tracks", help="smooth, decimate, clean, bake, filter or retime tracks; generate a jump",
         description="Clean-up and retiming tools on a document's tracks (Blender's Graph "
                     "Editor tools). The document is rewritten atomically, or written to -o.")
     ops = parser.add_subparsers(dest="operation", metavar="OPERATION", title="operations")
@@ -135,6 +136,9 @@ def register(subparsers) -> None:
     p.add_argument("--keep", choices=("seconds", "frames"), default="seconds",
                    help="keep the timing in seconds (rescale every key) or the frame numbers")
     p.set_defaults(func=run)
+
+    tracks_jump.add_parser(ops, _common)
+    ops.choices["jump"].set_defaults(func=run)
 
 
 def _chosen(doc, patterns) -> list:
@@ -263,7 +267,9 @@ def run(args) -> int:
         return error(f"{args.file}: no track matches --target "
                      f"{', '.join(repr(p) for p in args.target)}")
     try:
-        if args.operation in ("retime", "insert-time"):
+        if args.operation == "jump":
+            doc, done = tracks_jump.jump(args, doc)
+        elif args.operation in ("retime", "insert-time"):
             done = _document_op(args, doc, tracks)
         else:
             done = _apply(args, doc, tracks)

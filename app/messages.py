@@ -9,7 +9,7 @@ to import another's module for it).
 
 from __future__ import annotations
 
-__all__ = ["QUOTE_CHARS", "quoted"]
+__all__ = ["QUOTE_CHARS", "first_line", "quoted"]
 
 #: Longest value quoted whole in a message (characters).
 QUOTE_CHARS = 40
@@ -21,3 +21,9 @@ def quoted(text: str) -> str:
         return repr(text)
     half = QUOTE_CHARS // 2
     return f"{text[:half]!r}…{text[-half:]!r} ({len(text):,} characters)"
+
+
+def first_line(exc: BaseException, fallback: str = "unknown error") -> str:
+    """The first line of an exception's message (drivers and libraries write several),
+    or ``fallback`` for an exception that says nothing."""
+    return (str(exc).strip().splitlines() or [fallback])[0]

@@ -159,6 +159,7 @@ def _output_problem(args) -> str | None:
 
 def _render_resumable(args, doc, frames: range) -> int:
     """A render that keeps a manifest in --out: on a cluster (--scheduler) or here (--resume)."""
+    from app.atomic import UnsafeDestinationError
     from app.cli import error
     from app.document import dumps
     from app.render import farm
@@ -183,6 +184,8 @@ def _render_resumable(args, doc, frames: range) -> int:
     except farm.FarmFailed as err:
         return error(str(err))
     except RuntimeError as err:  # a local chunk: no OpenGL, a texture, the disk
+        return error(str(err))
+    except UnsafeDestinationError as err:  # names the file it refuses
         return error(str(err))
     except OSError as err:
         return error(f"{err.filename or args.out}: {err.strerror or err}")

@@ -206,6 +206,7 @@ def rename_object(state: EditorState, old: str, new: str) -> None:
                 obj.parent = new
             if obj.skin is not None and obj.skin.armature == old:
                 obj.skin.armature = new
+        _rename_ik_refs(doc.objects, "object", old, new)
         _retarget(state, old + "/", new + "/")
         sel = state.selection
         if old in sel.objects:
@@ -231,12 +232,25 @@ def rename_bone(state: EditorState, armature: str, old: str, new: str) -> None:
         for bone in arm.bones:
             if bone.parent == old:
                 bone.parent = new
+        _rename_ik_refs([arm], "bone", old, new)  # bone targets name bones of the same armature
         _retarget(state, f"{armature}/{old}/", f"{armature}/{new}/")
         sel = state.selection
         sel.bones = {(a, new if (a, b) == (armature, old) else b) for a, b in sel.bones}
         if sel.active_bone == (armature, old):
             sel.active_bone = (armature, new)
         state.touch([], geometry=True)
+
+
+def _rename_ik_refs(armatures, kind: str, old: str, new: str) -> None:
+    """IK targets and poles of ``kind`` ("object" / "bone") that name ``old`` name ``new``."""
+    for arm in armatures:
+        for bone in arm.bones:
+            ik = bone.ik
+            if ik is None:
+                continue
+            for ref in (ik.target, ik.pole):
+                if ref is not None and ref.kind == kind and ref.name == old:
+                    ref.name = new
 
 
 def rename_path(state: EditorState, old: str, new: str) -> None:

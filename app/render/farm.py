@@ -32,6 +32,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from app.atomic import atomic_write_text
+from app.messages import first_line
 from app.render.output import Progress
 
 MANIFEST_NAME = ".inbetween-render.json"
@@ -43,6 +44,8 @@ DEFAULT_CHUNK = 8
 RETRIES = 1
 #: Seconds to wait for the scheduler before calling it unreachable.
 CONNECT_TIMEOUT = 10.0
+#: Largest manifest read (bytes): a million frame numbers are about 8 MB of JSON.
+MAX_MANIFEST_BYTES = 64 * 1024 * 1024
 
 
 class FarmFailed(Exception):
@@ -109,8 +112,8 @@ def _connect(scheduler: str, client_factory):
         raise FarmFailed("--scheduler needs the optional 'farm' extra: "
                          "pip install 'inbetween-studio[farm]' (dask.distributed)") from err
     except (OSError, TimeoutError, ValueError) as err:
-        first = (str(err).strip().splitlines() or [type(err).__name__])[0]
-        raise FarmFailed(f"cannot reach the scheduler at {scheduler}: {first}") from err
+        raise FarmFailed(f"cannot reach the scheduler at {scheduler}: "
+                         f"{first_line(err, type(err).__name__)}") from err
 
 
 def _run(client, doc_text, base_dir, out, todo, done, key, size, overlays, chunk, source,
@@ -141,8 +144,7 @@ def _run(client, doc_text, base_dir, out, todo, done, key, size, overlays, chunk
 
 
 def _chunk_failure(exc: BaseException) -> str:
-    first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
-    return f"a chunk failed twice: {first}"
+    return f"a chunk failed twice: {first_line(exc, type(exc).__name__)}"
 
 
 # --- on the worker ------------------------------------------------------------------
@@ -193,12 +195,11 @@ class _Silent:
 
 def _read_manifest(out: Path, key: dict) -> list[int]:
     """The frames a manifest for ``key`` lists; none for a missing, foreign or bad one."""
-    from app.limits import MAX_FRAMES_PER_COMMAND
     from app.safe_io import UnsafePathError, read_regular_file
 
     path = out / MANIFEST_NAME
     try:
-        data = json.loads(read_regular_file(path, 64 * MAX_FRAMES_PER_COMMAND, "manifest"))
+        data = json.loads(read_regular_file(path, MAX_MANIFEST_BYTES, "manifest"))
     except (OSError, UnsafePathError, ValueError):
         return []
     if not isinstance(data, dict) or {k: data.get(k) for k in key} != key:

@@ -55,6 +55,7 @@ def failure_message(exc: BaseException, size: tuple[int, int], source: str | Non
     import moderngl
 
     from app.atomic import UnsafeDestinationError
+    from app.messages import first_line
 
     if isinstance(exc, UnsafeDestinationError):  # names the file it refuses
         return str(exc)
@@ -64,8 +65,7 @@ def failure_message(exc: BaseException, size: tuple[int, int], source: str | Non
     if isinstance(exc, ValueError):  # what the document asks for cannot be drawn
         return f"{source}: {exc}" if source is not None else str(exc)
     if isinstance(exc, moderngl.Error):  # e.g. a framebuffer too large for the driver
-        first_line = (str(exc).strip().splitlines() or ["unknown error"])[0]
-        return f"OpenGL failed at {size[0]}x{size[1]}: {first_line}"
+        return f"OpenGL failed at {size[0]}x{size[1]}: {first_line(exc)}"
     return None
 
 

@@ -21,6 +21,7 @@ import numpy as np
 
 from app.gl.shaders import load_program, set_uniforms
 from app.limits import MAX_BONES
+from app.messages import first_line
 from app.render import geometry
 from app.render.camera import Camera, mat3_bytes
 from app.render.gpu import use_premultiplied_blend
@@ -183,10 +184,9 @@ class SceneLayer:
         try:
             texture = self.ctx.texture((data.shape[1], data.shape[0]), 4, data.tobytes())
         except moderngl.Error as err:  # e.g. larger than this driver's GL_MAX_TEXTURE_SIZE
-            first = (str(err).strip().splitlines() or ["unknown error"])[0]
             raise RenderError(f"object {object_name!r}: texture {file_name!r}: "
                               f"OpenGL refused {data.shape[1]}x{data.shape[0]} pixels: "
-                              f"{first}") from None
+                              f"{first_line(err)}") from None
         texture.build_mipmaps()
         texture.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
         texture.anisotropy = 4.0

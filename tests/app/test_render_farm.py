@@ -140,3 +140,33 @@ def test_chunks_cut_in_order():
     assert farm.chunks([1, 2, 3, 4, 5], 2) == [[1, 2], [3, 4], [5]]
     with pytest.raises(ValueError):
         farm.chunks([1], 0)
+
+
+def test_a_hostile_manifest_is_ignored_and_never_written_through(tmp_path, capsys):
+    from app.document import dumps, load
+
+    out = tmp_path / "frames"
+    out.mkdir()
+    key = farm.settings_key(dumps(load(DEMO)), (96, 54), ())
+    manifest = out / farm.MANIFEST_NAME
+    # garbage, a list, frames that are not whole numbers: nothing is skipped
+    for text in ("{not json", "[1, 2]", json.dumps({**key, "frames": ["1", True, 2.5]})):
+        manifest.write_text(text)
+        assert farm.frames_to_render(out, [1, 2], key, resume=True) == [1, 2]
+    # a FIFO in its place is not read (the render would hang on a blocking open)
+    manifest.unlink()
+    import os
+
+    os.mkfifo(manifest)
+    assert farm.frames_to_render(out, [1, 2], key, resume=True) == [1, 2]
+    manifest.unlink()
+    # a planted symlink is refused on write and its target left alone
+    victim = tmp_path / "victim.txt"
+    victim.write_text("keep me")
+    manifest.symlink_to(victim)
+    assert _render("--out", str(out), "--frames", "1-2", "--resume") == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"inbetween: error: {manifest}: is a symbolic link; refusing to write "
+                   "through it"]
+    assert victim.read_text() == "keep me"
+    assert not list(out.glob("frame_*.png"))

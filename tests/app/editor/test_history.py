@@ -165,3 +165,27 @@ def test_playback_clock_drops_frames_and_loops(state):
     state.loop = False
     state.advance_playback(10.0)
     assert state.frame == 24 and not state.playing
+
+
+def test_renames_carry_ik_targets_along():
+    from pathlib import Path
+
+    from app.document import load
+
+    lamp = EditorState(load(Path(__file__).resolve().parents[3] / "assets" / "lamp.json"))
+    arm = next(o for o in lamp.doc.objects if o.kind == "armature")
+    end = next(b for b in arm.bones if b.ik is not None)
+    target = end.ik.target.name
+    before = lamp.pose.world[arm.name].copy()
+    edits.rename_object(lamp, target, "controller")
+    assert end.ik.target.name == "controller"
+    loads(dumps(lamp.doc))  # the renamed document is still a valid one
+    assert (lamp.pose.world[arm.name] == before).all()
+    # a bone target follows its bone's new name
+    other = next(b for b in arm.bones if b.name not in {end.name, end.parent} and b.parent is None)
+    with lamp.edit("retarget"):
+        end.ik.target.kind, end.ik.target.name = "bone", other.name
+        lamp.touch([])
+    edits.rename_bone(lamp, arm.name, other.name, "root_renamed")
+    assert (end.ik.target.kind, end.ik.target.name) == ("bone", "root_renamed")
+    loads(dumps(lamp.doc))
